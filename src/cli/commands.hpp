@@ -1,0 +1,11 @@
+#pragma once
+// Each subcommand of `hulltrack` lives in its own cmd_<name>.cpp and registers itself
+// on the root app; main.cpp only calls these. A command's callback throws
+// hulltrack::Error for bad input; main turns that into "error: ..." and exit code 1.
+#include <CLI/CLI.hpp>
+
+namespace hulltrack::cli {
+
+void addRigCommand(CLI::App& app);      // cmd_rig.cpp: write the bench rig / rings
+
+}  // namespace hulltrack::cli

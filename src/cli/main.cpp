@@ -1,0 +1,27 @@
+// `hulltrack`: the command-line front end. See README.md for every subcommand.
+#include <fmt/core.h>
+
+#include "cli/commands.hpp"
+#include "hulltrack/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "hulltrack: real-time markerless human motion capture from calibrated cameras.\n"
+      "Silhouettes and the visual hull run as Vulkan compute shaders (Mesa lavapipe when\n"
+      "there is no GPU); the 25-DOF force-dynamics tracker runs on the CPU."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "hulltrack 0.1.0");
+  hulltrack::cli::addRigCommand(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const hulltrack::Error& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,128 @@
+#include "hulltrack/frame_source.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <vector>
+
+#include "hulltrack/error.hpp"
+
+namespace hulltrack {
+namespace {
+
+bool isImageFile(const std::filesystem::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  for (const char* e : {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".ppm", ".pgm"})
+    if (ext == e) return true;
+  return false;
+}
+
+cv::Mat toBgr(const cv::Mat& img) {
+  if (img.channels() == 3) return img;
+  cv::Mat out;
+  cv::cvtColor(img, out, img.channels() == 1 ? cv::COLOR_GRAY2BGR : cv::COLOR_BGRA2BGR);
+  return out;
+}
+
+class ImageListSource : public FrameSource {
+ public:
+  ImageListSource(std::string path, std::vector<std::string> files)
+      : path_(std::move(path)), files_(std::move(files)) {
+    cv::Mat first;
+    read(0, first);
+    size_ = first.size();
+  }
+  int count() const override { return int(files_.size()); }
+  bool read(int index, cv::Mat& bgr) override {
+    if (index < 0 || index >= int(files_.size())) return false;
+    cv::Mat img = cv::imread(files_[index], cv::IMREAD_COLOR);
+    if (img.empty()) throw Error(files_[index] + ": not a readable image");
+    if (!size_.empty() && img.size() != size_)
+      throw Error(files_[index] + ": image is " + std::to_string(img.cols) + "x" +
+                  std::to_string(img.rows) + " but the sequence's first image is " +
+                  std::to_string(size_.width) + "x" + std::to_string(size_.height));
+    bgr = toBgr(img);
+    return true;
+  }
+  cv::Size size() const override { return size_; }
+  const std::string& path() const override { return path_; }
+
+ private:
+  std::string path_;
+  std::vector<std::string> files_;
+  cv::Size size_;
+};
+
+class VideoSource : public FrameSource {
+ public:
+  explicit VideoSource(std::string path) : path_(std::move(path)) {
+    reopen();
+    count_ = int(capture_.get(cv::CAP_PROP_FRAME_COUNT));
+    if (count_ <= 0) count_ = -1;
+    size_ = cv::Size(int(capture_.get(cv::CAP_PROP_FRAME_WIDTH)),
+                     int(capture_.get(cv::CAP_PROP_FRAME_HEIGHT)));
+  }
+  int count() const override { return count_; }
+  bool read(int index, cv::Mat& bgr) override {
+    if (index < 0) return false;
+    if (index < next_) reopen();  // going back: start again (codecs seek unreliably)
+    cv::Mat frame;
+    while (next_ <= index) {
+      if (!capture_.read(frame) || frame.empty()) return false;
+      ++next_;
+    }
+    bgr = toBgr(frame);
+    return true;
+  }
+  cv::Size size() const override { return size_; }
+  const std::string& path() const override { return path_; }
+
+ private:
+  void reopen() {
+    capture_.release();
+    if (!capture_.open(path_, cv::CAP_ANY) || !capture_.isOpened())
+      throw Error(path_ + ": cannot be opened as a video");
+    next_ = 0;
+  }
+  std::string path_;
+  cv::VideoCapture capture_;
+  int count_ = -1;
+  int next_ = 0;
+  cv::Size size_;
+};
+
+}  // namespace
+
+std::unique_ptr<FrameSource> FrameSource::open(const std::string& path) {
+  namespace fs = std::filesystem;
+  if (path.find('%') != std::string::npos) {
+    std::vector<std::string> files;
+    for (int i = 0;; ++i) {
+      char name[4096];
+      std::snprintf(name, sizeof name, path.c_str(), i);
+      if (!fs::exists(name)) {
+        if (i == 0) continue;  // patterns may start at 0 or 1
+        break;
+      }
+      files.push_back(name);
+    }
+    if (files.empty()) throw Error(path + ": no image matches this pattern");
+    return std::make_unique<ImageListSource>(path, std::move(files));
+  }
+  if (!fs::exists(path)) throw Error(path + ": does not exist");
+  if (fs::is_directory(path)) {
+    std::vector<std::string> files;
+    for (const auto& e : fs::directory_iterator(path))
+      if (e.is_regular_file() && isImageFile(e.path())) files.push_back(e.path().string());
+    std::sort(files.begin(), files.end());
+    if (files.empty()) throw Error(path + ": directory holds no image files");
+    return std::make_unique<ImageListSource>(path, std::move(files));
+  }
+  if (isImageFile(path)) return std::make_unique<ImageListSource>(path, std::vector{path});
+  return std::make_unique<VideoSource>(path);
+}
+
+}  // namespace hulltrack

@@ -1,0 +1,19 @@
+# One GoogleTest file per unit; all are linked into one runner and discovered by ctest.
+file(GLOB HULLTRACK_TEST_SOURCES CONFIGURE_DEPENDS test_*.cpp)
+add_executable(hulltrack_tests ${HULLTRACK_TEST_SOURCES} test_support.cpp)
+target_link_libraries(hulltrack_tests PRIVATE hulltrack GTest::gtest GTest::gtest_main
+                      Vulkan::Vulkan nlohmann_json::nlohmann_json fmt::fmt)
+target_include_directories(hulltrack_tests PRIVATE ${PROJECT_SOURCE_DIR}/src
+                           ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(hulltrack_tests PRIVATE
+  HULLTRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  HULLTRACK_CLI_PATH="$<TARGET_FILE:hulltrack_cli>")
+add_dependencies(hulltrack_tests hulltrack_cli)
+
+include(GoogleTest)
+# Validation layer on in every test: the GPU context turns each validation message
+# into a test failure (see test_support.hpp).
+gtest_discover_tests(hulltrack_tests
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES ENVIRONMENT "HULLTRACK_VALIDATION=1;HULLTRACK_DATA=${PROJECT_SOURCE_DIR}/../shared/data"
+             TIMEOUT 600)

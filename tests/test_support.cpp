@@ -1,0 +1,45 @@
+#include "test_support.hpp"
+
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+
+namespace hulltrack::test {
+
+std::filesystem::path dataRoot() {
+  if (const char* d = std::getenv("HULLTRACK_DATA"); d && *d) return d;
+  return std::filesystem::path(HULLTRACK_SOURCE_DIR) / ".." / "shared" / "data";
+}
+
+bool dataAvailable(std::string* why) {
+  const auto root = dataRoot();
+  if (std::filesystem::exists(root / "README.md")) return true;
+  if (why) *why = "reference data not found at " + root.string() + " (../shared/data)";
+  return false;
+}
+
+std::filesystem::path tempDir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "test";
+  for (char& c : name)
+    if (c == '/') c = '_';
+  const auto dir = std::filesystem::temp_directory_path() / ("hulltrack-test-" + name);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+int runCli(const std::string& args, std::string* output) {
+  const std::string cmd = std::string("\"") + HULLTRACK_CLI_PATH + "\" " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return -1;
+  std::array<char, 4096> buf;
+  std::string out;
+  std::size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  if (output) *output = out;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace hulltrack::test

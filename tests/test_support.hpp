@@ -1,0 +1,33 @@
+#pragma once
+// Shared helpers for the GoogleTest suite.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+namespace hulltrack::test {
+
+// Root of ../shared/data (from HULLTRACK_DATA, set by ctest). When the data is absent the
+// calling test is skipped, unless HULLTRACK_REQUIRE_DATA=1 (as in CI), where it fails.
+// Tests that read it start with HULLTRACK_SKIP_WITHOUT_DATA();
+std::filesystem::path dataRoot();
+bool dataAvailable(std::string* why);
+
+// A fresh, empty temporary directory unique to the running test.
+std::filesystem::path tempDir();
+
+// Runs the hulltrack command line with `args`; returns the exit code and fills `output`
+// (stdout and stderr together).
+int runCli(const std::string& args, std::string* output);
+
+}  // namespace hulltrack::test
+
+#define HULLTRACK_SKIP_WITHOUT_DATA()                                             \
+  do {                                                                            \
+    std::string why_;                                                             \
+    if (!::hulltrack::test::dataAvailable(&why_)) {                               \
+      if (const char* r = std::getenv("HULLTRACK_REQUIRE_DATA"); r && r[0] == '1') \
+        FAIL() << why_;                                                           \
+      GTEST_SKIP() << why_;                                                       \
+    }                                                                             \
+  } while (0)
