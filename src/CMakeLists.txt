@@ -1,7 +1,8 @@
 # The library: one folder per room (see ../README.md "Layout"). Sources are picked up
 # per room so that adding a file to a room needs no edit here.
 file(GLOB HULLTRACK_LIB_SOURCES CONFIGURE_DEPENDS
-  core/*.cpp gpu/*.cpp sensor/*.cpp body/*.cpp track/*.cpp synth/*.cpp io/*.cpp)
+  core/*.cpp gpu/*.cpp sensor/*.cpp body/*.cpp track/*.cpp synth/*.cpp io/*.cpp
+  calib/*.cpp eval/*.cpp)
 file(GLOB HULLTRACK_SHADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*.comp)
 
 add_library(hulltrack ${HULLTRACK_LIB_SOURCES})
