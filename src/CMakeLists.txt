@@ -13,7 +13,8 @@ target_include_directories(hulltrack
 target_link_libraries(hulltrack
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS}
   PRIVATE Vulkan::Vulkan glm::glm nlohmann_json::nlohmann_json fmt::fmt Threads::Threads)
-target_compile_options(hulltrack PRIVATE -Wall -Wextra)
+# -Wno-missing-field-initializers: Vulkan structs are zero-filled with `T x{sType};`.
+target_compile_options(hulltrack PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
 set_target_properties(hulltrack PROPERTIES POSITION_INDEPENDENT_CODE ON)
 hulltrack_embed_shaders(TARGET hulltrack SOURCES ${HULLTRACK_SHADERS})
 
@@ -23,4 +24,4 @@ set_target_properties(hulltrack_cli PROPERTIES OUTPUT_NAME hulltrack)
 target_link_libraries(hulltrack_cli PRIVATE hulltrack CLI11::CLI11 nlohmann_json::nlohmann_json
                       fmt::fmt)
 target_include_directories(hulltrack_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_options(hulltrack_cli PRIVATE -Wall -Wextra)
+target_compile_options(hulltrack_cli PRIVATE -Wall -Wextra -Wno-missing-field-initializers)

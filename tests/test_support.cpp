@@ -4,7 +4,24 @@
 #include <cstdio>
 #include <cstdlib>
 
+#include "hulltrack/gpu.hpp"
+
 namespace hulltrack::test {
+namespace {
+
+// Every Vulkan validation message fails the test that was running when it arrived.
+class ValidationIsFatal : public ::testing::Environment {
+ public:
+  void SetUp() override {
+    setValidationHandler([](const std::string& message) {
+      ADD_FAILURE() << "Vulkan validation message: " << message;
+    });
+  }
+};
+[[maybe_unused]] const auto* const kValidationEnvironment =
+    ::testing::AddGlobalTestEnvironment(new ValidationIsFatal);
+
+}  // namespace
 
 std::filesystem::path dataRoot() {
   if (const char* d = std::getenv("HULLTRACK_DATA"); d && *d) return d;

@@ -1,0 +1,57 @@
+#pragma once
+// A compute pipeline built from embedded SPIR-V, and the descriptor sets that bind
+// buffers to it. Every binding is a storage buffer in set 0 (bindings 0..n-1); the
+// entry point is "main"; parameters travel as push constants.
+#include <vulkan/vulkan.h>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "gpu/buffer.hpp"
+
+namespace hulltrack::gpu {
+
+class Kernel {
+ public:
+  Kernel(GpuContext& context, std::span<const uint32_t> spirv, uint32_t storage_buffer_count,
+         uint32_t push_constant_bytes);
+  ~Kernel();
+  Kernel(const Kernel&) = delete;
+  Kernel& operator=(const Kernel&) = delete;
+
+  VkPipeline pipeline() const { return pipeline_; }
+  VkPipelineLayout layout() const { return layout_; }
+  VkDescriptorSetLayout setLayout() const { return set_layout_; }
+  uint32_t bindingCount() const { return binding_count_; }
+  uint32_t pushConstantBytes() const { return push_bytes_; }
+  GpuContext::Impl& context() const { return ctx_; }
+
+ private:
+  void release();  // destroys what was created so far (also on a failed construction)
+  GpuContext::Impl& ctx_;
+  uint32_t binding_count_;
+  uint32_t push_bytes_;
+  VkShaderModule module_ = VK_NULL_HANDLE;
+  VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
+  VkPipelineLayout layout_ = VK_NULL_HANDLE;
+  VkPipeline pipeline_ = VK_NULL_HANDLE;
+};
+
+// One descriptor set binding `buffers[i]` to binding i of `kernel`.
+class Bindings {
+ public:
+  Bindings(const Kernel& kernel, const std::vector<const Buffer*>& buffers);
+  ~Bindings();
+  Bindings(const Bindings&) = delete;
+  Bindings& operator=(const Bindings&) = delete;
+
+  VkDescriptorSet set() const { return set_; }
+
+ private:
+  GpuContext::Impl& ctx_;
+  VkDescriptorPool pool_ = VK_NULL_HANDLE;
+  VkDescriptorSet set_ = VK_NULL_HANDLE;
+};
+
+}  // namespace hulltrack::gpu
