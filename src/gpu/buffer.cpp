@@ -36,6 +36,8 @@ Buffer::Buffer(GpuContext& context, std::size_t bytes, MemoryUse use)
     alloc.memoryTypeIndex = ctx_.memoryType(req.memoryTypeBits, required, preferred);
     coherent_ = ctx_.memory.memoryTypes[alloc.memoryTypeIndex].propertyFlags &
                 VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+    device_local_ = ctx_.memory.memoryTypes[alloc.memoryTypeIndex].propertyFlags &
+                    VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
     HT_VK(vkAllocateMemory(ctx_.device, &alloc, nullptr, &memory_));
     HT_VK(vkBindBufferMemory(ctx_.device, buffer_, memory_, 0));
     if (use != MemoryUse::DeviceOnly)

@@ -4,6 +4,7 @@
 #include <vulkan/vulkan.h>
 
 #include <cstddef>
+#include <memory>
 
 #include "hulltrack/gpu.hpp"
 
@@ -25,6 +26,9 @@ class Buffer {
   VkBuffer handle() const { return buffer_; }
   std::size_t size() const { return bytes_; }
   MemoryUse use() const { return use_; }
+  // True when the memory is device-local too (always on lavapipe and integrated GPUs):
+  // then shaders may read an Upload buffer directly with no copy.
+  bool deviceLocal() const { return device_local_; }
   // Host pointer of an Upload or Readback buffer (nullptr for DeviceOnly).
   void* mapped() const { return mapped_; }
   template <typename T>
@@ -42,6 +46,15 @@ class Buffer {
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
   void* mapped_ = nullptr;
   bool coherent_ = true;
+  bool device_local_ = false;
 };
+
+}  // namespace hulltrack::gpu
+
+namespace hulltrack::gpu {
+
+// A DeviceOnly buffer holding a copy of `bytes` bytes at `data` (through a staging
+// buffer and one submitted copy). For tables uploaded once, such as the voxel LUT.
+std::unique_ptr<Buffer> makeDeviceBuffer(GpuContext& context, const void* data, std::size_t bytes);
 
 }  // namespace hulltrack::gpu

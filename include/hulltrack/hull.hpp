@@ -1,0 +1,83 @@
+#pragma once
+// The visual hull on a voxel grid (the paper's Section 2): a look-up table from every
+// voxel centre to its pixel in each camera, built once per rig with the full camera
+// model, and carving: a voxel is occupied when its pixel is foreground in every camera
+// that sees it. This header holds the grid, the table and the CPU twin of the carving;
+// the GPU path is in sensor.hpp and produces exactly the same list.
+#include <Eigen/Core>
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "hulltrack/rig.hpp"
+
+namespace hulltrack {
+
+// Common voxel sizes (metres).
+inline constexpr double kTwoInch = 0.0508;
+inline constexpr double kOneInch = 0.0254;
+inline constexpr double kHalfInch = 0.0127;
+
+// An axis-aligned grid: voxel (x, y, z) has centre origin + (i + 0.5) * size and linear
+// index x + nx * (y + ny * z).
+struct VoxelGrid {
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // min corner of the box, world metres
+  double voxel_size = kOneInch;
+  int nx = 0, ny = 0, nz = 0;
+
+  // The smallest grid of `voxel_size` voxels covering [min, max] (centred on the box).
+  static VoxelGrid fromBox(const Eigen::Vector3d& min, const Eigen::Vector3d& max,
+                           double voxel_size);
+  // The standard capture volume of DESIGN.md, [-1,1] x [-1,1] x [0,2] m.
+  static VoxelGrid benchVolume(double voxel_size);
+  std::size_t count() const { return std::size_t(nx) * ny * nz; }
+  Eigen::Vector3d centre(std::size_t index) const;
+};
+
+// Compacted occupied voxels: grid indices in increasing order and their world centres.
+struct VoxelList {
+  std::vector<uint32_t> indices;
+  std::vector<Eigen::Vector3f> positions;
+  std::size_t size() const { return indices.size(); }
+};
+
+// For each candidate voxel and camera, the linear pixel index (v * width + u) of the
+// voxel centre's projection, or kNotSeen when it falls outside that camera's image or
+// behind it. Only voxels seen by at least `min_cameras` cameras are candidates (others
+// are left out of the hull: too few views to carve them).
+class VoxelLut {
+ public:
+  static constexpr uint32_t kNotSeen = 0xFFFFFFFFu;
+
+  // min_cameras <= 0 means "all cameras of the rig". Built in parallel.
+  VoxelLut(const Rig& rig, const VoxelGrid& grid, int min_cameras = 0);
+
+  const VoxelGrid& grid() const { return grid_; }
+  std::size_t cameraCount() const { return camera_count_; }
+  int minCameras() const { return min_cameras_; }
+  // Grid indices of the candidates, increasing.
+  const std::vector<uint32_t>& candidates() const { return candidates_; }
+  // pixels()[c * candidates().size() + k]: pixel of candidate k in camera c.
+  const std::vector<uint32_t>& pixels() const { return pixels_; }
+  const std::vector<cv::Size>& imageSizes() const { return sizes_; }
+
+ private:
+  VoxelGrid grid_;
+  std::size_t camera_count_;
+  int min_cameras_;
+  std::vector<uint32_t> candidates_;
+  std::vector<uint32_t> pixels_;
+  std::vector<cv::Size> sizes_;
+};
+
+// The CPU twin of the GPU carving: masks[c] is CV_8U of camera c's image size, non-zero =
+// foreground. Fills `out` in increasing grid index order.
+void carveHull(const VoxelLut& lut, const std::vector<cv::Mat>& masks, VoxelList& out);
+
+// Projection of the hull into a camera: each voxel's cube footprint (convex hull of its 8
+// projected corners) filled into a CV_8U mask (255 inside), distortion included.
+cv::Mat projectHull(const VoxelList& voxels, double voxel_size, const Camera& camera);
+// Intersection over union of two masks (non-zero = set); 1 when both are empty.
+double maskIoU(const cv::Mat& a, const cv::Mat& b);
+
+}  // namespace hulltrack

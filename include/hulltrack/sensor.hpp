@@ -1,0 +1,79 @@
+#pragma once
+// The RTS^3 sensor (the paper's Section 2): N synchronised camera frames in, N
+// silhouettes and the compacted list of occupied voxels out.
+//
+//   frames (host, BGR8) -> upload -> background subtraction (GPU) -> cleanup (CPU,
+//   contours) -> carving via the voxel LUT + compaction (GPU) -> readback -> VoxelList
+//
+// Sensor runs those stages as Vulkan compute shaders on a GpuContext, or, when given no
+// context, runs their plain C++ twins (BackgroundModel, cleanupSilhouette, carveHull) on
+// the CPU; both produce the same masks and the same voxel list (tests/test_sensor.cpp).
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "hulltrack/background.hpp"
+#include "hulltrack/gpu.hpp"
+#include "hulltrack/hull.hpp"
+#include "hulltrack/rig.hpp"
+
+namespace hulltrack {
+
+struct SensorOptions {
+  BackgroundOptions background;
+  CleanupOptions cleanup;
+  bool cleanup_enabled = true;  // false: carve straight from the raw masks
+  // Voxels seen by fewer cameras are left out of the hull; 0 = every camera of the rig.
+  int min_cameras = 0;
+
+  bool isValid(std::string* why) const;
+};
+
+// Wall-clock milliseconds of each stage of the last frame, measured on the host.
+struct SensorTimings {
+  double upload_ms = 0;      // frames into device-visible memory
+  double background_ms = 0;  // background subtraction
+  double cleanup_ms = 0;     // hole filling and speck removal
+  double carve_ms = 0;       // carving and compaction
+  double readback_ms = 0;    // voxel list into host vectors
+  double total_ms = 0;
+};
+
+struct SensorFrame {
+  // One CV_8U mask per camera (255 = foreground), after cleanup. On the GPU path they
+  // view the sensor's own mapped memory: valid until the next process() call.
+  std::vector<cv::Mat> masks;
+  VoxelList voxels;
+  SensorTimings timings;
+};
+
+class Sensor {
+ public:
+  // `gpu` null: the CPU twins. Throws hulltrack::Error for invalid options or a rig and
+  // grid with no carvable voxel.
+  Sensor(const Rig& rig, const VoxelGrid& grid, const SensorOptions& options,
+         std::shared_ptr<GpuContext> gpu);
+  ~Sensor();
+  Sensor(const Sensor&) = delete;
+  Sensor& operator=(const Sensor&) = delete;
+
+  // Learns camera `camera`'s background from its empty-scene frames (BGR8 of the
+  // camera's image size). Every camera must be learnt before process().
+  void learnBackground(std::size_t camera, const std::vector<cv::Mat>& empty_frames);
+  // Processes one synchronised frame set, one BGR8 image per camera in rig order.
+  // Throws hulltrack::Error for a missing camera or an image of the wrong size or type.
+  const SensorFrame& process(const std::vector<cv::Mat>& frames);
+
+  bool usesGpu() const;
+  std::string deviceName() const;  // "cpu" for the CPU twins
+  const VoxelLut& lut() const;
+  const Rig& rig() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace hulltrack

@@ -1,0 +1,40 @@
+#version 450
+// Visual-hull carving, pass 3 of 3: writes each occupied voxel's grid index and world
+// centre at its scanned offset, so the list is compact and in increasing grid order.
+layout(local_size_x = 64) in;
+
+layout(std430, binding = 0) readonly buffer Occupancy { uint occupancy[]; };
+layout(std430, binding = 1) readonly buffer Offsets { uint offsets[]; };
+layout(std430, binding = 2) readonly buffer Candidates { uint candidates[]; };  // grid indices
+layout(std430, binding = 3) writeonly buffer OutIndices { uint out_indices[]; };
+layout(std430, binding = 4) writeonly buffer OutPositions { float out_positions[]; };  // xyz
+
+layout(push_constant) uniform Params {
+  uint word_count;
+  uint nx;
+  uint ny;
+  float voxel_size;
+  float origin_x;
+  float origin_y;
+  float origin_z;
+};
+
+void main() {
+  const uint w = gl_GlobalInvocationID.x;
+  if (w >= word_count) return;
+  uint bits = occupancy[w];
+  uint at = offsets[w];
+  while (bits != 0u) {
+    const uint b = uint(findLSB(bits));
+    bits &= bits - 1u;
+    const uint index = candidates[w * 32u + b];
+    const uint x = index % nx;
+    const uint y = (index / nx) % ny;
+    const uint z = index / (nx * ny);
+    out_indices[at] = index;
+    out_positions[3u * at + 0u] = origin_x + (float(x) + 0.5) * voxel_size;
+    out_positions[3u * at + 1u] = origin_y + (float(y) + 0.5) * voxel_size;
+    out_positions[3u * at + 2u] = origin_z + (float(z) + 0.5) * voxel_size;
+    ++at;
+  }
+}

@@ -1,0 +1,148 @@
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "hulltrack/error.hpp"
+#include "hulltrack/gpu.hpp"
+#include "hulltrack/hull.hpp"
+#include "sensor/carve_gpu.hpp"
+
+namespace hulltrack {
+namespace {
+
+// Silhouettes of a few spheres in every camera, drawn by projecting dense surface
+// samples, plus salt noise so that the masks are not too regular.
+std::vector<cv::Mat> sphereMasks(const Rig& rig, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  struct Sphere {
+    Eigen::Vector3d c;
+    double r;
+  };
+  std::vector<Sphere> spheres;
+  for (int i = 0; i < 4; ++i)
+    spheres.push_back({Eigen::Vector3d(0.5 * u(rng), 0.5 * u(rng), 1 + 0.5 * u(rng)),
+                       0.1 + 0.1 * (u(rng) + 1)});
+  std::vector<cv::Mat> masks;
+  for (const Camera& cam : rig.cameras) {
+    cv::Mat m(cam.height, cam.width, CV_8U, cv::Scalar(0));
+    for (const Sphere& s : spheres) {
+      const auto c = cam.project(s.c);
+      const double radius_px = cam.fx * s.r / cam.toCamera(s.c).z();
+      cv::circle(m, cv::Point(int(c->x()), int(c->y())), int(radius_px), cv::Scalar(255), -1);
+    }
+    for (int k = 0; k < 2000; ++k) m.at<uint8_t>(rng() % cam.height, rng() % cam.width) = 255;
+    masks.push_back(m);
+  }
+  return masks;
+}
+
+TEST(VoxelGrid, CoversTheBoxCentred) {
+  const VoxelGrid g = VoxelGrid::benchVolume(kOneInch);
+  EXPECT_EQ(g.nx, 79);
+  EXPECT_EQ(g.nz, 79);
+  EXPECT_NEAR(g.origin.x() + 0.5 * g.nx * g.voxel_size, 0.0, 1e-12);
+  EXPECT_NEAR(g.centre(0).z(), g.origin.z() + 0.5 * kOneInch, 1e-12);
+  const std::size_t last = g.count() - 1;
+  EXPECT_NEAR(g.centre(last).x(), g.origin.x() + (g.nx - 0.5) * kOneInch, 1e-12);
+  EXPECT_THROW(VoxelGrid::fromBox({0, 0, 0}, {1, -1, 1}, 0.1), Error);
+  EXPECT_THROW(VoxelGrid::fromBox({0, 0, 0}, {1, 1, 1}, 0.0), Error);
+}
+
+TEST(VoxelLut, PixelsAreTheProjectionsOfVoxelCentres) {
+  const Rig rig = makeBenchRig(4);
+  const VoxelGrid g = VoxelGrid::benchVolume(kTwoInch);
+  const VoxelLut lut(rig, g);
+  ASSERT_GT(lut.candidates().size(), g.count() / 2);
+  const std::size_t k = lut.candidates().size();
+  for (std::size_t j = 0; j < k; j += 97) {
+    const Eigen::Vector3d p = g.centre(lut.candidates()[j]);
+    for (std::size_t c = 0; c < rig.size(); ++c) {
+      const auto uv = rig.cameras[c].project(p);
+      ASSERT_TRUE(uv && rig.cameras[c].inImage(*uv));  // all 4 must see a candidate
+      const uint32_t expected =
+          uint32_t(std::lround(uv->y())) * 640u + uint32_t(std::lround(uv->x()));
+      EXPECT_EQ(lut.pixels()[c * k + j], expected);
+    }
+  }
+  // With 2 of 4 cameras required, more of the box becomes a candidate.
+  EXPECT_GT(VoxelLut(rig, g, 2).candidates().size(), k);
+}
+
+TEST(Carve, CpuHullOfSpheresContainsTheirCentres) {
+  const Rig rig = makeBenchRig(4);
+  const VoxelGrid g = VoxelGrid::benchVolume(kTwoInch);
+  const VoxelLut lut(rig, g);
+  std::vector<cv::Mat> masks;
+  for (const Camera& cam : rig.cameras) {
+    cv::Mat m(cam.height, cam.width, CV_8U, cv::Scalar(0));
+    const auto c = cam.project(Eigen::Vector3d(0, 0, 1));
+    cv::circle(m, cv::Point(int(c->x()), int(c->y())), 60, cv::Scalar(255), -1);
+    masks.push_back(m);
+  }
+  VoxelList list;
+  carveHull(lut, masks, list);
+  ASSERT_FALSE(list.indices.empty());
+  // A 60 px disc at 4.3 m is about a 0.5 m sphere: the hull is roughly that ball.
+  double nearest = 1e9, farthest = 0;
+  for (const auto& p : list.positions) {
+    nearest = std::min(nearest, double((p - Eigen::Vector3f(0, 0, 1)).norm()));
+    farthest = std::max(farthest, double((p - Eigen::Vector3f(0, 0, 1)).norm()));
+  }
+  EXPECT_LT(nearest, kTwoInch);
+  EXPECT_LT(farthest, 0.8);
+  EXPECT_TRUE(std::is_sorted(list.indices.begin(), list.indices.end()));
+}
+
+TEST(Carve, GpuListEqualsCpuTwin) {
+  const Rig rig = makeBenchRig(4);
+  auto ctx = GpuContext::create({"", true});
+  std::mt19937 rng(3);
+  for (double size : {kTwoInch, kOneInch}) {
+    const VoxelLut lut(rig, VoxelGrid::benchVolume(size));
+    detail::GpuCarveStage gpu(*ctx, lut);
+    for (int frame = 0; frame < 3; ++frame) {
+      const auto masks = sphereMasks(rig, rng);
+      VoxelList cpu_list, gpu_list;
+      carveHull(lut, masks, cpu_list);
+      gpu.carve(masks, gpu_list);
+      ASSERT_GT(cpu_list.size(), 100u);
+      ASSERT_EQ(gpu_list.indices, cpu_list.indices) << "size " << size << " frame " << frame;
+      for (std::size_t i = 0; i < cpu_list.size(); ++i)
+        ASSERT_LT((gpu_list.positions[i] - cpu_list.positions[i]).norm(), 1e-5f);
+    }
+  }
+  EXPECT_EQ(ctx->validationMessages(), 0u);
+}
+
+TEST(Carve, EmptyMasksGiveAnEmptyList) {
+  const Rig rig = makeBenchRig(4);
+  auto ctx = GpuContext::create({"", true});
+  const VoxelLut lut(rig, VoxelGrid::benchVolume(kTwoInch));
+  std::vector<cv::Mat> masks;
+  for (const Camera& c : rig.cameras) masks.emplace_back(c.height, c.width, CV_8U, cv::Scalar(0));
+  detail::GpuCarveStage gpu(*ctx, lut);
+  VoxelList list;
+  gpu.carve(masks, list);
+  EXPECT_EQ(list.size(), 0u);
+  masks.pop_back();
+  EXPECT_THROW(gpu.carve(masks, list), Error);
+  EXPECT_THROW(carveHull(lut, masks, list), Error);
+}
+
+TEST(HullProjection, IoUOfAFullHullWithItsOwnSilhouetteIsHigh) {
+  const Rig rig = makeBenchRig(4);
+  const VoxelLut lut(rig, VoxelGrid::benchVolume(kOneInch));
+  std::mt19937 rng(5);
+  auto masks = sphereMasks(rig, rng);
+  for (auto& m : masks) cv::medianBlur(m, m, 3);  // drop the salt noise for this check
+  VoxelList list;
+  carveHull(lut, masks, list);
+  for (std::size_t c = 0; c < rig.size(); ++c) {
+    const double iou = maskIoU(projectHull(list, kOneInch, rig.cameras[c]), masks[c]);
+    EXPECT_GT(iou, 0.8) << rig.cameras[c].name;
+  }
+}
+
+}  // namespace
+}  // namespace hulltrack
