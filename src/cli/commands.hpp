@@ -7,5 +7,6 @@
 namespace hulltrack::cli {
 
 void addRigCommand(CLI::App& app);      // cmd_rig.cpp: write the bench rig / rings
+void addDevicesCommand(CLI::App& app);  // cmd_devices.cpp: list Vulkan devices
 
 }  // namespace hulltrack::cli
