@@ -1,0 +1,143 @@
+#pragma once
+// Background subtraction and silhouette cleanup: the first stage of the paper's RTS^3
+// sensor (Luck et al. 2002, Section 2).
+//
+// Per camera and per pixel the model holds the mean colour of K empty-scene frames and a
+// per-pixel threshold derived from their spread, so that noisy cameras and noisy image
+// regions each get their own threshold (the paper's per-pixel standard deviation). The
+// spread is the full 3x3 colour covariance rather than three per-channel variances: a
+// swaying tree or a flickering screen mixes two colours (sky and leaf), which moves the
+// pixel along one line in RGB space. The covariance follows that line, so a person in
+// front of the tree, whose colour lies off the line, still stands out; per-channel sigmas
+// would have to cover the whole box around the line. (On Wallflower WavingTrees this is
+// the difference between F1 0.81 and 0.95; tests/test_wallflower.cpp.)
+// A pixel that is darker than the background but keeps its chromaticity is a shadow and
+// counts as background (the paper's "hue differencing"). Background pixels are blended
+// slowly into the mean (adaptive update), so slow lighting drift does not eat silhouettes.
+//
+// Every per-frame operation is integer / fixed-point arithmetic, specified exactly below,
+// so that the CPU twin here and the GPU compute shader (shaders/background.comp) produce
+// bit-identical masks and models. Learning (mean and covariance over K frames) happens
+// once, on the CPU, for both.
+//
+// Learning: mu = mean, C = sample covariance (levels^2) of the K frames, r = min_threshold
+// / sigma_factor, and Q = (C + r^2 I)^-1 / sigma_factor^2, so that a pixel is "different"
+// when its Mahalanobis distance exceeds sigma_factor, and never closer than min_threshold
+// levels to the mean (the floor: a flat wall with a sigma of 0.5 would otherwise fire on
+// noise the K frames did not show). Q = L L^T (Cholesky, L lower triangular) is stored.
+//
+// Fixed-point model (per pixel, channels c = B, G, R):
+//   M_c   mean, 8.8 fixed point, uint16 in [0, 65280]                  (means(): CV_16UC3)
+//   L_ij  whitening, Q15 fixed point, int16, round(L_ij * 32768) clamped to +-32767, in
+//         the order L00 L10 L20 L11 L21 L22                          (whitening(): CV_16SC(6))
+// Per frame, with I_c the pixel's 8-bit value and d_c = 256 I_c - M_c:
+//   1. q_c = (d_c + 32) >> 6 (quarter levels, arithmetic shift), the whitened difference
+//      E_0 = L00 q_0 + L10 q_1 + L20 q_2,  E_1 = L11 q_1 + L21 q_2,  E_2 = L22 q_2
+//      (E = 2^17 L^T d, so |E|^2 / 2^34 is the squared Mahalanobis distance over
+//      sigma_factor^2; every product fits in 26 bits),
+//      candidate = any_i |E_i| > 2^17  or  sum_i (|E_i| >> 3)^2 > 2^28
+//      (the first test decides the pixels whose squares would overflow 32 bits).
+//   2. shadow     = candidate && detect_shadows && S_I < S_M
+//                   && 1024 S_I >= lo S_M && 1024 S_I <= hi S_M
+//                   && all_c 1024 |I_c S_M - m_c S_I| <= chroma S_I S_M
+//      where m_c = (M_c + 128) >> 8, S_I = sum_c I_c, S_M = sum_c m_c, and lo, hi, chroma
+//      are shadow_min_brightness, shadow_max_brightness, shadow_max_chroma in Q10
+//      (round(x * 1024)). The chroma test compares normalised chromaticities
+//      I_c / S_I and m_c / S_M, cross-multiplied so no division is needed.
+//   3. foreground = candidate && !shadow              (mask 255, else 0)
+//   4. if !candidate: M_c += sign(d_c) * ((|d_c| a + 2048) >> 12), a = round(rate * 4096)
+//      (shadow and foreground pixels leave the model alone, so a person standing still
+//      or their shadow is not learnt into the background; the covariance stays as learnt).
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+namespace hulltrack {
+
+struct BackgroundOptions {
+  // A pixel is "different" when its Mahalanobis distance to the learnt colour
+  // distribution exceeds sigma_factor, and it is never "different" within min_threshold
+  // 8-bit levels of the mean (see the header comment for how the two combine).
+  double sigma_factor = 4.0;
+  double min_threshold = 12.0;
+
+  // Shadow test (see the header comment). A shadow dims a surface by a factor of about
+  // 0.4-0.95 while its chromaticity (r, g, b) / (r + g + b) stays put.
+  bool detect_shadows = true;
+  double shadow_min_brightness = 0.45;  // S_I / S_M >= this
+  double shadow_max_brightness = 0.95;  // S_I / S_M <= this (a slight dimming is noise)
+  double shadow_max_chroma = 0.03;      // |I_c / S_I - m_c / S_M| <= this for every c
+
+  // Fraction of the difference by which a background pixel's mean moves towards the
+  // current frame each frame (0 freezes the model). 0.01 follows drift over seconds.
+  double learning_rate = 0.01;
+
+  // Fewer empty-scene frames than this give no usable standard deviation.
+  int min_learning_frames = 2;
+
+  bool isValid(std::string* why) const;
+};
+
+struct CleanupOptions {
+  // Foreground regions (8-connected) with fewer pixels than this are removed: specks of
+  // noise outside the silhouette. 0 keeps every region.
+  int min_blob_area = 30;
+  // Background regions (4-connected) that do not touch the image border and have fewer
+  // pixels than this are filled: holes inside the silhouette. 0 fills none. The default
+  // suits 640x480 images; a hole the size of a gap between arm and torso is larger.
+  int max_hole_area = 100;
+
+  bool isValid(std::string* why) const;
+};
+
+// The CPU twin of the GPU background stage; one model per camera.
+class BackgroundModel {
+ public:
+  // Throws hulltrack::Error when `options` is not valid.
+  explicit BackgroundModel(const BackgroundOptions& options = {});
+
+  // Learns mean and covariance from empty-scene frames (8-bit BGR, all the same size).
+  // Replaces any previous model. Throws hulltrack::Error for too few frames, an empty
+  // frame, a frame that is not CV_8UC3 or a frame whose size differs from the first.
+  void learn(const std::vector<cv::Mat>& empty_frames);
+
+  // Classifies `bgr` (CV_8UC3, the learnt size) into `mask` (CV_8U, 255 = foreground,
+  // 0 = background) and applies the adaptive update. Throws hulltrack::Error before
+  // learn() or for a frame of the wrong size or type.
+  void classify(const cv::Mat& bgr, cv::Mat& mask);
+
+  bool learned() const { return !means_.empty(); }
+  cv::Size size() const { return means_.size(); }
+  const BackgroundOptions& options() const { return options_; }
+  // The fixed-point model (see the header comment): CV_16UC3 8.8 means and CV_16SC(6)
+  // Q15 whitening matrices. The GPU stage uploads exactly these.
+  const cv::Mat& means() const { return means_; }
+  const cv::Mat& whitening() const { return whitening_; }
+
+ private:
+  BackgroundOptions options_;
+  cv::Mat means_;
+  cv::Mat whitening_;
+};
+
+// The options in the Q10 / Q12 integers the per-pixel maths uses (header comment);
+// shared by the CPU twin and the GPU stage so they quantise identically.
+struct BackgroundFixedPoint {
+  uint32_t detect_shadows;     // 0 or 1
+  uint32_t shadow_lo_q10;      // round(shadow_min_brightness * 1024)
+  uint32_t shadow_hi_q10;      // round(shadow_max_brightness * 1024)
+  uint32_t shadow_chroma_q10;  // round(shadow_max_chroma * 1024)
+  uint32_t rate_q12;           // round(learning_rate * 4096)
+};
+BackgroundFixedPoint toFixedPoint(const BackgroundOptions& options);
+
+// Fills holes smaller than max_hole_area inside the silhouette and removes foreground
+// specks smaller than min_blob_area, by connected regions rather than morphological
+// opening/closing, which would round off fingers and shift the outline (the paper's
+// contour routine). `mask` is CV_8U, 0 or 255, modified in place. Specks are removed
+// first, so a speck inside a small hole does not keep the hole open. Throws
+// hulltrack::Error for invalid options or a mask that is not CV_8U.
+void cleanupSilhouette(cv::Mat& mask, const CleanupOptions& options = {});
+
+}  // namespace hulltrack

@@ -1,0 +1,230 @@
+// The CPU twin of the background stage: per-pixel thresholds from the learnt spread,
+// the covariance along a colour line, shadows, the adaptive update, and bad input.
+#include <opencv2/imgproc.hpp>
+
+#include "hulltrack/background.hpp"
+#include "hulltrack/error.hpp"
+#include "test_support.hpp"
+
+namespace hulltrack {
+namespace {
+
+// K frames of a grey (100) scene whose left half has Gaussian noise of sigma 2 and whose
+// right half has sigma 15, per channel, independently.
+std::vector<cv::Mat> noisyScene(int k, cv::RNG& rng, cv::Size size = {64, 32}) {
+  std::vector<cv::Mat> frames;
+  for (int i = 0; i < k; ++i) {
+    cv::Mat f(size, CV_8UC3);
+    cv::Mat noise(size, CV_32FC3);
+    rng.fill(noise, cv::RNG::NORMAL, cv::Scalar::all(0), cv::Scalar::all(1));
+    for (int y = 0; y < size.height; ++y)
+      for (int x = 0; x < size.width; ++x) {
+        const float s = x < size.width / 2 ? 2.0f : 15.0f;
+        const cv::Vec3f n = noise.at<cv::Vec3f>(y, x);
+        for (int c = 0; c < 3; ++c)
+          f.at<cv::Vec3b>(y, x)[c] = cv::saturate_cast<uint8_t>(100.0f + s * n[c]);
+      }
+    frames.push_back(f);
+  }
+  return frames;
+}
+
+TEST(Background, PerPixelThresholdFollowsTheLearntNoise) {
+  cv::RNG rng(7);
+  BackgroundModel model;
+  model.learn(noisyScene(200, rng));
+  // The same +20 offset in all channels (34.6 levels) in both halves: about 9.6 of the
+  // quiet half's sigmas (sqrt(2^2 + 3^2) with the floor's 12 / 4 = 3 levels), only 2.3 of
+  // the noisy half's (sqrt(15^2 + 3^2)), against the default sigma_factor of 4.
+  cv::Mat frame(32, 64, CV_8UC3, cv::Scalar::all(100));
+  frame(cv::Rect(4, 8, 16, 16)) = cv::Scalar::all(120);
+  frame(cv::Rect(40, 8, 16, 16)) = cv::Scalar::all(120);
+  cv::Mat mask;
+  model.classify(frame, mask);
+  EXPECT_EQ(cv::countNonZero(mask(cv::Rect(4, 8, 16, 16))), 256);
+  EXPECT_EQ(cv::countNonZero(mask(cv::Rect(40, 8, 16, 16))), 0);
+  EXPECT_EQ(cv::countNonZero(mask), 256);
+
+  // Fresh noise from the learnt distribution is background almost everywhere (a 3-D
+  // Gaussian exceeds 4 sigma with probability 0.0011).
+  int false_positives = 0;
+  for (const cv::Mat& f : noisyScene(10, rng)) {
+    model.classify(f, mask);
+    false_positives += cv::countNonZero(mask);
+  }
+  EXPECT_LT(false_positives, 10 * 64 * 32 / 500);
+}
+
+TEST(Background, FloorHoldsForNoiselessPixels) {
+  // A constant scene has zero variance; the floor (min_threshold, 12 levels) decides.
+  std::vector<cv::Mat> frames(5, cv::Mat(8, 8, CV_8UC3, cv::Scalar(90, 100, 110)));
+  BackgroundOptions o;
+  o.detect_shadows = false;
+  o.learning_rate = 0;
+  BackgroundModel model(o);
+  model.learn(frames);
+  cv::Mat mask;
+  model.classify(cv::Mat(8, 8, CV_8UC3, cv::Scalar(90, 111, 110)), mask);
+  EXPECT_EQ(cv::countNonZero(mask), 0);
+  model.classify(cv::Mat(8, 8, CV_8UC3, cv::Scalar(90, 113, 110)), mask);
+  EXPECT_EQ(cv::countNonZero(mask), 64);
+  // Euclidean across channels: 8 levels in each of three channels is 13.9 levels away.
+  model.classify(cv::Mat(8, 8, CV_8UC3, cv::Scalar(98, 108, 118)), mask);
+  EXPECT_EQ(cv::countNonZero(mask), 64);
+}
+
+TEST(Background, CovarianceFollowsAColourLine) {
+  // A pixel that flickers between two colours (leaf and sky): the learnt distribution is
+  // stretched along the line between them. A colour on the line is background; a colour
+  // just as far from the mean per channel, but off the line, is foreground.
+  const cv::Vec3b leaf(40, 90, 50), sky(200, 170, 150);
+  std::vector<cv::Mat> frames;
+  cv::RNG rng(3);
+  for (int i = 0; i < 100; ++i) {
+    const double t = rng.uniform(0.0, 1.0);
+    cv::Vec3b c;
+    for (int ch = 0; ch < 3; ++ch)
+      c[ch] = cv::saturate_cast<uint8_t>(leaf[ch] + t * (sky[ch] - leaf[ch]));
+    frames.emplace_back(4, 4, CV_8UC3, cv::Scalar(c[0], c[1], c[2]));
+  }
+  BackgroundOptions o;
+  o.detect_shadows = false;
+  BackgroundModel model(o);
+  model.learn(frames);
+  cv::Mat mask;
+  model.classify(cv::Mat(4, 4, CV_8UC3, cv::Scalar(60, 100, 60)), mask);  // near the leaf end
+  EXPECT_EQ(cv::countNonZero(mask), 0);
+  // Mean ~ (120, 130, 100); per-channel deviations of 60 / 30 / 50 but the wrong way round
+  // for the line (blue up while green and red go down).
+  model.classify(cv::Mat(4, 4, CV_8UC3, cv::Scalar(180, 100, 50)), mask);
+  EXPECT_EQ(cv::countNonZero(mask), 16);
+}
+
+TEST(Background, ShadowsAreBackgroundButDarkObjectsAreNot) {
+  std::vector<cv::Mat> frames(4, cv::Mat(8, 8, CV_8UC3, cv::Scalar(80, 120, 160)));
+  BackgroundModel model;
+  model.learn(frames);
+  cv::Mat mask;
+  // 70 % brightness, same chromaticity: shadow.
+  model.classify(cv::Mat(8, 8, CV_8UC3, cv::Scalar(56, 84, 112)), mask);
+  EXPECT_EQ(cv::countNonZero(mask), 0);
+  // Same brightness drop, different chromaticity (a grey object): foreground.
+  model.classify(cv::Mat(8, 8, CV_8UC3, cv::Scalar(84, 84, 84)), mask);
+  EXPECT_EQ(cv::countNonZero(mask), 64);
+  // Far too dark to be a shadow (20 %): foreground.
+  model.classify(cv::Mat(8, 8, CV_8UC3, cv::Scalar(16, 24, 32)), mask);
+  EXPECT_EQ(cv::countNonZero(mask), 64);
+  // Brighter with the same chromaticity is not a shadow.
+  model.classify(cv::Mat(8, 8, CV_8UC3, cv::Scalar(100, 150, 200)), mask);
+  EXPECT_EQ(cv::countNonZero(mask), 64);
+
+  BackgroundOptions no_shadows;
+  no_shadows.detect_shadows = false;
+  BackgroundModel plain(no_shadows);
+  plain.learn(frames);
+  plain.classify(cv::Mat(8, 8, CV_8UC3, cv::Scalar(56, 84, 112)), mask);
+  EXPECT_EQ(cv::countNonZero(mask), 64);
+}
+
+TEST(Background, AdaptiveUpdateFollowsSlowDrift) {
+  // The scene brightens by one level every frame for 40 frames; 40 levels is well past
+  // the floor, so a frozen model loses the scene while an adaptive one follows it (an
+  // exponential average at rate 0.2 lags a ramp of slope 1 by (1 - 0.2) / 0.2 = 4 levels
+  // per channel, 6.9 levels in all, inside the quiet pixels' 14.4). A foreground patch
+  // held still meanwhile must not be learnt in.
+  cv::RNG rng(11);
+  std::vector<cv::Mat> learn = noisyScene(30, rng, {32, 16});
+  for (cv::Mat& f : learn) f = f(cv::Rect(0, 0, 16, 16)).clone();  // the quiet half only
+  BackgroundOptions adaptive;
+  adaptive.learning_rate = 0.2;
+  BackgroundOptions frozen = adaptive;
+  frozen.learning_rate = 0.0;
+  BackgroundModel a(adaptive), b(frozen);
+  a.learn(learn);
+  b.learn(learn);
+  const cv::Mat means_before = a.means().clone();
+  cv::Mat mask_a, mask_b;
+  for (int i = 1; i <= 40; ++i) {
+    cv::Mat f(16, 16, CV_8UC3, cv::Scalar::all(100 + i));
+    f(cv::Rect(0, 0, 4, 4)) = cv::Scalar(0, 0, 255);  // the still foreground object
+    a.classify(f, mask_a);
+    b.classify(f, mask_b);
+  }
+  EXPECT_EQ(cv::countNonZero(mask_a), 16) << "adaptive model lost the drifting scene";
+  EXPECT_EQ(cv::countNonZero(mask_b), 256) << "frozen model should see all of it as changed";
+  // The patch's model did not move; the rest followed to 140 - 4 (8.8 fixed point).
+  const cv::Mat changed = (a.means() != means_before);
+  EXPECT_EQ(cv::countNonZero(changed(cv::Rect(0, 0, 4, 4)).clone().reshape(1)), 0);
+  EXPECT_NEAR(a.means().at<cv::Vec3w>(10, 10)[1] / 256.0, 136.0, 1.0);
+  EXPECT_EQ(cv::countNonZero(cv::Mat(b.means() != means_before).reshape(1)), 0);
+}
+
+TEST(Background, UpdateArithmeticIsTheDocumentedFixedPoint) {
+  // M = 100 * 256 = 25600, a = round(0.01 * 4096) = 41. For I = 105, d = 1280 and
+  // step = (1280 * 41 + 2048) >> 12 = 13; for I = 95 the same step down.
+  std::vector<cv::Mat> frames(3, cv::Mat(2, 2, CV_8UC3, cv::Scalar::all(100)));
+  BackgroundModel model;
+  model.learn(frames);
+  EXPECT_EQ(model.means().at<cv::Vec3w>(0, 0), cv::Vec3w(25600, 25600, 25600));
+  cv::Mat mask;
+  model.classify(cv::Mat(2, 2, CV_8UC3, cv::Scalar(105, 100, 95)), mask);
+  EXPECT_EQ(cv::countNonZero(mask), 0);
+  EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25613, 25600, 25587));
+  // Whitening of a noiseless pixel: Q = I / min_threshold^2, L = I / 12 in Q15.
+  const cv::Vec<int16_t, 6> l = model.whitening().at<cv::Vec<int16_t, 6>>(0, 0);
+  EXPECT_EQ(l, (cv::Vec<int16_t, 6>(2731, 0, 0, 2731, 0, 2731)));
+}
+
+TEST(Background, RefusesBadInput) {
+  BackgroundOptions o;
+  std::string why;
+  EXPECT_TRUE(o.isValid(&why));
+  auto expectInvalid = [&](BackgroundOptions bad, const char* field) {
+    std::string msg;
+    EXPECT_FALSE(bad.isValid(&msg)) << field;
+    EXPECT_NE(msg.find(field), std::string::npos) << msg;
+    EXPECT_THROW(BackgroundModel{bad}, Error) << field;
+  };
+  o = {};
+  o.sigma_factor = 0;
+  expectInvalid(o, "sigma_factor");
+  o = {};
+  o.min_threshold = 0.5;
+  expectInvalid(o, "min_threshold");
+  o = {};
+  o.shadow_min_brightness = 0.99;
+  expectInvalid(o, "shadow_min_brightness");
+  o = {};
+  o.shadow_max_brightness = 1.0;
+  expectInvalid(o, "shadow_max_brightness");
+  o = {};
+  o.shadow_max_chroma = -0.1;
+  expectInvalid(o, "shadow_max_chroma");
+  o = {};
+  o.learning_rate = 1.5;
+  expectInvalid(o, "learning_rate");
+  o = {};
+  o.min_learning_frames = 1;
+  expectInvalid(o, "min_learning_frames");
+
+  BackgroundModel model;
+  cv::Mat mask;
+  const cv::Mat frame(4, 4, CV_8UC3, cv::Scalar::all(50));
+  EXPECT_THROW(model.classify(frame, mask), Error);  // not learnt yet
+  EXPECT_THROW(model.learn({frame}), Error);         // one frame: no stddev
+  EXPECT_THROW(model.learn({frame, cv::Mat(5, 4, CV_8UC3, cv::Scalar::all(50))}), Error);
+  EXPECT_THROW(model.learn({frame, cv::Mat(4, 4, CV_8UC1, cv::Scalar::all(50))}), Error);
+  EXPECT_THROW(model.learn({frame, cv::Mat()}), Error);
+  model.learn({frame, frame});
+  EXPECT_THROW(model.classify(cv::Mat(4, 5, CV_8UC3, cv::Scalar::all(50)), mask), Error);
+  EXPECT_THROW(model.classify(cv::Mat(4, 4, CV_8UC1, cv::Scalar::all(50)), mask), Error);
+  try {
+    model.classify(cv::Mat(4, 5, CV_8UC3, cv::Scalar::all(50)), mask);
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("5x4"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("4x4"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace hulltrack
