@@ -1,0 +1,224 @@
+#include "sensor/background_gpu.hpp"
+
+#include <cstring>
+#include <string>
+
+#include "background_spv.h"
+#include "hulltrack/error.hpp"
+
+namespace hulltrack::detail {
+namespace {
+
+// Push constants of shaders/background.comp, in its order.
+struct Params {
+  uint32_t pixel_count, frame_word, mask_word, model_pixel;
+  uint32_t detect_shadows, shadow_lo_q10, shadow_hi_q10, shadow_chroma_q10, rate_q12;
+};
+
+constexpr uint32_t kGroupSize = 64;  // local_size_x: invocations of 4 pixels each
+constexpr std::size_t kMeanWords = 2, kWhiteningWords = 3;
+
+std::size_t roundUp4(std::size_t n) { return (n + 3) & ~std::size_t(3); }
+
+std::string cameraText(std::size_t camera) { return "camera " + std::to_string(camera); }
+
+std::string sizeText(cv::Size s) {
+  return std::to_string(s.width) + "x" + std::to_string(s.height);
+}
+
+std::size_t pixelTotal(const std::vector<cv::Size>& sizes) {
+  if (sizes.empty()) throw Error("GpuBackgroundStage: no cameras");
+  std::size_t n = 0;
+  for (std::size_t c = 0; c < sizes.size(); ++c) {
+    if (sizes[c].width <= 0 || sizes[c].height <= 0)
+      throw Error("GpuBackgroundStage: " + cameraText(c) + " has an empty image size " +
+                  sizeText(sizes[c]));
+    n += std::size_t(sizes[c].area());
+  }
+  return n;
+}
+
+const BackgroundOptions& validated(const BackgroundOptions& options) {
+  std::string why;
+  if (!options.isValid(&why)) throw Error(why);
+  return options;
+}
+
+// Copies `bytes` bytes from the host into `dst` at `offset` through a staging buffer.
+void upload(GpuContext& context, const void* data, std::size_t bytes, const gpu::Buffer& dst,
+            std::size_t offset) {
+  gpu::Buffer staging(context, bytes, gpu::MemoryUse::Upload);
+  std::memcpy(staging.mapped(), data, bytes);
+  staging.flushHostWrites();
+  gpu::Sequence seq(context);
+  seq.begin();
+  seq.copy(staging, dst, bytes, 0, offset);
+  seq.barrier();
+  seq.end();
+  seq.run();
+}
+
+}  // namespace
+
+GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size> sizes,
+                                       const BackgroundOptions& options)
+    : context_(context),
+      options_(validated(options)),
+      sizes_(std::move(sizes)),
+      total_pixels_(pixelTotal(sizes_)),
+      learned_(sizes_.size(), false),
+      means_(context, total_pixels_ * kMeanWords * 4, gpu::MemoryUse::DeviceOnly),
+      whitening_(context, total_pixels_ * kWhiteningWords * 4, gpu::MemoryUse::DeviceOnly),
+      kernel_(context, background_spv, 4, sizeof(Params)) {
+  std::size_t pixels = 0;
+  for (const cv::Size& s : sizes_) {
+    const std::size_t area = std::size_t(s.area());
+    frame_offsets_.push_back(frame_bytes_);
+    mask_offsets_.push_back(mask_bytes_);
+    model_pixels_.push_back(pixels);
+    // Rounded to whole words so that every camera starts on a word of its own.
+    frame_bytes_ += roundUp4(area * 3);
+    mask_bytes_ += roundUp4(area);
+    pixels += area;
+  }
+}
+
+void GpuBackgroundStage::learn(std::size_t camera, const std::vector<cv::Mat>& frames) {
+  if (camera >= sizes_.size())
+    throw Error("GpuBackgroundStage::learn: " + cameraText(camera) + " of " +
+                std::to_string(sizes_.size()));
+  for (std::size_t k = 0; k < frames.size(); ++k)
+    if (frames[k].size() != sizes_[camera])
+      throw Error("GpuBackgroundStage::learn: " + cameraText(camera) + ", frame " +
+                  std::to_string(k) + " is " + sizeText(frames[k].size()) +
+                  " but the camera's images are " + sizeText(sizes_[camera]));
+  BackgroundModel model(options_);
+  model.learn(frames);
+
+  // Means: CV_16UC3 (6 bytes per pixel) repacked to 2 words per pixel; whitening:
+  // CV_16SC(6) is already 3 little-endian words of int16 pairs per pixel.
+  const std::size_t area = std::size_t(sizes_[camera].area());
+  std::vector<uint32_t> means(area * kMeanWords);
+  std::vector<uint32_t> whitening(area * kWhiteningWords);
+  std::size_t p = 0;
+  for (int y = 0; y < model.means().rows; ++y) {
+    const uint16_t* m = model.means().ptr<uint16_t>(y);
+    const int16_t* w = model.whitening().ptr<int16_t>(y);
+    for (int x = 0; x < model.means().cols; ++x, ++p, m += 3, w += 6) {
+      means[p * 2] = uint32_t(m[0]) | uint32_t(m[1]) << 16;
+      means[p * 2 + 1] = m[2];
+      std::memcpy(&whitening[p * 3], w, 12);
+    }
+  }
+  upload(context_, means.data(), means.size() * 4, means_, model_pixels_[camera] * kMeanWords * 4);
+  upload(context_, whitening.data(), whitening.size() * 4, whitening_,
+         model_pixels_[camera] * kWhiteningWords * 4);
+  learned_[camera] = true;
+}
+
+const gpu::Bindings& GpuBackgroundStage::bindingsFor(const gpu::Buffer& frames,
+                                                     const gpu::Buffer& masks) {
+  auto& slot = bindings_[{frames.handle(), masks.handle()}];
+  if (!slot)
+    slot = std::make_unique<gpu::Bindings>(
+        kernel_, std::vector<const gpu::Buffer*>{&frames, &masks, &means_, &whitening_});
+  return *slot;
+}
+
+void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, gpu::Buffer& masks) {
+  for (std::size_t c = 0; c < sizes_.size(); ++c)
+    if (!learned_[c])
+      throw Error("GpuBackgroundStage::record: " + cameraText(c) + " has not learnt a background");
+  if (frames.size() < frame_bytes_)
+    throw Error("GpuBackgroundStage::record: the frame buffer holds " +
+                std::to_string(frames.size()) + " bytes, the cameras need " +
+                std::to_string(frame_bytes_));
+  if (masks.size() < mask_bytes_)
+    throw Error("GpuBackgroundStage::record: the mask buffer holds " +
+                std::to_string(masks.size()) + " bytes, the cameras need " +
+                std::to_string(mask_bytes_));
+  const gpu::Bindings& bindings = bindingsFor(frames, masks);
+  const BackgroundFixedPoint fp = toFixedPoint(options_);
+  // The cameras write disjoint words of the masks and models, so their dispatches need
+  // no barrier between them.
+  for (std::size_t c = 0; c < sizes_.size(); ++c) {
+    const uint32_t pixels = uint32_t(sizes_[c].area());
+    const Params params{pixels,
+                        uint32_t(frame_offsets_[c] / 4),
+                        uint32_t(mask_offsets_[c] / 4),
+                        uint32_t(model_pixels_[c]),
+                        fp.detect_shadows,
+                        fp.shadow_lo_q10,
+                        fp.shadow_hi_q10,
+                        fp.shadow_chroma_q10,
+                        fp.rate_q12};
+    const uint32_t invocations = (pixels + 3) / 4;
+    seq.dispatch(kernel_, bindings, &params, sizeof params,
+                 (invocations + kGroupSize - 1) / kGroupSize);
+  }
+  seq.barrier();
+}
+
+std::vector<cv::Mat> GpuBackgroundStage::classify(const std::vector<cv::Mat>& frames) {
+  if (frames.size() != sizes_.size())
+    throw Error("GpuBackgroundStage::classify: " + std::to_string(frames.size()) + " frames for " +
+                std::to_string(sizes_.size()) + " cameras");
+  for (std::size_t c = 0; c < frames.size(); ++c) {
+    if (frames[c].type() != CV_8UC3)
+      throw Error("GpuBackgroundStage::classify: " + cameraText(c) +
+                  "'s frame is not 8-bit 3-channel BGR");
+    if (frames[c].size() != sizes_[c])
+      throw Error("GpuBackgroundStage::classify: " + cameraText(c) + "'s frame is " +
+                  sizeText(frames[c].size()) + " but the camera's images are " +
+                  sizeText(sizes_[c]));
+  }
+  if (!own_sequence_) {
+    own_frames_ = std::make_unique<gpu::Buffer>(context_, frame_bytes_, gpu::MemoryUse::Upload);
+    own_masks_ = std::make_unique<gpu::Buffer>(context_, mask_bytes_, gpu::MemoryUse::Readback);
+    auto seq = std::make_unique<gpu::Sequence>(context_);
+    seq->begin();
+    record(*seq, *own_frames_, *own_masks_);
+    seq->end();
+    own_sequence_ = std::move(seq);
+  }
+  for (std::size_t c = 0; c < frames.size(); ++c) {
+    uint8_t* dst = own_frames_->as<uint8_t>() + frame_offsets_[c];
+    const std::size_t row = std::size_t(sizes_[c].width) * 3;
+    for (int y = 0; y < sizes_[c].height; ++y)  // frames may be ROIs with padded rows
+      std::memcpy(dst + y * row, frames[c].ptr<uint8_t>(y), row);
+  }
+  own_frames_->flushHostWrites();
+  own_sequence_->run();
+  own_masks_->invalidateForHostReads();
+  std::vector<cv::Mat> masks;
+  for (std::size_t c = 0; c < frames.size(); ++c)
+    masks.push_back(
+        cv::Mat(sizes_[c], CV_8U, own_masks_->as<uint8_t>() + mask_offsets_[c]).clone());
+  return masks;
+}
+
+cv::Mat GpuBackgroundStage::means(std::size_t camera) {
+  if (camera >= sizes_.size())
+    throw Error("GpuBackgroundStage::means: " + cameraText(camera) + " of " +
+                std::to_string(sizes_.size()));
+  const std::size_t area = std::size_t(sizes_[camera].area());
+  gpu::Buffer readback(context_, area * kMeanWords * 4, gpu::MemoryUse::Readback);
+  gpu::Sequence seq(context_);
+  seq.begin();
+  seq.copy(means_, readback, readback.size(), model_pixels_[camera] * kMeanWords * 4, 0);
+  seq.barrier();
+  seq.end();
+  seq.run();
+  readback.invalidateForHostReads();
+  const uint32_t* words = readback.as<uint32_t>();
+  cv::Mat out(sizes_[camera], CV_16UC3);
+  uint16_t* m = out.ptr<uint16_t>();  // freshly allocated: continuous
+  for (std::size_t p = 0; p < area; ++p) {
+    m[p * 3] = uint16_t(words[p * 2] & 0xFFFF);
+    m[p * 3 + 1] = uint16_t(words[p * 2] >> 16);
+    m[p * 3 + 2] = uint16_t(words[p * 2 + 1] & 0xFFFF);
+  }
+  return out;
+}
+
+}  // namespace hulltrack::detail

@@ -1,0 +1,79 @@
+#pragma once
+// The GPU background stage: one fixed-point model per camera on the device, and one
+// dispatch of shaders/background.comp per camera each frame, turning the BGR8 frames in
+// one buffer into 0/255 masks in another and updating the models in place. Its CPU twin
+// is BackgroundModel (hulltrack/background.hpp); on the same frames both give identical
+// masks and models (tests/test_background_gpu.cpp).
+#include <map>
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include "gpu/buffer.hpp"
+#include "gpu/kernel.hpp"
+#include "gpu/sequence.hpp"
+#include "hulltrack/background.hpp"
+
+namespace hulltrack::detail {
+
+class GpuBackgroundStage {
+ public:
+  // One model per camera; sizes[i] = image size of camera i. Throws hulltrack::Error for
+  // invalid options, no cameras or an empty size.
+  GpuBackgroundStage(GpuContext& context, std::vector<cv::Size> sizes,
+                     const BackgroundOptions& options = {});
+
+  // Learns camera `camera`'s model on the CPU (BackgroundModel::learn, so both twins
+  // start from the same fixed-point model) and uploads it. Errors as learn()'s, plus a
+  // frame size that is not the camera's.
+  void learn(std::size_t camera, const std::vector<cv::Mat>& empty_frames);
+
+  // Records into `seq` one dispatch per camera: reads `frames` (camera i's BGR8 pixels,
+  // 3 bytes each, rows contiguous with no padding, from byte frameOffset(i)) and writes
+  // `masks` (camera i's, 1 byte per pixel, 0 or 255, from byte maskOffset(i)), updating
+  // the models (adaptive). The caller makes the frames visible first (a barrier after
+  // its upload copy); record() ends with a barrier, so the masks and models are visible
+  // to whatever is recorded next. Every camera must have learnt; throws otherwise, or
+  // when a buffer is smaller than frameBytes() / maskBytes(). The buffers must outlive
+  // the recording's replays.
+  void record(gpu::Sequence& seq, const gpu::Buffer& frames, gpu::Buffer& masks);
+
+  // Byte offsets (multiples of 4) and total sizes of the frame and mask layouts.
+  std::size_t frameOffset(std::size_t camera) const { return frame_offsets_.at(camera); }
+  std::size_t maskOffset(std::size_t camera) const { return mask_offsets_.at(camera); }
+  std::size_t frameBytes() const { return frame_bytes_; }
+  std::size_t maskBytes() const { return mask_bytes_; }
+  std::size_t cameraCount() const { return sizes_.size(); }
+  const std::vector<cv::Size>& sizes() const { return sizes_; }
+  bool learned(std::size_t camera) const { return learned_.at(camera); }
+
+  // Standalone use (tests, the CLI): uploads one frame per camera (CV_8UC3, the
+  // camera's size), runs the stage and returns the masks (CV_8U). The lead's Sensor
+  // records into its own sequence instead.
+  std::vector<cv::Mat> classify(const std::vector<cv::Mat>& frames);
+
+  // Reads camera `camera`'s current means back (CV_16UC3, 8.8 fixed point), to compare
+  // the adaptive update with the CPU twin's BackgroundModel::means().
+  cv::Mat means(std::size_t camera);
+
+ private:
+  const gpu::Bindings& bindingsFor(const gpu::Buffer& frames, const gpu::Buffer& masks);
+
+  GpuContext& context_;
+  BackgroundOptions options_;
+  std::vector<cv::Size> sizes_;
+  std::vector<std::size_t> frame_offsets_, mask_offsets_, model_pixels_;
+  std::size_t frame_bytes_ = 0, mask_bytes_ = 0, total_pixels_ = 0;
+  std::vector<bool> learned_;
+  gpu::Buffer means_;      // 2 words per pixel, all cameras
+  gpu::Buffer whitening_;  // 3 words per pixel, all cameras
+  gpu::Kernel kernel_;
+  // One descriptor set per (frames, masks) pair seen by record(); kept for the stage's
+  // life because recorded sequences refer to them.
+  std::map<std::pair<VkBuffer, VkBuffer>, std::unique_ptr<gpu::Bindings>> bindings_;
+  // For classify(): upload and readback buffers and a sequence recorded on first use.
+  std::unique_ptr<gpu::Buffer> own_frames_, own_masks_;
+  std::unique_ptr<gpu::Sequence> own_sequence_;
+};
+
+}  // namespace hulltrack::detail
