@@ -1,0 +1,77 @@
+#include "cli/options.hpp"
+
+#include <fmt/core.h>
+
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+#include "hulltrack/error.hpp"
+#include "hulltrack/hull.hpp"
+
+namespace hulltrack::cli {
+
+double parseVoxelSize(const std::string& text) {
+  if (text == "two-inch" || text == "2in") return kTwoInch;
+  if (text == "one-inch" || text == "1in") return kOneInch;
+  if (text == "half-inch" || text == "0.5in") return kHalfInch;
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(text, &used);
+    if (used == text.size() && v > 0.001 && v < 1.0) return v;
+  } catch (const std::exception&) {
+  }
+  throw Error("voxel size '" + text +
+              "' is not two-inch, one-inch, half-inch or a size in metres between 0.001 and 1");
+}
+
+std::pair<Eigen::Vector3d, Eigen::Vector3d> parseBox(const std::string& text) {
+  std::vector<double> v;
+  std::stringstream s(text);
+  std::string item;
+  while (std::getline(s, item, ',')) {
+    try {
+      v.push_back(std::stod(item));
+    } catch (const std::exception&) {
+      throw Error("box '" + text + "': '" + item + "' is not a number");
+    }
+  }
+  if (v.size() != 6) throw Error("box '" + text + "' must be x0,y0,z0,x1,y1,z1 (metres)");
+  return {{v[0], v[1], v[2]}, {v[3], v[4], v[5]}};
+}
+
+std::pair<int, int> parseFrameRange(const std::string& text, int count) {
+  auto number = [&](const std::string& s, int fallback) {
+    if (s.empty()) return fallback;
+    try {
+      std::size_t used = 0;
+      const int v = std::stoi(s, &used);
+      if (used == s.size() && v >= 0) return v;
+    } catch (const std::exception&) {
+    }
+    throw Error("frame range '" + text + "': '" + s + "' is not a frame number");
+  };
+  const auto colon = text.find(':');
+  int a, b;
+  if (colon == std::string::npos) {
+    a = number(text, 0);
+    b = a + 1;
+  } else {
+    a = number(text.substr(0, colon), 0);
+    b = number(text.substr(colon + 1), count < 0 ? a + 1 : count);
+  }
+  if (b <= a) throw Error("frame range '" + text + "' is empty");
+  if (count >= 0 && a >= count)
+    throw Error(fmt::format("frame range '{}' starts past the last frame ({} frames)", text, count));
+  if (count >= 0 && b > count) b = count;
+  return {a, b};
+}
+
+std::string voxelSizeName(double m) {
+  if (std::abs(m - kTwoInch) < 1e-9) return "two-inch";
+  if (std::abs(m - kOneInch) < 1e-9) return "one-inch";
+  if (std::abs(m - kHalfInch) < 1e-9) return "half-inch";
+  return fmt::format("{:.4f} m", m);
+}
+
+}  // namespace hulltrack::cli

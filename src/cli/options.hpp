@@ -1,0 +1,18 @@
+#pragma once
+// Option parsing shared by several subcommands.
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+
+namespace hulltrack::cli {
+
+// "two-inch" | "2in" | "one-inch" | "1in" | "half-inch" | "0.5in" | metres ("0.03").
+double parseVoxelSize(const std::string& text);
+// "x0,y0,z0,x1,y1,z1" in metres.
+std::pair<Eigen::Vector3d, Eigen::Vector3d> parseBox(const std::string& text);
+// "A:B" (B exclusive; either side may be empty: ":B", "A:") or a single frame "N".
+std::pair<int, int> parseFrameRange(const std::string& text, int count);
+// Name of a voxel size for reports: "two-inch", "one-inch", "half-inch" or "0.030 m".
+std::string voxelSizeName(double metres);
+
+}  // namespace hulltrack::cli

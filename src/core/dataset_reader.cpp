@@ -1,0 +1,66 @@
+#include "hulltrack/dataset_reader.hpp"
+
+#include <algorithm>
+
+#include "hulltrack/error.hpp"
+
+namespace hulltrack {
+namespace {
+
+void checkSize(const cv::Mat& f, const Camera& cam, const std::string& what) {
+  if (f.cols != cam.width || f.rows != cam.height)
+    throw Error("camera '" + cam.name + "': " + what + " is " + std::to_string(f.cols) + "x" +
+                std::to_string(f.rows) + " but its calibration says " + std::to_string(cam.width) +
+                "x" + std::to_string(cam.height));
+}
+
+}  // namespace
+
+DatasetReader::DatasetReader(const Dataset& dataset) : dataset_(dataset) {
+  for (const DatasetCamera& c : dataset.cameras) videos_.push_back(FrameSource::open(c.video));
+}
+
+int DatasetReader::frameCount() const {
+  int n = -1;
+  for (const auto& v : videos_) {
+    if (v->count() < 0) return -1;
+    n = n < 0 ? v->count() : std::min(n, v->count());
+  }
+  return n;
+}
+
+bool DatasetReader::read(int index, std::vector<cv::Mat>& frames) {
+  frames.resize(videos_.size());
+  std::vector<std::string> missing;
+  for (std::size_t c = 0; c < videos_.size(); ++c) {
+    if (!videos_[c]->read(index, frames[c])) {
+      missing.push_back(dataset_.cameras[c].name);
+      continue;
+    }
+    checkSize(frames[c], dataset_.rig.cameras[c], "frame " + std::to_string(index));
+  }
+  if (missing.size() == videos_.size()) return false;
+  if (!missing.empty()) {
+    std::string names;
+    for (const auto& m : missing) names += (names.empty() ? "" : ", ") + m;
+    throw Error("frame " + std::to_string(index) + ": camera(s) " + names +
+                " delivered no frame while the others did (camera dropped out)");
+  }
+  return true;
+}
+
+std::vector<cv::Mat> DatasetReader::emptyScene(std::size_t camera, int max_frames) const {
+  auto source = FrameSource::open(dataset_.cameras.at(camera).background);
+  std::vector<cv::Mat> frames;
+  cv::Mat f;
+  for (int i = 0; (max_frames <= 0 || i < max_frames) && source->read(i, f); ++i) {
+    checkSize(f, dataset_.rig.cameras[camera], "empty-scene frame " + std::to_string(i));
+    frames.push_back(f.clone());
+  }
+  if (frames.empty())
+    throw Error("camera '" + dataset_.cameras[camera].name + "': no empty-scene frames in " +
+                dataset_.cameras[camera].background.string());
+  return frames;
+}
+
+}  // namespace hulltrack
