@@ -8,5 +8,6 @@ namespace hulltrack::cli {
 
 void addRigCommand(CLI::App& app);      // cmd_rig.cpp: write the bench rig / rings
 void addDevicesCommand(CLI::App& app);  // cmd_devices.cpp: list Vulkan devices
+void addHullCommand(CLI::App& app);     // cmd_hull.cpp: silhouettes + visual hull of a frame
 
 }  // namespace hulltrack::cli

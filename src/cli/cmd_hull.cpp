@@ -1,0 +1,117 @@
+// `hulltrack hull DATASET --voxel SIZE --frame N --out DIR`: background learning,
+// silhouettes and carving on one frame; writes masks, voxels.ply and hull.json.
+#include <fmt/core.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "cli/commands.hpp"
+#include "cli/options.hpp"
+#include "hulltrack/dataset_reader.hpp"
+#include "hulltrack/error.hpp"
+#include "hulltrack/ply.hpp"
+#include "hulltrack/sensor.hpp"
+
+namespace hulltrack::cli {
+namespace {
+
+struct HullArgs {
+  std::string dataset, voxel = "one-inch", out, device, box;
+  int frame = 0;
+  int min_cameras = 0;
+  int background_frames = 0;
+  bool cpu = false;
+};
+
+void runHull(const HullArgs& a) {
+  const Dataset dataset = loadDataset(a.dataset);
+  const double size = parseVoxelSize(a.voxel);
+  Eigen::Vector3d lo(-1, -1, 0), hi(1, 1, 2);
+  if (!a.box.empty()) {
+    std::tie(lo, hi) = parseBox(a.box);
+  } else if (dataset.volume_min) {
+    lo = *dataset.volume_min;
+    hi = *dataset.volume_max;
+  } else {
+    fmt::print("note: the dataset gives no volume; using the bench box [-1,1]x[-1,1]x[0,2] m\n");
+  }
+  const VoxelGrid grid = VoxelGrid::fromBox(lo, hi, size);
+  SensorOptions options;
+  options.min_cameras = a.min_cameras;
+  std::shared_ptr<GpuContext> gpu;
+  if (!a.cpu) gpu = GpuContext::create({a.device, false});
+  Sensor sensor(dataset.rig, grid, options, gpu);
+  fmt::print("device: {}\ngrid: {}x{}x{} voxels of {} ({} carvable)\n", sensor.deviceName(),
+             grid.nx, grid.ny, grid.nz, voxelSizeName(size), sensor.lut().candidates().size());
+
+  DatasetReader reader(dataset);
+  for (std::size_t c = 0; c < dataset.rig.size(); ++c) {
+    const auto empty = reader.emptyScene(c, a.background_frames);
+    sensor.learnBackground(c, empty);
+    fmt::print("learnt background of {} from {} frames\n", dataset.rig.cameras[c].name,
+               empty.size());
+  }
+  std::vector<cv::Mat> frames;
+  if (!reader.read(a.frame, frames))
+    throw Error(fmt::format("frame {} is past the end of the dataset's videos", a.frame));
+  const SensorFrame& result = sensor.process(frames);
+
+  const std::filesystem::path out(a.out);
+  std::filesystem::create_directories(out);
+  nlohmann::json report;
+  report["dataset"] = a.dataset;
+  report["frame"] = a.frame;
+  report["device"] = sensor.deviceName();
+  report["voxel_size_m"] = size;
+  report["grid"] = {grid.nx, grid.ny, grid.nz};
+  report["voxels"] = result.voxels.size();
+  double iou_sum = 0;
+  for (std::size_t c = 0; c < dataset.rig.size(); ++c) {
+    const Camera& cam = dataset.rig.cameras[c];
+    const auto mask_path = out / fmt::format("{}_{:06d}.png", cam.name, a.frame);
+    if (!cv::imwrite(mask_path.string(), result.masks[c]))
+      throw Error(mask_path.string() + ": cannot be written");
+    const double iou = maskIoU(projectHull(result.voxels, size, cam), result.masks[c]);
+    iou_sum += iou;
+    report["cameras"].push_back({{"name", cam.name},
+                                 {"iou", iou},
+                                 {"silhouette_pixels", cv::countNonZero(result.masks[c])}});
+    fmt::print("{}: silhouette/hull IoU {:.3f}\n", cam.name, iou);
+  }
+  report["mean_iou"] = iou_sum / double(dataset.rig.size());
+  const SensorTimings& t = result.timings;
+  report["timings_ms"] = {{"upload", t.upload_ms},     {"background", t.background_ms},
+                          {"cleanup", t.cleanup_ms},   {"carve", t.carve_ms},
+                          {"readback", t.readback_ms}, {"total", t.total_ms}};
+  writePly(out / "voxels.ply", result.voxels.positions);
+  std::ofstream(out / "hull.json") << report.dump(2) << "\n";
+  fmt::print("{} voxels, mean IoU {:.3f}; wrote {}\n", result.voxels.size(),
+             report["mean_iou"].get<double>(), (out / "hull.json").string());
+}
+
+}  // namespace
+
+void addHullCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "hull", "Silhouettes and visual hull of one frame of a dataset (masks, voxels.ply, hull.json)");
+  auto a = std::make_shared<HullArgs>();
+  cmd->add_option("dataset", a->dataset, "Dataset manifest (JSON)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--voxel", a->voxel, "Voxel size: two-inch, one-inch, half-inch or metres")
+      ->capture_default_str();
+  cmd->add_option("--frame", a->frame, "Frame to carve")->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--out", a->out, "Output directory")->required();
+  cmd->add_option("--device", a->device, "Vulkan device: name substring or index");
+  cmd->add_flag("--cpu", a->cpu, "Run the CPU twins instead of the GPU shaders");
+  cmd->add_option("--min-cameras", a->min_cameras,
+                  "Carve only voxels seen by at least this many cameras (0 = all)")
+      ->capture_default_str();
+  cmd->add_option("--background-frames", a->background_frames,
+                  "Empty-scene frames to learn from (0 = all)")
+      ->capture_default_str();
+  cmd->add_option("--box", a->box, "Capture volume x0,y0,z0,x1,y1,z1 in metres (default: the dataset's)");
+  cmd->callback([a] { runHull(*a); });
+}
+
+}  // namespace hulltrack::cli

@@ -1,0 +1,253 @@
+#include "hulltrack/sensor.hpp"
+
+#include <chrono>
+#include <cstring>
+
+#include "gpu/buffer.hpp"
+#include "gpu/sequence.hpp"
+#include "hulltrack/error.hpp"
+#include "sensor/background_gpu.hpp"
+#include "sensor/carve_gpu.hpp"
+
+namespace hulltrack {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point& t) {
+  const auto now = Clock::now();
+  const double ms = std::chrono::duration<double, std::milli>(now - t).count();
+  t = now;
+  return ms;
+}
+
+}  // namespace
+
+bool SensorOptions::isValid(std::string* why) const {
+  std::string inner;
+  if (!background.isValid(&inner)) {
+    if (why) *why = "background: " + inner;
+    return false;
+  }
+  if (!cleanup.isValid(&inner)) {
+    if (why) *why = "cleanup: " + inner;
+    return false;
+  }
+  if (min_cameras < 0) {
+    if (why) *why = "min_cameras must be >= 0 (0 = all cameras)";
+    return false;
+  }
+  return true;
+}
+
+struct Sensor::Impl {
+  Impl(const Rig& r, const VoxelGrid& grid, const SensorOptions& o, std::shared_ptr<GpuContext> g)
+      : rig(r), options(o), lut(r, grid, o.min_cameras), gpu(std::move(g)), learnt(r.size(), false) {}
+  virtual ~Impl() = default;
+  virtual void learn(std::size_t camera, const std::vector<cv::Mat>& frames) = 0;
+  virtual void process(const std::vector<cv::Mat>& frames) = 0;
+
+  void checkFrames(const std::vector<cv::Mat>& frames) const {
+    if (frames.size() != rig.size())
+      throw Error("sensor: got " + std::to_string(frames.size()) + " frames for a rig of " +
+                  std::to_string(rig.size()) + " cameras");
+    for (std::size_t c = 0; c < frames.size(); ++c) {
+      const Camera& cam = rig.cameras[c];
+      if (frames[c].empty()) throw Error("sensor: camera '" + cam.name + "' delivered no frame");
+      if (frames[c].type() != CV_8UC3)
+        throw Error("sensor: camera '" + cam.name + "' frame is not 8-bit BGR");
+      if (frames[c].cols != cam.width || frames[c].rows != cam.height)
+        throw Error("sensor: camera '" + cam.name + "' frame is " + std::to_string(frames[c].cols) +
+                    "x" + std::to_string(frames[c].rows) + ", calibration says " +
+                    std::to_string(cam.width) + "x" + std::to_string(cam.height));
+      if (!learnt[c]) throw Error("sensor: camera '" + cam.name + "' has no background model yet");
+    }
+  }
+
+  Rig rig;
+  SensorOptions options;
+  VoxelLut lut;
+  std::shared_ptr<GpuContext> gpu;
+  std::vector<bool> learnt;
+  SensorFrame frame;
+};
+
+namespace {
+
+// The CPU twins, stage by stage.
+struct CpuSensor final : Sensor::Impl {
+  using Impl::Impl;
+  void learn(std::size_t camera, const std::vector<cv::Mat>& frames) override {
+    if (models.empty()) models.assign(rig.size(), BackgroundModel(options.background));
+    models[camera].learn(frames);
+  }
+  void process(const std::vector<cv::Mat>& frames) override {
+    auto t = Clock::now();
+    const auto start = t;
+    SensorTimings& times = frame.timings;
+    times.upload_ms = 0;  // nothing to move: the twins read the host images
+    frame.masks.resize(rig.size());
+    for (std::size_t c = 0; c < rig.size(); ++c) models[c].classify(frames[c], frame.masks[c]);
+    times.background_ms = msSince(t);
+    if (options.cleanup_enabled)
+      for (cv::Mat& m : frame.masks) cleanupSilhouette(m, options.cleanup);
+    times.cleanup_ms = msSince(t);
+    carveHull(lut, frame.masks, frame.voxels);
+    times.carve_ms = msSince(t);
+    times.readback_ms = 0;
+    times.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  }
+  std::vector<BackgroundModel> models;
+};
+
+// The Vulkan path. Two recorded sequences when cleanup runs on the host between the
+// background and the carving; one when it is off.
+struct GpuSensor final : Sensor::Impl {
+  GpuSensor(const Rig& r, const VoxelGrid& g, const SensorOptions& o,
+            std::shared_ptr<GpuContext> ctx)
+      : Impl(r, g, o, std::move(ctx)),
+        background(*gpu, imageSizes(r), o.background),
+        carve(*gpu, lut),
+        upload(*gpu, background.frameBytes(), gpu::MemoryUse::Upload),
+        masks(*gpu, background.maskBytes(), gpu::MemoryUse::Readback),
+        first(*gpu),
+        second(*gpu) {
+    // Where the upload memory is not device-local (a discrete GPU), the frames are
+    // copied into device memory as an explicit operation of their own.
+    if (!upload.deviceLocal())
+      device_frames = std::make_unique<gpu::Buffer>(*gpu, background.frameBytes(),
+                                                    gpu::MemoryUse::DeviceOnly);
+    std::vector<std::size_t> offsets;
+    for (std::size_t c = 0; c < r.size(); ++c) offsets.push_back(background.maskOffset(c));
+    carve.bindMasks(masks, offsets);
+  }
+
+  // Recorded once, on the first frame: the background stage records only once every
+  // camera has a model.
+  void recordSequences() {
+    const gpu::Buffer& frames = device_frames ? *device_frames : upload;
+    first.begin();
+    first.timestamp("start");
+    if (device_frames) {
+      first.copy(upload, *device_frames, upload.size());
+      first.barrier();
+    }
+    background.record(first, frames, masks);
+    first.barrier();
+    first.timestamp("background");
+    if (!options.cleanup_enabled) {
+      carve.record(first);
+      first.timestamp("carve");
+    }
+    first.end();
+    second.begin();
+    carve.record(second);
+    second.end();
+    recorded = true;
+  }
+
+  static std::vector<cv::Size> imageSizes(const Rig& r) {
+    std::vector<cv::Size> s;
+    for (const Camera& c : r.cameras) s.emplace_back(c.width, c.height);
+    return s;
+  }
+
+  void learn(std::size_t camera, const std::vector<cv::Mat>& frames) override {
+    background.learn(camera, frames);
+  }
+
+  void process(const std::vector<cv::Mat>& frames) override {
+    auto t = Clock::now();
+    const auto start = t;
+    SensorTimings& times = frame.timings;
+    for (std::size_t c = 0; c < rig.size(); ++c) {
+      const cv::Mat& f = frames[c];
+      uint8_t* dst = upload.as<uint8_t>() + background.frameOffset(c);
+      const std::size_t row = std::size_t(f.cols) * 3;
+      if (f.isContinuous()) {
+        std::memcpy(dst, f.data, row * f.rows);
+      } else {
+        for (int y = 0; y < f.rows; ++y) std::memcpy(dst + row * y, f.ptr(y), row);
+      }
+    }
+    upload.flushHostWrites();
+    times.upload_ms = msSince(t);
+    if (!recorded) recordSequences();
+    first.run();
+    masks.invalidateForHostReads();
+    frame.masks.resize(rig.size());
+    for (std::size_t c = 0; c < rig.size(); ++c)
+      frame.masks[c] = cv::Mat(rig.cameras[c].height, rig.cameras[c].width, CV_8U,
+                               masks.as<uint8_t>() + background.maskOffset(c));
+    if (options.cleanup_enabled) {
+      times.background_ms = msSince(t);
+      for (cv::Mat& m : frame.masks) cleanupSilhouette(m, options.cleanup);
+      masks.flushHostWrites();
+      times.cleanup_ms = msSince(t);
+      second.run();
+      times.carve_ms = msSince(t);
+    } else {
+      // One submission for both stages: split its wall time by the GPU's timestamps.
+      const double both = msSince(t);
+      const auto gpu_times = first.timings();
+      double bg = 0, cv = 0;
+      for (const auto& g : gpu_times) (g.label == "carve" ? cv : bg) += g.ms;
+      const double share = bg + cv > 0 ? bg / (bg + cv) : 1.0;
+      times.background_ms = both * share;
+      times.cleanup_ms = 0;
+      times.carve_ms = both - times.background_ms;
+    }
+    carve.read(frame.voxels);
+    times.readback_ms = msSince(t);
+    times.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  }
+
+  detail::GpuBackgroundStage background;
+  detail::GpuCarveStage carve;
+  gpu::Buffer upload, masks;
+  std::unique_ptr<gpu::Buffer> device_frames;
+  gpu::Sequence first, second;
+  bool recorded = false;
+};
+
+}  // namespace
+
+Sensor::Sensor(const Rig& rig, const VoxelGrid& grid, const SensorOptions& options,
+               std::shared_ptr<GpuContext> gpu) {
+  std::string why;
+  if (!options.isValid(&why)) throw Error("sensor options: " + why);
+  if (gpu)
+    impl_ = std::make_unique<GpuSensor>(rig, grid, options, std::move(gpu));
+  else
+    impl_ = std::make_unique<CpuSensor>(rig, grid, options, nullptr);
+}
+
+Sensor::~Sensor() = default;
+
+void Sensor::learnBackground(std::size_t camera, const std::vector<cv::Mat>& empty_frames) {
+  if (camera >= impl_->rig.size())
+    throw Error("sensor: no camera " + std::to_string(camera) + " in a rig of " +
+                std::to_string(impl_->rig.size()));
+  for (const cv::Mat& f : empty_frames)
+    if (f.cols != impl_->rig.cameras[camera].width || f.rows != impl_->rig.cameras[camera].height)
+      throw Error("sensor: empty-scene frame of camera '" + impl_->rig.cameras[camera].name +
+                  "' is " + std::to_string(f.cols) + "x" + std::to_string(f.rows) +
+                  ", calibration says " + std::to_string(impl_->rig.cameras[camera].width) + "x" +
+                  std::to_string(impl_->rig.cameras[camera].height));
+  impl_->learn(camera, empty_frames);
+  impl_->learnt[camera] = true;
+}
+
+const SensorFrame& Sensor::process(const std::vector<cv::Mat>& frames) {
+  impl_->checkFrames(frames);
+  impl_->process(frames);
+  return impl_->frame;
+}
+
+bool Sensor::usesGpu() const { return impl_->gpu != nullptr; }
+std::string Sensor::deviceName() const {
+  return impl_->gpu ? impl_->gpu->device().name : std::string("cpu");
+}
+const VoxelLut& Sensor::lut() const { return impl_->lut; }
+const Rig& Sensor::rig() const { return impl_->rig; }
+
+}  // namespace hulltrack
