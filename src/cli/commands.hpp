@@ -8,6 +8,7 @@ namespace hulltrack::cli {
 
 void addRigCommand(CLI::App& app);      // cmd_rig.cpp: write the bench rig / rings
 void addDevicesCommand(CLI::App& app);  // cmd_devices.cpp: list Vulkan devices
+void addSilhouettesCommand(CLI::App& app);  // cmd_silhouettes.cpp: background masks per frame
 void addHullCommand(CLI::App& app);     // cmd_hull.cpp: silhouettes + visual hull of a frame
 
 }  // namespace hulltrack::cli

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "hulltrack 0.1.0");
   hulltrack::cli::addRigCommand(app);
   hulltrack::cli::addDevicesCommand(app);
+  hulltrack::cli::addSilhouettesCommand(app);
   hulltrack::cli::addHullCommand(app);
   try {
     app.parse(argc, argv);
