@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <functional>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -78,21 +79,23 @@ BoardDetection detectBoard(const BoardSpec& board, const cv::Mat& image,
 // Intrinsics
 
 struct IntrinsicsOptions {
-  int max_views = 40;        // views handed to cv::calibrateCamera, picked for spread
-  int min_views = 6;         // fewer usable views than this is an error
-  int frame_step = 0;        // examine every n-th frame; 0 = about 150 frames in all
-  double max_rms_px = 1.0;   // a larger RMS reprojection error is reported as a warning
-  DetectOptions detect;
+  int max_views = 40;       // views handed to cv::calibrateCamera, picked for spread
+  int min_views = 6;        // fewer usable views than this is an error
+  int frame_step = 0;       // examine every n-th frame; 0 = about 150 frames in all
+  double max_rms_px = 1.0;  // a larger RMS reprojection error is reported as a warning
+  // Many frames: no enlarged second search (too slow per frame; the views it would add are
+  // the small, distant ones that teach the calibration least).
+  DetectOptions detect{.upscale_retry = 1.0};
   // Called after each examined frame with (frames examined, frames to examine, views found).
   std::function<void(int, int, int)> progress;
 };
 
 struct IntrinsicsResult {
-  Camera camera;               // intrinsics and 5-coefficient distortion; R = I, t = 0
-  double rms_px = 0;           // RMS reprojection error over the views used
+  Camera camera;      // intrinsics and 5-coefficient distortion; R = I, t = 0
+  double rms_px = 0;  // RMS reprojection error over the views used
   int frames_examined = 0;
-  int views_found = 0;         // frames in which the board was found
-  int views_used = 0;          // views given to the calibration
+  int views_found = 0;                // frames in which the board was found
+  int views_used = 0;                 // views given to the calibration
   std::vector<std::string> warnings;  // ambiguous board, RMS above threshold, ...
 };
 
@@ -126,8 +129,8 @@ BoardDetection refineBoardFromOutline(const BoardSpec& board, const Camera& intr
                                       const cv::Mat& image, const BoardOutline& outline);
 
 struct BoardPose {
-  Camera camera;            // the input intrinsics with R, t of the board frame
-  double rms_px = 0;        // RMS reprojection error of the board corners
+  Camera camera;               // the input intrinsics with R, t of the board frame
+  double rms_px = 0;           // RMS reprojection error of the board corners
   double rms_mm_at_board = 0;  // the same error as a distance on the board plane (mm)
   int corners = 0;
 };
@@ -147,6 +150,47 @@ double boardReprojectionRms(const BoardSpec& board, const Camera& camera,
 // for an unambiguous board.
 BoardDetection orientLikePrior(const BoardSpec& board, const Camera& prior,
                                const BoardDetection& detection);
+
+// One camera's view of the floor board for calibrateExtrinsics().
+struct ExtrinsicsView {
+  std::string camera;                   // a camera of the rig
+  cv::Mat image;                        // grey or BGR, the rig camera's image size
+  std::optional<BoardOutline> outline;  // given corners: used instead of detection
+};
+
+struct ExtrinsicsOptions {
+  DetectOptions detect;
+  // When the detector fails and the input rig already has a pose for the camera (a rough
+  // earlier calibration), the board outline is predicted through that pose and refined
+  // as if the user had given it.
+  bool outline_from_prior = true;
+  double max_rms_px = 1.0;  // a camera above this is named in a warning
+};
+
+struct CameraExtrinsics {
+  BoardPose pose;
+  std::string method;  // "detected", "given corners" or "predicted from the prior rig"
+  // RMS px of the same corners through the input rig's camera; NaN when it had no pose.
+  double prior_rms_px = 0;
+};
+
+struct ExtrinsicsResult {
+  Rig rig;                                // the input rig's intrinsics, poses in the board frame
+  std::vector<CameraExtrinsics> cameras;  // in the order of the views
+  std::vector<std::string> warnings;
+};
+
+// Poses of the rig's cameras in the board frame from one image per camera. The board
+// must be a checkerboard or ChArUco board; a symmetric checkerboard's orientation is
+// fixed by the prior rig's poses where it has them (or by given corners), and otherwise
+// reported as a warning. Cameras without a view keep their input pose (with a warning).
+ExtrinsicsResult calibrateExtrinsics(const BoardSpec& board, const Rig& rig,
+                                     const std::vector<ExtrinsicsView>& views,
+                                     const ExtrinsicsOptions& options = {});
+
+// The mean of up to `max_frames` frames spread over a source, as 8-bit BGR: for a static
+// board this averages away compression and sensor noise before corner refinement.
+cv::Mat meanFrame(FrameSource& source, int max_frames);
 
 // A rig in a board frame (Z down into a floor board) re-expressed in the world
 // x' = (x, -y, -z): the same origin and X axis, Z up. Right-handed, metres.
@@ -179,5 +223,22 @@ void saveEasyMocap(const Rig& rig, const std::filesystem::path& intri_yml,
 Rig loadCalibrationToml(const std::filesystem::path& path, double translation_to_metres = 1.0);
 void saveCalibrationToml(const Rig& rig, const std::filesystem::path& path,
                          double translation_to_metres = 1.0);
+
+// Any of the formats above, chosen by `format` or, with kAuto, by the path: *.toml ->
+// calibration.toml; a directory, intri.yml or extri.yml -> EasyMocap (both files in that
+// directory); otherwise the file's keys decide on load ("cameras" -> rig file,
+// "camera_matrix" -> OpenCV camera file named after the file's stem) and a rig file is
+// written on save. An OpenCV camera file holds one camera: saving a larger rig in that
+// format writes <stem>_<camera><ext> per camera.
+enum class CalibrationFormat { kAuto, kRig, kOpenCvCamera, kEasyMocap, kToml };
+// "auto", "rig", "opencv", "easymocap", "toml"; throws hulltrack::Error for anything else.
+CalibrationFormat parseCalibrationFormat(const std::string& name);
+Rig loadCalibration(const std::filesystem::path& path,
+                    CalibrationFormat format = CalibrationFormat::kAuto,
+                    double toml_translation_to_metres = 1.0,
+                    std::vector<std::string>* warnings = nullptr);
+void saveCalibration(const Rig& rig, const std::filesystem::path& path,
+                     CalibrationFormat format = CalibrationFormat::kAuto,
+                     double toml_translation_to_metres = 1.0);
 
 }  // namespace hulltrack

@@ -10,6 +10,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
+#include "calib/internal.hpp"
 #include "hulltrack/calibration.hpp"
 #include "hulltrack/error.hpp"
 
@@ -85,31 +86,6 @@ void setIntrinsics(Camera& cam, const cv::Mat& K, const cv::Mat& dist) {
   cam.cy = K.at<double>(5);
   cam.distortion = {};
   for (int i = 0; i < int(dist.total()); ++i) cam.distortion[i] = dist.at<double>(i);
-}
-
-cv::Mat cameraMatrix(const Camera& c) {
-  return (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
-}
-
-cv::Mat distortionRow(const Camera& c) {
-  cv::Mat d(1, 5, CV_64F);
-  for (int i = 0; i < 5; ++i) d.at<double>(i) = c.distortion[i];
-  return d;
-}
-
-cv::Mat rodrigues(const Eigen::Matrix3d& R) {
-  cv::Mat Rcv, rvec;
-  cv::eigen2cv(R, Rcv);
-  cv::Rodrigues(Rcv, rvec);
-  return rvec;
-}
-
-Eigen::Matrix3d fromRodrigues(double x, double y, double z) {
-  cv::Mat rvec = (cv::Mat_<double>(3, 1) << x, y, z), Rcv;
-  cv::Rodrigues(rvec, Rcv);
-  Eigen::Matrix3d R;
-  cv::cv2eigen(Rcv, R);
-  return R;
 }
 
 void validateOrFail(const Camera& cam, const std::filesystem::path& file) {
@@ -189,8 +165,8 @@ void saveOpenCvCamera(const Camera& camera, const std::filesystem::path& path,
   camera.validate();
   cv::FileStorage fs = openStorage(path, cv::FileStorage::WRITE);
   fs << "image_width" << camera.width << "image_height" << camera.height;
-  fs << "camera_matrix" << cameraMatrix(camera);
-  fs << "distortion_coefficients" << distortionRow(camera).t();  // the sample writes 5x1
+  fs << "camera_matrix" << internal::cameraMatrix(camera);
+  fs << "distortion_coefficients" << internal::distortion(camera).t();  // the sample writes 5x1
   if (avg_reprojection_error >= 0) fs << "avg_reprojection_error" << avg_reprojection_error;
 }
 
@@ -222,7 +198,7 @@ Rig loadEasyMocap(const std::filesystem::path& intri_yml, const std::filesystem:
       cam.R = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(R.ptr<double>());
     } else {
       const cv::Mat r = readMatrix(extri, "R_" + name, extri_yml, name, {3});
-      cam.R = fromRodrigues(r.at<double>(0), r.at<double>(1), r.at<double>(2));
+      cam.R = internal::fromRodrigues(r);
     }
     // EasyMocap's T is in metres ("The metric of T must be meter in all of our codes").
     const cv::Mat T = readMatrix(extri, "T_" + name, extri_yml, name, {3});
@@ -244,18 +220,19 @@ void saveEasyMocap(const Rig& rig, const std::filesystem::path& intri_yml,
   cv::FileStorage intri = openStorage(intri_yml, cv::FileStorage::WRITE);
   cv::FileStorage extri = openStorage(extri_yml, cv::FileStorage::WRITE);
   for (cv::FileStorage* fs : {&intri, &extri}) {
-    *fs << "names" << "[";
+    *fs << "names"
+        << "[";
     for (const Camera& c : rig.cameras) *fs << c.name;
     *fs << "]";
   }
   for (const Camera& c : rig.cameras) {
-    intri << "K_" + c.name << cameraMatrix(c);
-    intri << "dist_" + c.name << distortionRow(c);
+    intri << "K_" + c.name << internal::cameraMatrix(c);
+    intri << "dist_" + c.name << internal::distortion(c);
     intri << "H_" + c.name << c.height << "W_" + c.name << c.width;
     cv::Mat R, T;
     cv::eigen2cv(c.R, R);
     cv::eigen2cv(c.t, T);
-    extri << "R_" + c.name << rodrigues(c.R);
+    extri << "R_" + c.name << internal::rodrigues(c.R);
     extri << "Rot_" + c.name << R;
     extri << "T_" + c.name << T;  // metres
   }
@@ -296,7 +273,7 @@ Rig loadCalibrationToml(const std::filesystem::path& path, double translation_to
     setIntrinsics(cam, cv::Mat(K, true), cv::Mat(dist, true));
     const std::vector<double> r =
         tomlNumbers(table->get("rotation"), path, cam.name, "rotation", {3});
-    cam.R = fromRodrigues(r[0], r[1], r[2]);
+    cam.R = internal::fromRodrigues(cv::Mat(r, true));
     const std::vector<double> t =
         tomlNumbers(table->get("translation"), path, cam.name, "translation", {3});
     cam.t = Eigen::Vector3d(t[0], t[1], t[2]) * translation_to_metres;
@@ -322,7 +299,7 @@ void saveCalibrationToml(const Rig& rig, const std::filesystem::path& path,
   std::string text;
   for (std::size_t i = 0; i < rig.size(); ++i) {
     const Camera& c = rig.cameras[i];
-    const cv::Mat rvec = rodrigues(c.R);
+    const cv::Mat rvec = internal::rodrigues(c.R);
     const Eigen::Vector3d t = c.t / translation_to_metres;
     toml::table cam{
         {"name", c.name},
@@ -331,8 +308,7 @@ void saveCalibrationToml(const Rig& rig, const std::filesystem::path& path,
                                tomlArray({0.0, 0.0, 1.0})}},
         {"distortions", tomlArray({c.distortion[0], c.distortion[1], c.distortion[2],
                                    c.distortion[3], c.distortion[4]})},
-        {"rotation",
-         tomlArray({rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2)})},
+        {"rotation", tomlArray({rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2)})},
         {"translation", tomlArray({t.x(), t.y(), t.z()})},
         {"fisheye", false},
     };
@@ -346,6 +322,85 @@ void saveCalibrationToml(const Rig& rig, const std::filesystem::path& path,
   out << text;
   out << "[metadata]\nadjusted = false\nerror = 0.0\n";
   if (!out) fail(path, "", "", "write failed");
+}
+
+// ---------------------------------------------------------------------------------------
+
+namespace {
+
+std::pair<std::filesystem::path, std::filesystem::path> easyMocapPair(
+    const std::filesystem::path& path) {
+  const std::filesystem::path dir = std::filesystem::is_directory(path) ? path : path.parent_path();
+  return {dir / "intri.yml", dir / "extri.yml"};
+}
+
+CalibrationFormat resolve(const std::filesystem::path& path, CalibrationFormat format,
+                          bool loading) {
+  if (format != CalibrationFormat::kAuto) return format;
+  const std::string file = path.filename().string();
+  if (path.extension() == ".toml") return CalibrationFormat::kToml;
+  if (std::filesystem::is_directory(path) || file == "intri.yml" || file == "extri.yml")
+    return CalibrationFormat::kEasyMocap;
+  if (!loading) return CalibrationFormat::kRig;
+  const cv::FileStorage fs = openStorage(path, cv::FileStorage::READ);
+  if (!fs["cameras"].empty()) return CalibrationFormat::kRig;
+  if (!fs["camera_matrix"].empty()) return CalibrationFormat::kOpenCvCamera;
+  fail(path, "", "",
+       "not a calibration file this tool knows (no 'cameras' list of a rig file, no "
+       "'camera_matrix' of an OpenCV camera file); say the format explicitly");
+}
+
+}  // namespace
+
+CalibrationFormat parseCalibrationFormat(const std::string& name) {
+  if (name == "auto") return CalibrationFormat::kAuto;
+  if (name == "rig") return CalibrationFormat::kRig;
+  if (name == "opencv") return CalibrationFormat::kOpenCvCamera;
+  if (name == "easymocap") return CalibrationFormat::kEasyMocap;
+  if (name == "toml") return CalibrationFormat::kToml;
+  throw Error("unknown calibration format '" + name + "' (auto, rig, opencv, easymocap or toml)");
+}
+
+Rig loadCalibration(const std::filesystem::path& path, CalibrationFormat format,
+                    double toml_translation_to_metres, std::vector<std::string>* warnings) {
+  switch (resolve(path, format, true)) {
+    case CalibrationFormat::kToml:
+      return loadCalibrationToml(path, toml_translation_to_metres);
+    case CalibrationFormat::kEasyMocap: {
+      const auto [intri, extri] = easyMocapPair(path);
+      return loadEasyMocap(intri, extri, warnings);
+    }
+    case CalibrationFormat::kOpenCvCamera: {
+      Rig rig;
+      rig.cameras.push_back(loadOpenCvCamera(path, path.stem().string()));
+      return rig;
+    }
+    default:
+      return loadRig(path);
+  }
+}
+
+void saveCalibration(const Rig& rig, const std::filesystem::path& path, CalibrationFormat format,
+                     double toml_translation_to_metres) {
+  switch (resolve(path, format, false)) {
+    case CalibrationFormat::kToml:
+      return saveCalibrationToml(rig, path, toml_translation_to_metres);
+    case CalibrationFormat::kEasyMocap: {
+      const auto [intri, extri] = easyMocapPair(path);
+      return saveEasyMocap(rig, intri, extri);
+    }
+    case CalibrationFormat::kOpenCvCamera:
+      rig.validate();
+      if (rig.size() == 1) return saveOpenCvCamera(rig.cameras[0], path);
+      for (const Camera& c : rig.cameras) {
+        std::filesystem::path one = path;
+        one.replace_filename(path.stem().string() + "_" + c.name + path.extension().string());
+        saveOpenCvCamera(c, one);
+      }
+      return;
+    default:
+      return saveRig(rig, path);
+  }
 }
 
 }  // namespace hulltrack

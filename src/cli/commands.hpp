@@ -10,5 +10,6 @@ void addRigCommand(CLI::App& app);      // cmd_rig.cpp: write the bench rig / ri
 void addDevicesCommand(CLI::App& app);  // cmd_devices.cpp: list Vulkan devices
 void addSilhouettesCommand(CLI::App& app);  // cmd_silhouettes.cpp: background masks per frame
 void addHullCommand(CLI::App& app);     // cmd_hull.cpp: silhouettes + visual hull of a frame
+void addCalibrateCommand(CLI::App& app);  // cmd_calibrate.cpp: intrinsics, extrinsics, formats
 
 }  // namespace hulltrack::cli

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   hulltrack::cli::addDevicesCommand(app);
   hulltrack::cli::addSilhouettesCommand(app);
   hulltrack::cli::addHullCommand(app);
+  hulltrack::cli::addCalibrateCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
