@@ -77,6 +77,10 @@ void carveHull(const VoxelLut& lut, const std::vector<cv::Mat>& masks, VoxelList
 // Projection of the hull into a camera: each voxel's cube footprint (convex hull of its 8
 // projected corners) filled into a CV_8U mask (255 inside), distortion included.
 cv::Mat projectHull(const VoxelList& voxels, double voxel_size, const Camera& camera);
+// The image of the carvable volume in a camera: the footprints of every candidate voxel
+// of `lut`. Silhouette pixels outside it can never be explained by any hull (they look at
+// things outside the capture volume), so hull-vs-silhouette agreement is measured inside.
+cv::Mat volumeFootprint(const VoxelLut& lut, const Camera& camera);
 // Intersection over union of two masks (non-zero = set); 1 when both are empty.
 double maskIoU(const cv::Mat& a, const cv::Mat& b);
 

@@ -73,12 +73,19 @@ void runHull(const HullArgs& a) {
     const auto mask_path = out / fmt::format("{}_{:06d}.png", cam.name, a.frame);
     if (!cv::imwrite(mask_path.string(), result.masks[c]))
       throw Error(mask_path.string() + ": cannot be written");
-    const double iou = maskIoU(projectHull(result.voxels, size, cam), result.masks[c]);
+    // IoU inside the image of the capture volume (what a hull can explain), and over the
+    // whole image (which also counts silhouette pixels of things outside the volume).
+    const cv::Mat hull = projectHull(result.voxels, size, cam);
+    const cv::Mat inside = result.masks[c] & volumeFootprint(sensor.lut(), cam);
+    const double iou = maskIoU(hull, inside);
+    const double iou_full = maskIoU(hull, result.masks[c]);
     iou_sum += iou;
     report["cameras"].push_back({{"name", cam.name},
                                  {"iou", iou},
+                                 {"iou_full_image", iou_full},
                                  {"silhouette_pixels", cv::countNonZero(result.masks[c])}});
-    fmt::print("{}: silhouette/hull IoU {:.3f}\n", cam.name, iou);
+    fmt::print("{}: silhouette/hull IoU {:.3f} inside the volume, {:.3f} over the whole image\n",
+               cam.name, iou, iou_full);
   }
   report["mean_iou"] = iou_sum / double(dataset.rig.size());
   const SensorTimings& t = result.timings;

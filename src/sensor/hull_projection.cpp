@@ -24,6 +24,14 @@ cv::Mat projectHull(const VoxelList& voxels, double voxel_size, const Camera& ca
   return mask;
 }
 
+cv::Mat volumeFootprint(const VoxelLut& lut, const Camera& camera) {
+  VoxelList all;
+  all.positions.reserve(lut.candidates().size());
+  for (uint32_t index : lut.candidates())
+    all.positions.push_back(lut.grid().centre(index).cast<float>());
+  return projectHull(all, lut.grid().voxel_size, camera);
+}
+
 double maskIoU(const cv::Mat& a, const cv::Mat& b) {
   CV_Assert(a.size() == b.size() && a.type() == CV_8U && b.type() == CV_8U);
   const int inter = cv::countNonZero(a & b);

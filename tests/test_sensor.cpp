@@ -1,0 +1,146 @@
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "hulltrack/dataset.hpp"
+#include "hulltrack/dataset_reader.hpp"
+#include "hulltrack/error.hpp"
+#include "hulltrack/sensor.hpp"
+#include "test_support.hpp"
+
+namespace hulltrack {
+namespace {
+
+// An empty scene per camera: a smooth colour gradient with per-pixel noise.
+std::vector<cv::Mat> emptyScene(const Rig& rig, std::mt19937& rng) {
+  std::vector<cv::Mat> out;
+  std::normal_distribution<double> noise(0, 2.0);
+  for (const Camera& c : rig.cameras) {
+    cv::Mat img(c.height, c.width, CV_8UC3);
+    for (int y = 0; y < c.height; ++y)
+      for (int x = 0; x < c.width; ++x)
+        img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(60 + x / 8 + noise(rng)),
+                                            cv::saturate_cast<uint8_t>(90 + y / 8 + noise(rng)),
+                                            cv::saturate_cast<uint8_t>(120 + noise(rng)));
+    out.push_back(img);
+  }
+  return out;
+}
+
+// The empty scene with a few coloured balls in front of it (their projected discs).
+std::vector<cv::Mat> sceneWithBalls(const Rig& rig, const std::vector<cv::Mat>& empty,
+                                    const std::vector<Eigen::Vector4d>& balls) {
+  std::vector<cv::Mat> out;
+  for (std::size_t c = 0; c < rig.size(); ++c) {
+    cv::Mat img = empty[c].clone();
+    const Camera& cam = rig.cameras[c];
+    for (const Eigen::Vector4d& b : balls) {
+      const auto uv = cam.project(b.head<3>());
+      const int r = int(cam.fx * b.w() / cam.toCamera(b.head<3>()).z());
+      cv::circle(img, cv::Point(int(uv->x()), int(uv->y())), r, cv::Scalar(20, 200, 240), -1);
+    }
+    out.push_back(img);
+  }
+  return out;
+}
+
+TEST(Sensor, GpuPipelineEqualsCpuTwinsFrameByFrame) {
+  const Rig rig = makeBenchRig(4);
+  std::mt19937 rng(9);
+  const auto empty = emptyScene(rig, rng);
+  std::vector<std::vector<cv::Mat>> learning(rig.size());
+  for (int k = 0; k < 6; ++k) {
+    const auto e = emptyScene(rig, rng);
+    for (std::size_t c = 0; c < rig.size(); ++c) learning[c].push_back(e[c]);
+  }
+  for (bool cleanup : {true, false}) {
+    SensorOptions options;
+    options.cleanup_enabled = cleanup;
+    auto ctx = GpuContext::create({"", true});
+    Sensor gpu(rig, VoxelGrid::benchVolume(kTwoInch), options, ctx);
+    Sensor cpu(rig, VoxelGrid::benchVolume(kTwoInch), options, nullptr);
+    EXPECT_TRUE(gpu.usesGpu());
+    EXPECT_EQ(cpu.deviceName(), "cpu");
+    for (std::size_t c = 0; c < rig.size(); ++c) {
+      gpu.learnBackground(c, learning[c]);
+      cpu.learnBackground(c, learning[c]);
+    }
+    for (int frame = 0; frame < 4; ++frame) {
+      const double s = 0.1 * frame;
+      const auto frames = sceneWithBalls(
+          rig, emptyScene(rig, rng),
+          {{s, 0, 1.4, 0.15}, {0, s, 0.8, 0.25}, {-0.3, -0.2 + s, 0.3, 0.12}});
+      const SensorFrame& g = gpu.process(frames);
+      const SensorFrame& c = cpu.process(frames);
+      for (std::size_t k = 0; k < rig.size(); ++k)
+        ASSERT_EQ(cv::countNonZero(g.masks[k] != c.masks[k]), 0)
+            << "camera " << k << " frame " << frame << " cleanup " << cleanup;
+      ASSERT_GT(c.voxels.size(), 200u);
+      ASSERT_EQ(g.voxels.indices, c.voxels.indices) << "frame " << frame;
+      EXPECT_GT(g.timings.total_ms, 0.0);
+    }
+    EXPECT_EQ(ctx->validationMessages(), 0u);
+  }
+}
+
+TEST(Sensor, BadFramesAreClearErrors) {
+  const Rig rig = makeBenchRig(2);
+  Sensor sensor(rig, VoxelGrid::benchVolume(kTwoInch), {}, nullptr);
+  std::mt19937 rng(1);
+  const auto empty = emptyScene(rig, rng);
+  auto message = [&](const std::vector<cv::Mat>& frames) {
+    try {
+      sensor.process(frames);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message(empty).find("no background model"), std::string::npos);
+  sensor.learnBackground(0, {empty[0], empty[0]});
+  sensor.learnBackground(1, {empty[1], empty[1]});
+  EXPECT_NE(message({empty[0]}).find("1 frames for a rig of 2"), std::string::npos);
+  cv::Mat small;
+  cv::resize(empty[1], small, {320, 240});
+  EXPECT_NE(message({empty[0], small}).find("320x240"), std::string::npos);
+  EXPECT_NE(message({empty[0], cv::Mat()}).find("cam2"), std::string::npos);
+  EXPECT_THROW(sensor.learnBackground(1, {small, small}), Error);
+  SensorOptions bad;
+  bad.min_cameras = -1;
+  EXPECT_THROW(Sensor(rig, VoxelGrid::benchVolume(kTwoInch), bad, nullptr), Error);
+}
+
+// The quality bar on real footage: one-inch voxels, mean IoU between silhouette
+// and projected hull >= 0.85 over the four cameras, and >= 0.75 in every camera. The
+// silhouette is taken inside the image of the capture volume: the rest of each image
+// (ceiling lights, far walls) lies outside what any hull can explain.
+TEST(Sensor, Utrecht4HullAgreesWithTheSilhouettes) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  const Dataset dataset =
+      loadDataset(std::filesystem::path(HULLTRACK_SOURCE_DIR) / "tests/data/utrecht4.json");
+  auto ctx = GpuContext::create({"", true});
+  Sensor sensor(dataset.rig, VoxelGrid::fromBox(*dataset.volume_min, *dataset.volume_max, kOneInch),
+                {}, ctx);
+  DatasetReader reader(dataset);
+  for (std::size_t c = 0; c < dataset.rig.size(); ++c)
+    sensor.learnBackground(c, reader.emptyScene(c, 0));
+  std::vector<cv::Mat> frames;
+  ASSERT_TRUE(reader.read(0, frames));
+  const SensorFrame& result = sensor.process(frames);
+  double sum = 0;
+  for (std::size_t c = 0; c < dataset.rig.size(); ++c) {
+    const Camera& cam = dataset.rig.cameras[c];
+    const cv::Mat hull = projectHull(result.voxels, kOneInch, cam);
+    const double iou = maskIoU(hull, result.masks[c] & volumeFootprint(sensor.lut(), cam));
+    std::printf("utrecht4 %s IoU %.3f inside the volume, %.3f over the whole image\n",
+                cam.name.c_str(), iou, maskIoU(hull, result.masks[c]));
+    EXPECT_GE(iou, 0.75) << dataset.rig.cameras[c].name;
+    sum += iou;
+  }
+  std::printf("utrecht4 mean IoU %.3f, %zu voxels\n", sum / 4, result.voxels.size());
+  EXPECT_GE(sum / 4, 0.85);
+}
+
+}  // namespace
+}  // namespace hulltrack
