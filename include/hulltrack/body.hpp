@@ -18,6 +18,7 @@
 #include <array>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "hulltrack/joints.hpp"
 
@@ -150,5 +151,12 @@ void pointJacobian(const BodyModel& model, const BodyData& data, int segment,
 double signedDistance(const SegmentShape& shape, const Eigen::Vector3d& local,
                       Eigen::Vector3d* surface_point = nullptr,
                       Eigen::Vector3d* normal = nullptr);
+
+// Voxel centres of the grid cells (side voxel_size, centres at integer multiples of it
+// plus grid_offset) whose centre lies inside the posed body. Ground truth for tests,
+// benchmarks and the synthetic pipeline.
+std::vector<Eigen::Vector3f> voxelizeBody(const BodyModel& model, const Pose& pose,
+                                          double voxel_size,
+                                          const Eigen::Vector3d& grid_offset = Eigen::Vector3d::Zero());
 
 }  // namespace hulltrack

@@ -1,0 +1,136 @@
+#pragma once
+// Model acquisition from an initialisation T-pose (the paper's 3.1) and the
+// force-dynamics tracker (its 3.2): voxels pull the articulated body like springs.
+//
+// Input voxels are world-frame voxel centres (metres) on one regular grid of cubic
+// voxels of side voxel_size; the order does not matter.
+#include <Eigen/Core>
+#include <array>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hulltrack/body.hpp"
+
+namespace hulltrack {
+
+// ---------------------------------------------------------------------------------
+// Tracking
+
+struct TrackerOptions {
+  enum class Solver {
+    // The paper's scheme (3.2.1-3.2.3): torso a = F/m, alpha = I^-1 tau about the
+    // centroid; limbs tau = J^T F with one resultant per segment, alpha = M^-1 tau;
+    // head alpha = I^-1 tau about the neck; adjustments a t^2/2 and alpha t^2/2.
+    ForceDynamics,
+    // Levenberg-Marquardt on the same point-to-surface residuals and Jacobians, all 25
+    // DOF at once: the limbs' pull reaches the torso and steps are second order.
+    GaussNewton,
+  };
+  Solver solver = Solver::ForceDynamics;
+  // Iterations per frame (the paper's "several small adjustments"); stops earlier
+  // once no point of the body moved more than convergenceDistance in an iteration.
+  int maxIterations = 12;
+  double convergenceDistance = 2e-4;  // m
+  // Voxels farther than this from every segment surface exert no pull (the paper's
+  // maximum distance beyond which voxels are taken to be erroneous).
+  double maxAssociationDistance = 0.12;  // m
+  // k t^2 / 2: spring constant times the virtual time step squared over two. With 1,
+  // a lone torso moves by the mean voxel offset in one iteration. (0, 2).
+  double stepGain = 1.0;
+  // Levenberg-Marquardt damping (GaussNewton only): relative to the Hessian diagonal.
+  double damping = 1e-3;
+  // Velocity limits: the largest change from the previous frame's pose per frame.
+  double maxTorsoTranslationPerFrame = 0.25;  // m
+  double maxTorsoRotationPerFrame = 0.6;      // rad
+  double maxJointRotationPerFrame = 1.2;      // rad, ball joints and hinges
+  // Self-collision: forearms may not enter the torso or the other arm, shins may not
+  // enter the other leg, by more than collisionTolerance (surface overlap, m).
+  bool selfCollision = true;
+  double collisionTolerance = 0.02;
+  // Voxel buffers are sized for this many voxels up front; a larger frame grows them
+  // once (the only allocation outside construction).
+  int expectedVoxelCount = 60000;
+
+  bool isValid(std::string* why) const;
+};
+
+// Bits of TrackSummary::flags.
+enum TrackFlag : unsigned {
+  kTrackNoVoxels = 1u << 0,           // empty voxel list: the pose was left unchanged
+  kTrackSegmentWithoutVoxels = 1u << 1,  // some segment had no voxels (carried by others)
+  kTrackJointLimit = 1u << 2,         // a joint limit stopped a step
+  kTrackVelocityLimit = 1u << 3,      // a velocity limit stopped a step
+  kTrackSelfCollision = 1u << 4,      // a limb step was refused to avoid interpenetration
+  kTrackNotConverged = 1u << 5,       // maxIterations reached before convergence
+  kTrackNonFiniteStep = 1u << 6,      // a step was not finite and was dropped
+  kTrackBadVoxelSize = 1u << 7,       // voxel_size <= 0: the frame was not used
+};
+
+struct TrackSummary {
+  int iterations = 0;
+  bool converged = false;
+  // Root mean square distance (m) between the voxels that pull and the model surface,
+  // after the last iteration's association.
+  double residual = 0;
+  int voxelsInput = 0;
+  int surfaceVoxels = 0;  // boundary voxels of the grid; interior ones do not pull
+  std::array<int, kSegmentCount> voxelsPerSegment{};  // the final association
+  unsigned flags = 0;
+  std::string report() const;  // one line for logs
+};
+
+// Tracks one body through a stream of voxel frames. Not copyable; one per person.
+class Tracker {
+ public:
+  // Throws hulltrack::Error when the options are invalid.
+  Tracker(const BodyModel& model, const Pose& initial, const TrackerOptions& options = {});
+  ~Tracker();
+  Tracker(const Tracker&) = delete;
+  Tracker& operator=(const Tracker&) = delete;
+
+  // Moves the pose to fit this frame's voxels. Never throws, never yields NaN.
+  TrackSummary track(const std::vector<Eigen::Vector3f>& voxels, double voxel_size);
+  const Pose& pose() const;
+  void setPose(const Pose& pose);
+  const BodyModel& model() const;
+  const TrackerOptions& options() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// ---------------------------------------------------------------------------------
+// Acquisition
+
+struct AcquisitionOptions {
+  // The direction the person roughly faces (world, horizontal part used): a T-pose is
+  // symmetric front to back, so only this tells front from back.
+  Eigen::Vector3d facing = Eigen::Vector3d::UnitX();
+  // Plausible standing heights, m; anything else is not an initialisation pose.
+  double minStature = 1.2, maxStature = 2.2;
+  // Largest angle between an arm and the horizontal, and a leg and the vertical, rad.
+  double maxArmElevation = 0.45, maxLegTilt = 0.45;
+  bool isValid(std::string* why) const;
+};
+
+struct AcquisitionResult {
+  // Set when the voxels show a person in the initialisation pose; otherwise `reason`
+  // says what was missing (e.g. "arms are not extended to the sides").
+  std::optional<BodyModel> model;
+  Pose pose;  // the fitted initial pose (valid with `model`)
+  std::string reason;
+  explicit operator bool() const { return model.has_value(); }
+};
+
+// Measures a body from one frame of voxels of a person standing erect, arms out to the
+// sides, legs apart: keeps the largest connected part of the grid, grows torso, head,
+// arms and legs out from the centre, fits principal axes to each part and derives the
+// segment lengths, radii and joint placements (limb splits into upper and lower
+// segments follow the default model's proportions, since a straight limb shows none).
+AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double voxel_size,
+                              const AcquisitionOptions& options = {});
+
+}  // namespace hulltrack

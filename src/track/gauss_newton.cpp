@@ -1,0 +1,36 @@
+// Levenberg-Marquardt on the point-to-surface distances, the second solver. The paper's
+// torso step is already Gauss-Newton for point-to-point pulls when I is the voxels'
+// inertia; here the residual is the signed distance itself (point-to-plane, as in ICP),
+// whose Hessian sum J^T n n^T J does not stiffen directions the surface does not
+// constrain, and all 25 DOF are solved together so that limbs also pull on the torso.
+#include <Eigen/Cholesky>
+
+#include "track/solvers.hpp"
+
+namespace hulltrack::detail {
+
+PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
+                            const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
+                            double damping) {
+  (void)model;
+  Eigen::Matrix<double, kPoseDof, kPoseDof> hessian =
+      Eigen::Matrix<double, kPoseDof, kPoseDof>::Zero();
+  PoseTangent gradient = PoseTangent::Zero();
+  for (int s = 0; s < kSegmentCount; ++s) {
+    if (sums[s].count == 0) continue;
+    // Local twist of the segment = blockdiag(R^T, R^T) * world twist.
+    SegmentJacobian local;
+    local.topRows<3>() = data.rotation[s].transpose() * jacobians[s].topRows<3>();
+    local.bottomRows<3>() = data.rotation[s].transpose() * jacobians[s].bottomRows<3>();
+    hessian.noalias() += local.transpose() * sums[s].hessian * local;
+    gradient.noalias() += local.transpose() * sums[s].gradient;
+  }
+  const double scale = hessian.trace() / kPoseDof;
+  if (!(scale > 0)) return PoseTangent::Zero();
+  // Unobservable directions (the twist of a straight capsule) get a tiny ridge.
+  hessian.diagonal() = hessian.diagonal() * (1 + damping) +
+                       PoseTangent::Constant(1e-6 * scale);
+  return hessian.ldlt().solve(gradient);
+}
+
+}  // namespace hulltrack::detail

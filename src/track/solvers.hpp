@@ -1,0 +1,32 @@
+#pragma once
+// One iteration's adjustment of the pose from the per-segment voxel sums: the paper's
+// force dynamics (3.2.1-3.2.3) and a Levenberg-Marquardt alternative.
+#include <array>
+
+#include "hulltrack/body.hpp"
+#include "track/association.hpp"
+
+namespace hulltrack::detail {
+
+using AllSegmentJacobians = std::array<SegmentJacobian, kSegmentCount>;
+
+// Rotational inertia per unit mass of a segment shape about its core centre, in the
+// segment frame (the shape taken as a solid box of its outer dimensions).
+Eigen::Vector3d unitInertia(const SegmentShape& shape);
+
+// The paper's force dynamics; gain = k t^2 / 2.
+PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
+                              const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
+                              double gain);
+
+// argmin of the sum of squared signed distances, linearised, with damping
+// `damping` * diag(H): all 25 DOF coupled.
+PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
+                            const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
+                            double damping);
+
+// Upper bound on how far any surface point moves under a tangent step dq.
+double motionBound(const BodyModel& model, const AllSegmentJacobians& jacobians,
+                   const PoseTangent& dq);
+
+}  // namespace hulltrack::detail

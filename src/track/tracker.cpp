@@ -1,0 +1,131 @@
+// The tracking loop (paper 3.2): per frame, iterations of association, one solver step,
+// then joint limits, velocity limits and self-collision.
+#include "hulltrack/tracker.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+#include "hulltrack/error.hpp"
+#include "track/association.hpp"
+#include "track/constraints.hpp"
+#include "track/solvers.hpp"
+#include "track/voxel_frame.hpp"
+
+namespace hulltrack {
+
+bool TrackerOptions::isValid(std::string* why) const {
+  auto fail = [&](const char* message) {
+    if (why) *why = message;
+    return false;
+  };
+  if (maxIterations < 1 || maxIterations > 1000) return fail("maxIterations must be in [1, 1000]");
+  if (!(convergenceDistance >= 0)) return fail("convergenceDistance must be >= 0");
+  if (!(maxAssociationDistance > 0 && maxAssociationDistance < 2))
+    return fail("maxAssociationDistance must be in (0, 2) m");
+  if (!(stepGain > 0 && stepGain < 2)) return fail("stepGain must be in (0, 2)");
+  if (!(damping >= 0 && damping < 1e6)) return fail("damping must be >= 0");
+  if (!(maxTorsoTranslationPerFrame > 0) || !(maxTorsoRotationPerFrame > 0) ||
+      !(maxJointRotationPerFrame > 0))
+    return fail("velocity limits must be positive");
+  if (!(collisionTolerance >= 0)) return fail("collisionTolerance must be >= 0");
+  if (expectedVoxelCount < 1) return fail("expectedVoxelCount must be positive");
+  return true;
+}
+
+std::string TrackSummary::report() const {
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "iterations %d%s, residual %.2f mm, %d voxels (%d on the surface), flags 0x%x",
+                iterations, converged ? " (converged)" : "", residual * 1e3, voxelsInput,
+                surfaceVoxels, flags);
+  return line;
+}
+
+struct Tracker::Impl {
+  Impl(const BodyModel& m, const Pose& p, const TrackerOptions& o) : model(m), options(o), pose(p) {
+    frame.reserve(options.expectedVoxelCount);
+    associator.reserve(options.expectedVoxelCount);
+  }
+  BodyModel model;
+  TrackerOptions options;
+  Pose pose;
+  BodyData data, before_data, scratch;
+  detail::VoxelFrame frame;
+  detail::Associator associator;
+  detail::AllSegmentSums sums;
+  detail::AllSegmentJacobians jacobians;
+};
+
+Tracker::Tracker(const BodyModel& model, const Pose& initial, const TrackerOptions& options) {
+  std::string why;
+  if (!options.isValid(&why)) throw Error("TrackerOptions: " + why);
+  impl_ = std::make_unique<Impl>(model, initial, options);
+}
+Tracker::~Tracker() = default;
+
+const Pose& Tracker::pose() const { return impl_->pose; }
+void Tracker::setPose(const Pose& pose) { impl_->pose = pose; }
+const BodyModel& Tracker::model() const { return impl_->model; }
+const TrackerOptions& Tracker::options() const { return impl_->options; }
+
+TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double voxel_size) {
+  Impl& s = *impl_;
+  const TrackerOptions& opt = s.options;
+  TrackSummary summary;
+  summary.voxelsInput = int(voxels.size());
+  if (voxels.empty()) {
+    summary.flags |= kTrackNoVoxels;
+    return summary;
+  }
+  if (!(voxel_size > 0)) {
+    summary.flags |= kTrackBadVoxelSize;
+    return summary;
+  }
+  summary.surfaceVoxels = s.frame.prepare(voxels, voxel_size);
+  const bool second_order = opt.solver == TrackerOptions::Solver::GaussNewton;
+  const Pose frame_start = s.pose;
+  for (int iteration = 0; iteration < opt.maxIterations; ++iteration) {
+    forwardKinematics(s.model, s.pose, s.data);
+    // Boundary voxel centres lie between 0 and one voxel inside the true surface, half a
+    // voxel on average; measuring to the surface moved in by that removes the bias.
+    s.associator.run(s.model, s.data, s.frame, float(opt.maxAssociationDistance),
+                     float(0.5 * voxel_size), second_order, s.sums);
+    for (int seg = 0; seg < kSegmentCount; ++seg)
+      segmentJacobian(s.model, s.data, seg, s.jacobians[seg]);
+    const PoseTangent dq =
+        second_order
+            ? detail::gaussNewtonStep(s.model, s.data, s.sums, s.jacobians, opt.damping)
+            : detail::forceDynamicsStep(s.model, s.data, s.sums, s.jacobians, opt.stepGain);
+    summary.iterations = iteration + 1;
+    if (!dq.allFinite()) {
+      summary.flags |= kTrackNonFiniteStep;
+      break;
+    }
+    Pose next = integrate(s.model, s.pose, dq);
+    if (clampToLimits(s.model, &next)) summary.flags |= kTrackJointLimit;
+    if (detail::limitVelocity(s.model, frame_start, opt, &next)) summary.flags |= kTrackVelocityLimit;
+    if (opt.selfCollision &&
+        detail::preventSelfCollision(s.model, s.pose, opt, &next, s.before_data, s.scratch))
+      summary.flags |= kTrackSelfCollision;
+    const double moved =
+        detail::motionBound(s.model, s.jacobians, difference(s.model, s.pose, next));
+    s.pose = next;
+    if (moved < opt.convergenceDistance) {
+      summary.converged = true;
+      break;
+    }
+  }
+  if (!summary.converged) summary.flags |= kTrackNotConverged;
+  int pulling = 0;
+  double squared = 0;
+  for (int seg = 0; seg < kSegmentCount; ++seg) {
+    summary.voxelsPerSegment[seg] = s.sums[seg].count;
+    pulling += s.sums[seg].count;
+    squared += s.sums[seg].squaredDistance;
+    if (s.sums[seg].count == 0) summary.flags |= kTrackSegmentWithoutVoxels;
+  }
+  summary.residual = pulling > 0 ? std::sqrt(squared / pulling) : 0.0;
+  return summary;
+}
+
+}  // namespace hulltrack

@@ -1,0 +1,78 @@
+#include "track/voxel_frame.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace hulltrack::detail {
+
+void VoxelFrame::reserve(int voxel_count) {
+  const size_t n = size_t(std::max(voxel_count, 1));
+  x_.resize(n);
+  y_.resize(n);
+  z_.resize(n);
+  cell_.resize(n);
+  keep_.resize(n);
+  // A 2.4 m cube at one-inch voxels plus a margin; larger boxes grow it once.
+  occupancy_.assign(size_t(100) * 100 * 100, 0);
+  bucket_.reserve(1024);
+}
+
+int VoxelFrame::prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel_size) {
+  size_ = 0;
+  const int n = int(voxels.size());
+  if (n == 0 || !(voxel_size > 0)) return 0;
+  if (size_t(n) > x_.size()) reserve(n);
+  // Integer lattice coordinates relative to the first voxel (all share one grid).
+  const Eigen::Vector3f origin = voxels[0];
+  const float inv = float(1.0 / voxel_size);
+  Eigen::Vector3i lo = Eigen::Vector3i::Constant(1 << 30), hi = -lo;
+  for (const Eigen::Vector3f& v : voxels) {
+    const Eigen::Vector3i c = ((v - origin) * inv).array().round().cast<int>();
+    lo = lo.cwiseMin(c);
+    hi = hi.cwiseMax(c);
+  }
+  // Two empty layers around the box so every neighbour lookup is in range.
+  const Eigen::Vector3i dims = hi - lo + Eigen::Vector3i::Constant(5);
+  const size_t cells = size_t(dims.x()) * dims.y() * dims.z();
+  if (cells > occupancy_.size()) occupancy_.assign(cells, 0);
+  const int sx = 1, sy = dims.x(), sz = dims.x() * dims.y();
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3i c = Eigen::Vector3i(((voxels[i] - origin) * inv).array().round().cast<int>()) -
+                              lo + Eigen::Vector3i::Constant(2);
+    cell_[i] = c.x() * sx + c.y() * sy + c.z() * sz;
+    occupancy_[cell_[i]] = 1;
+  }
+  int kept = 0;
+  for (int i = 0; i < n; ++i) {
+    const int c = cell_[i];
+    // Open towards a face direction = the next two cells that way are empty, so that a
+    // voxel beside a single missing interior voxel (a carving hole) does not count.
+    auto open = [&](int step) { return !(occupancy_[c + step] | occupancy_[c + 2 * step]); };
+    if (open(sx) || open(-sx) || open(sy) || open(-sy) || open(sz) || open(-sz))
+      keep_[kept++] = i;
+  }
+  for (int i = 0; i < n; ++i) occupancy_[cell_[i]] = 0;  // leave the grid clean
+  // Counting sort of the kept voxels by z layer.
+  const int layers = dims.z();
+  bucket_.assign(size_t(layers) + 1, 0);
+  for (int k = 0; k < kept; ++k) ++bucket_[cell_[keep_[k]] / sz + 1];
+  for (int l = 0; l < layers; ++l) bucket_[l + 1] += bucket_[l];
+  for (int k = 0; k < kept; ++k) {
+    const int i = keep_[k];
+    const int slot = bucket_[cell_[i] / sz]++;
+    x_[slot] = voxels[i].x();
+    y_[slot] = voxels[i].y();
+    z_[slot] = voxels[i].z();
+  }
+  size_ = kept;
+  return kept;
+}
+
+void VoxelFrame::zRange(float z_lo, float z_hi, int* begin, int* end) const {
+  const float* first = z_.data();
+  const float* last = z_.data() + size_;
+  *begin = int(std::lower_bound(first, last, z_lo) - first);
+  *end = int(std::upper_bound(first, last, z_hi) - first);
+}
+
+}  // namespace hulltrack::detail
