@@ -68,7 +68,7 @@ TEST(TrackForceDynamics, ReturnsFromPerturbationToUnderOneCentimetre) {
     const Pose start = perturbed(model, truth, rng);
     const double before = test::meanJointError(model, start, truth);
     const double after = trackToConvergence(model, truth, start, voxels, {}, 4);
-    EXPECT_GT(before, 0.01);
+    EXPECT_GT(before, 3 * after);
     worst = std::max(worst, after);
     total += after;
   }
