@@ -1,0 +1,105 @@
+#pragma once
+// BVH motion capture files (Biovision hierarchy): reading, writing, forward kinematics and
+// the mapping of a skeleton's joints to hulltrack's joint roles (joints.hpp).
+//
+// Conventions:
+//   * Lengths are metres after reading: OFFSET and position channels are multiplied by the
+//     reader's `scale` (1 for files in metres, 0.0254/0.45 = 0.05644 for CMU units).
+//     Rotation channels stay in degrees, as in the file.
+//   * A joint's rotation channels compose in the order they are listed (CHANNELS 3
+//     Zrotation Xrotation Yrotation gives R = Rz * Rx * Ry), and rotate the joint's children:
+//     parent_from_joint = Translation(offset + position channels) * R.
+//   * Forward kinematics works in the file's own axes (BVH is Y up). `bvhToWorld()` is the
+//     rotation that places them into hulltrack's Z-up world: (x, y, z)_world =
+//     (x, -z, y)_bvh, a +90 degree turn about x (right-handed, det +1).
+//   * End Sites are joints too (end_site = true, no channels, named "<parent>_End"), so
+//     that every point of the skeleton has a world position.
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <array>
+#include <filesystem>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "hulltrack/joints.hpp"
+
+namespace hulltrack {
+
+enum class BvhChannel : int { Xposition, Yposition, Zposition, Xrotation, Yrotation, Zrotation };
+
+struct BvhJoint {
+  std::string name;
+  int parent = -1;                                  // index into Bvh::joints, -1 for the root
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // from the parent, metres, BVH axes
+  std::vector<BvhChannel> channels;                 // 0, 3 or 6 entries
+  int first_channel = 0;  // column of the joint's first channel in Bvh::motion
+  bool end_site = false;
+};
+
+struct Bvh {
+  std::vector<BvhJoint> joints;  // file (depth-first) order: a parent precedes its children
+  double frame_time = 1.0 / 120.0;  // seconds
+  int channel_count = 0;
+  // frames x channel_count, file column order; positions in metres, rotations in degrees.
+  Eigen::MatrixXd motion;
+
+  int frameCount() const { return static_cast<int>(motion.rows()); }
+  // Index of the joint with this name, or -1.
+  int indexOf(const std::string& name) const;
+};
+
+// Parses BVH text. `source` names the input in error messages; every error is a
+// hulltrack::Error of the form "<source>:<line>: <what>". `scale` multiplies lengths.
+Bvh parseBvh(std::istream& in, const std::string& source, double scale = 1.0);
+Bvh readBvh(const std::filesystem::path& path, double scale = 1.0);
+// Writes the skeleton and motion in the Bvh's units (metres unless it was read with a
+// scale of 1 from a file in other units). Numbers are written in their shortest exact
+// form, so a read-write-read round trip reproduces every channel bit for bit.
+void writeBvh(const Bvh& bvh, std::ostream& out);
+void writeBvh(const Bvh& bvh, const std::filesystem::path& path);
+
+// One pose of the skeleton: per joint a local rotation and a translation added to its
+// OFFSET (the position channels; zero for joints without them).
+struct BvhPose {
+  std::vector<Eigen::Quaterniond> rotations;
+  std::vector<Eigen::Vector3d> translations;
+};
+BvhPose restPose(const Bvh& bvh);              // every channel zero
+BvhPose framePose(const Bvh& bvh, int frame);  // throws for an out-of-range frame
+// Pose at a fractional frame (clamped to the motion): rotations slerped, translations
+// interpolated linearly between the two neighbouring frames.
+BvhPose framePose(const Bvh& bvh, double frame);
+// Joint-wise blend: slerp of rotations, linear translations; w = 0 gives a, 1 gives b.
+BvhPose blendPoses(const BvhPose& a, const BvhPose& b, double w);
+// Converts a pose back to channel values (one motion row); rotations are decomposed in
+// each joint's own channel order.
+Eigen::VectorXd poseToChannels(const Bvh& bvh, const BvhPose& pose);
+
+// Positions (metres, BVH axes) of every joint; optionally the global rotations too.
+std::vector<Eigen::Vector3d> forwardKinematics(const Bvh& bvh, const BvhPose& pose,
+                                               std::vector<Eigen::Quaterniond>* global = nullptr);
+// The rotation from BVH axes (Y up) to hulltrack's world (Z up): (x, -z, y).
+Eigen::Matrix3d bvhToWorld();
+
+// Which BVH joint(s) play each of hulltrack's joint roles. A role's position is the
+// midpoint of its two joints (first == second for all roles but "head", whose position is
+// the centre of the head: the midpoint of the Head joint and the end of the head chain).
+struct JointRoles {
+  std::array<std::array<int, 2>, kJointCount> joints;
+  // The role positions from all joint positions of forwardKinematics().
+  std::array<Eigen::Vector3d, kJointCount> positions(
+      const std::vector<Eigen::Vector3d>& joint_positions) const;
+};
+// Recognises the CMU naming (LeftShoulder/LeftElbow/LeftWrist, LeftHip/LeftKnee/LeftAnkle;
+// in CMU files "LeftShoulder" is the upper-arm root, i.e. the shoulder joint centre) and
+// the MotionBuilder/Mixamo naming (LeftArm/LeftForeArm/LeftHand, LeftUpLeg/LeftLeg/LeftFoot;
+// "mixamorig:" style prefixes are ignored). Pelvis is the root, neck the "Neck" joint, head
+// the centre of the "Head" joint and its chain's end. Throws naming the missing roles.
+JointRoles recogniseJointRoles(const Bvh& bvh);
+// Reads a mapping file for any other skeleton: one role per line, "<role> <joint> [joint2]"
+// with a role name of joints.hpp ("left_shoulder LeftArm"); '#' starts a comment. Roles
+// left out are recognised by name as above. Errors name the file and the line.
+JointRoles loadJointRoles(const std::filesystem::path& mapping, const Bvh& bvh);
+
+}  // namespace hulltrack

@@ -1,0 +1,175 @@
+// `hulltrack synth`: renders a BVH motion into a rig and writes a dataset with ground truth.
+#include <fmt/core.h>
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+#include <fstream>
+#include <unistd.h>
+
+#include "cli/commands.hpp"
+#include "hulltrack/bvh.hpp"
+#include "hulltrack/dataset.hpp"
+#include "hulltrack/error.hpp"
+#include "hulltrack/rig.hpp"
+#include "hulltrack/synth.hpp"
+
+namespace hulltrack::cli {
+namespace {
+
+// "A:B" (B exclusive; either may be empty) -> [A, B).
+std::pair<int, int> parseFrameRange(const std::string& text) {
+  const auto colon = text.find(':');
+  if (colon == std::string::npos) throw Error("--frames '" + text + "': expected A:B (B exclusive)");
+  auto number = [&](const std::string& s, int fallback) {
+    if (s.empty()) return fallback;
+    std::size_t used = 0;
+    int v = 0;
+    try {
+      v = std::stoi(s, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != s.size() || v < 0) throw Error("--frames '" + text + "': '" + s + "' is not a frame number");
+    return v;
+  };
+  return {number(text.substr(0, colon), 0), number(text.substr(colon + 1), -1)};
+}
+
+// Background SPEC: "grey", "black", "white", "R,G,B" (0-255), or a FrameSource path with
+// "{camera}" standing for each camera's name (real empty-scene frames).
+void applyBackground(const std::string& spec, const Rig& rig, SynthOptions& options) {
+  if (spec == "grey" || spec == "gray") {
+    options.background_colour = cv::Scalar(128, 128, 128);
+  } else if (spec == "black") {
+    options.background_colour = cv::Scalar(0, 0, 0);
+  } else if (spec == "white") {
+    options.background_colour = cv::Scalar(255, 255, 255);
+  } else if (spec.find("{camera}") != std::string::npos) {
+    for (const Camera& cam : rig.cameras) {
+      std::string path = spec;
+      path.replace(path.find("{camera}"), 8, cam.name);
+      options.background_paths.push_back(path);
+    }
+  } else {
+    int r, g, b;
+    char tail;
+    if (std::sscanf(spec.c_str(), "%d,%d,%d%c", &r, &g, &b, &tail) != 3 || r < 0 || g < 0 ||
+        b < 0 || r > 255 || g > 255 || b > 255)
+      throw Error("--background '" + spec +
+                  "': expected grey, black, white, R,G,B (0-255) or a path with {camera}");
+    options.background_colour = cv::Scalar(b, g, r);
+  }
+}
+
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled), start_(Clock::now()) {}
+  void operator()(int done, int total) {
+    if (!enabled_) return;
+    const double seconds = std::chrono::duration<double>(Clock::now() - start_).count();
+    const int width = 40, filled = total ? width * done / total : width;
+    fmt::print(stderr, "\r[{}{}] {:3d}% {}/{} frames, {:.1f} frames/s", std::string(filled, '#'),
+               std::string(width - filled, '.'), total ? 100 * done / total : 100, done, total,
+               seconds > 0 ? done / seconds : 0.0);
+    if (done == total) fmt::print(stderr, "\n");
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  bool enabled_;
+  Clock::time_point start_;
+};
+
+}  // namespace
+
+void addSynthCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "synth", "Render a BVH motion into calibrated cameras: a dataset with ground truth");
+  struct Args {
+    std::string motion, joint_map, rig, frames, background = "grey", camouflage, out;
+    double bvh_scale = 1, fps = 30, noise = 0, hold = 1.0, blend = 0.5;
+    int cameras = 4, empty_frames = 30;
+    std::uint64_t seed = 1;
+    bool shadows = false, no_centre = false, quiet = false;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--motion", a->motion, "BVH motion file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--bvh-scale", a->bvh_scale,
+                  "Metres per BVH length unit (CMU units: 0.05644)")->capture_default_str();
+  cmd->add_option("--joint-map", a->joint_map,
+                  "Joint role mapping file for skeletons with other joint names")
+      ->check(CLI::ExistingFile);
+  auto* rig_option = cmd->add_option("--rig", a->rig, "Rig file, or a dataset manifest whose rig to use")
+                         ->check(CLI::ExistingFile);
+  cmd->add_option("--cameras", a->cameras, "Cameras on the standard bench ring (without --rig)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64))
+      ->excludes(rig_option);
+  cmd->add_option("--frames", a->frames, "BVH frames A:B to use (B exclusive; default all)");
+  cmd->add_option("--fps", a->fps, "Output frame rate; the mocap is resampled")->capture_default_str();
+  cmd->add_option("--noise", a->noise, "Gaussian sensor noise sigma, grey levels")->capture_default_str();
+  cmd->add_flag("--shadows", a->shadows, "Cast the body's shadow on the floor");
+  cmd->add_option("--background", a->background,
+                  "grey | black | white | R,G,B | a frame source path with {camera} "
+                  "(real empty-scene video per camera)")
+      ->capture_default_str();
+  cmd->add_option("--camouflage", a->camouflage,
+                  "Colour this body part close to the background (e.g. left_forearm)");
+  cmd->add_option("--seed", a->seed, "Noise seed (same seed, same images)")->capture_default_str();
+  cmd->add_option("--hold", a->hold, "Seconds the initialisation T-pose is held")->capture_default_str();
+  cmd->add_option("--blend", a->blend, "Seconds of blending from the T-pose into the motion")
+      ->capture_default_str();
+  cmd->add_option("--empty-frames", a->empty_frames, "Empty-scene frames per camera")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
+  cmd->add_flag("--no-centre", a->no_centre,
+                "Keep the BVH's own horizontal position instead of centring it on the rig");
+  cmd->add_flag("--quiet", a->quiet, "No progress bar");
+  cmd->add_option("--out", a->out, "Dataset directory to write")->required();
+  cmd->callback([a] {
+    const Bvh bvh = readBvh(a->motion, a->bvh_scale);
+    const JointRoles roles = a->joint_map.empty() ? recogniseJointRoles(bvh)
+                                                  : loadJointRoles(a->joint_map, bvh);
+    Rig rig;
+    bool bench = false;
+    if (!a->rig.empty()) {
+      std::ifstream probe(a->rig);
+      const bool manifest = a->rig.size() > 5 && a->rig.substr(a->rig.size() - 5) == ".json" &&
+                            nlohmann::json::parse(probe, nullptr, false).contains("hulltrack_dataset");
+      rig = manifest ? loadDataset(a->rig).rig : loadRig(a->rig);
+    } else {
+      rig = makeBenchRig(a->cameras);
+      bench = true;
+    }
+    SynthOptions options;
+    options.fps = a->fps;
+    if (!a->frames.empty())
+      std::tie(options.first_bvh_frame, options.end_bvh_frame) = parseFrameRange(a->frames);
+    options.hold_seconds = a->hold;
+    options.blend_seconds = a->blend;
+    options.centre_motion = !a->no_centre;
+    options.empty_scene_frames = a->empty_frames;
+    options.render.noise_sigma = a->noise;
+    options.render.shadows = a->shadows;
+    options.render.seed = a->seed;
+    if (!a->camouflage.empty()) options.render.camouflaged_part = bodyPartFromName(a->camouflage);
+    applyBackground(a->background, rig, options);
+
+    const SyntheticScene scene(bvh, roles, rig, options);
+    DatasetWriteOptions write;
+    // The capture volume: the bench box [-1,1] x [-1,1] x [0,2], about the rig's focus.
+    const Eigen::Vector3d focus = bench ? Eigen::Vector3d::Zero() : rigFocus(rig);
+    write.volume_min = Eigen::Vector3d(focus.x() - 1, focus.y() - 1, 0);
+    write.volume_max = Eigen::Vector3d(focus.x() + 1, focus.y() + 1, 2);
+    ProgressBar progress(!a->quiet);
+    const auto start = std::chrono::steady_clock::now();
+    writeSyntheticDataset(scene, a->out, write, std::ref(progress));
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    fmt::print("wrote {} frames x {} cameras ({} empty-scene frames each) and the ground truth to "
+               "{} in {:.1f} s\n",
+               scene.frameCount(), rig.size(), scene.emptySceneFrameCount(), a->out, seconds);
+  });
+}
+
+}  // namespace hulltrack::cli
