@@ -10,6 +10,8 @@ void addRigCommand(CLI::App& app);      // cmd_rig.cpp: write the bench rig / ri
 void addDevicesCommand(CLI::App& app);  // cmd_devices.cpp: list Vulkan devices
 void addSilhouettesCommand(CLI::App& app);  // cmd_silhouettes.cpp: background masks per frame
 void addHullCommand(CLI::App& app);     // cmd_hull.cpp: silhouettes + visual hull of a frame
+void addSynthCommand(CLI::App& app);    // cmd_synth.cpp: render a BVH into a dataset
+void addEvalCommand(CLI::App& app);     // cmd_eval.cpp: tracked joints vs ground truth
 void addCalibrateCommand(CLI::App& app);  // cmd_calibrate.cpp: intrinsics, extrinsics, formats
 
 }  // namespace hulltrack::cli

@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   hulltrack::cli::addDevicesCommand(app);
   hulltrack::cli::addSilhouettesCommand(app);
   hulltrack::cli::addHullCommand(app);
+  hulltrack::cli::addSynthCommand(app);
+  hulltrack::cli::addEvalCommand(app);
   hulltrack::cli::addCalibrateCommand(app);
   try {
     app.parse(argc, argv);
