@@ -313,7 +313,9 @@ void BodyRenderer::Impl::paint(const std::vector<Solid>& solids,
             } else if (!shadows.empty() && dir.z() < 0 && t.origin.z() > 0) {
               const Eigen::Vector3f floor_point = t.origin + dir * (-t.origin.z() / dir.z());
               for (int s : shadows)
-                if (intersect(shadow_casters[s], floor_point, light, nullptr) > 0) {
+                if ((floor_point - shadow_bounds[s].bound_centre).squaredNorm() <=
+                        shadow_bounds[s].bound_radius * shadow_bounds[s].bound_radius &&
+                    intersect(shadow_casters[s], floor_point, light, nullptr) > 0) {
                   for (int k = 0; k < 3; ++k)
                     colour[k] = static_cast<int>(colour[k] * shade_floor + 0.5f);
                   break;
