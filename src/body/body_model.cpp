@@ -90,11 +90,13 @@ BodyModel defaultBodyModel(double height) {
   const double torso_core_height = 0.2514 * h;
   const double hip_half_width = 0.0514 * h;
   const double shoulder_height = 0.2686 * h;  // above the pelvis
-  const double neck_height = 0.32 * h;
   const double r_head = 0.0543 * h;
+  // The neck sits on the torso's top surface and the head's core starts half a head
+  // radius above it (acquisition measures the head with the same convention).
+  const double neck_height = torso_core_height + torso_depth_radius;
   // Stature = r_shin + shin + thigh + neck + head core top + r_head.
   const double head_core_top = h - (r_shin + shin + thigh + neck_height + r_head);
-  const double head_core_bottom = 0.0286 * h;
+  const double head_core_bottom = 0.5 * r_head;
 
   SegmentDescription& torso = s[int(Segment::Torso)];
   torso.shape.coreCentre = {0, 0, torso_core_height / 2};

@@ -1,0 +1,455 @@
+// Model acquisition from the initialisation pose (Luck et al. 2002, 3.1): segment the
+// voxels of a person standing erect with arms out to the sides and legs apart into
+// torso, head, arms and legs by growing out from the centre, fit principal axes to each
+// part, and measure the segments.
+//
+// Measurements use moments and voxel counts rather than extreme voxels, because a
+// count (a volume) or a second moment resolves a curved boundary to well below a voxel,
+// while the outermost voxel centre is only known to within one voxel.
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <unordered_map>
+#include <vector>
+
+#include "hulltrack/tracker.hpp"
+
+namespace hulltrack {
+
+bool AcquisitionOptions::isValid(std::string* why) const {
+  auto fail = [&](const char* m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (!facing.allFinite() || Eigen::Vector2d(facing.x(), facing.y()).norm() < 1e-6)
+    return fail("facing needs a horizontal component");
+  if (!(minStature > 0 && maxStature > minStature)) return fail("stature range is empty");
+  if (!(maxArmElevation > 0 && maxArmElevation < M_PI / 2) ||
+      !(maxLegTilt > 0 && maxLegTilt < M_PI / 2))
+    return fail("angle limits must be in (0, pi/2)");
+  return true;
+}
+
+namespace {
+
+// Fractions of a straight limb taken by its upper segment (Winter's table: upper arm
+// 0.186 H, forearm 0.146 H; thigh 0.245 H, shank 0.246 H), as in defaultBodyModel().
+constexpr double kUpperArmFraction = 0.186 / (0.186 + 0.146);
+constexpr double kThighFraction = 0.245 / (0.245 + 0.246);
+
+using Points = std::vector<Eigen::Vector3d>;
+
+// Largest 26-connected component of the voxel grid: removes ghost blobs and specks.
+Points largestComponent(const std::vector<Eigen::Vector3f>& voxels, double voxel_size) {
+  const Eigen::Vector3d origin = voxels[0].cast<double>();
+  auto key = [](const Eigen::Vector3i& c) {
+    return (std::int64_t(c.x() + (1 << 20)) << 42) | (std::int64_t(c.y() + (1 << 20)) << 21) |
+           std::int64_t(c.z() + (1 << 20));
+  };
+  std::vector<Eigen::Vector3i> cells(voxels.size());
+  std::unordered_map<std::int64_t, int> index;
+  index.reserve(voxels.size() * 2);
+  for (size_t i = 0; i < voxels.size(); ++i) {
+    cells[i] = ((voxels[i].cast<double>() - origin) / voxel_size).array().round().cast<int>();
+    index.emplace(key(cells[i]), int(i));
+  }
+  std::vector<int> label(voxels.size(), -1), stack;
+  int best_label = -1, best_size = 0;
+  for (size_t seed = 0; seed < voxels.size(); ++seed) {
+    if (label[seed] >= 0) continue;
+    const int current = int(seed);
+    int size = 0;
+    stack.assign(1, int(seed));
+    label[seed] = current;
+    while (!stack.empty()) {
+      const int i = stack.back();
+      stack.pop_back();
+      ++size;
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            auto it = index.find(key(cells[i] + Eigen::Vector3i(dx, dy, dz)));
+            if (it != index.end() && label[it->second] < 0) {
+              label[it->second] = current;
+              stack.push_back(it->second);
+            }
+          }
+    }
+    if (size > best_size) {
+      best_size = size;
+      best_label = current;
+    }
+  }
+  Points out;
+  out.reserve(best_size);
+  for (size_t i = 0; i < voxels.size(); ++i)
+    if (label[i] == best_label) out.push_back(voxels[i].cast<double>());
+  return out;
+}
+
+struct Axis {
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  // unit, major principal axis
+};
+
+// The ellipsoid of the paper's 3.1: centroid and principal axes of a part's voxels.
+Axis principalAxis(const Points& points) {
+  Axis a;
+  for (const auto& p : points) a.centroid += p;
+  a.centroid /= double(points.size());
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const auto& p : points) cov += (p - a.centroid) * (p - a.centroid).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  a.direction = eig.eigenvectors().col(2);
+  return a;
+}
+
+// A voxel covers [t - vs/2, t + vs/2] along a limb's axis; counting the fraction of
+// that interval inside a band (rather than whole voxels) keeps counts from jumping by
+// a whole layer when the limb is aligned with the grid.
+double overlapFraction(double t, double vs, double t0, double t1) {
+  const double lo = std::max(t - 0.5 * vs, t0), hi = std::min(t + 0.5 * vs, t1);
+  return std::max(hi - lo, 0.0) / vs;
+}
+
+// Cross-section area of a limb (m^2) from the voxel volume in the axial band [t0, t1].
+double bandArea(const Points& points, const Eigen::Vector3d& from, const Eigen::Vector3d& dir,
+                double t0, double t1, double vs) {
+  double count = 0;
+  for (const auto& p : points) count += overlapFraction((p - from).dot(dir), vs, t0, t1);
+  return count * vs * vs * vs / std::max(t1 - t0, 1e-9);
+}
+
+// Distal end of a capsule limb along dir from `from`: the voxel volume beyond t_ref
+// equals a cylinder of area A up to the end minus the cap, plus the cap's half sphere.
+double distalEnd(const Points& points, const Eigen::Vector3d& from, const Eigen::Vector3d& dir,
+                 double t_ref, double area, double vs) {
+  double beyond = 0;
+  for (const auto& p : points) beyond += overlapFraction((p - from).dot(dir), vs, t_ref, 1e9);
+  const double r = std::sqrt(area / M_PI);
+  return t_ref + (beyond * vs * vs * vs - 2.0 / 3.0 * M_PI * r * r * r) / area;
+}
+
+// Median of per-column estimates of where a rounded slab's core edge is: each column's
+// extreme voxel (plus half a voxel) minus the rounding height sqrt(r^2 - x^2 - u^2) at
+// the column's offsets from the core edge. Many columns cut the rounded edge at many
+// heights, so their median resolves it below a voxel.
+double medianOf(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// Rotation taking the hanging direction -Z to `d` with no twist.
+Eigen::Quaterniond swingTo(const Eigen::Vector3d& d) {
+  return Eigen::Quaterniond::FromTwoVectors(-Eigen::Vector3d::UnitZ(), d.normalized());
+}
+
+AcquisitionResult refuse(const std::string& reason) {
+  AcquisitionResult r;
+  r.reason = reason;
+  return r;
+}
+
+}  // namespace
+
+AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double voxel_size,
+                              const AcquisitionOptions& options) {
+  std::string why;
+  if (!options.isValid(&why)) return refuse("invalid options: " + why);
+  if (!(voxel_size > 0)) return refuse("voxel size must be positive");
+  if (voxels.size() < 200) return refuse("too few voxels for a person");
+  const double vs = voxel_size;
+  const Points body = largestComponent(voxels, vs);
+  if (body.size() < 200) return refuse("too few connected voxels for a person");
+
+  // Body frame: arm span along the major horizontal axis (y, to the person's left),
+  // x forward (the facing hint settles front from back), z up, origin on the floor.
+  double z_min = 1e9, z_max = -1e9;
+  Eigen::Vector2d mean_xy = Eigen::Vector2d::Zero();
+  for (const auto& p : body) {
+    z_min = std::min(z_min, p.z());
+    z_max = std::max(z_max, p.z());
+    mean_xy += p.head<2>();
+  }
+  mean_xy /= double(body.size());
+  const double floor_z = z_min - 0.5 * vs;
+  const double stature = z_max - z_min + vs;
+  if (stature < options.minStature || stature > options.maxStature) {
+    char m[128];
+    std::snprintf(m, sizeof m, "height %.2f m is not a person standing erect", stature);
+    return refuse(m);
+  }
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (const auto& p : body) cov += (p.head<2>() - mean_xy) * (p.head<2>() - mean_xy).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig2(cov);
+  Eigen::Vector2d forward2 = eig2.eigenvectors().col(0);  // minor axis
+  if (forward2.dot(options.facing.head<2>()) < 0) forward2 = -forward2;
+  const Eigen::Vector3d fx(forward2.x(), forward2.y(), 0);
+  const Eigen::Vector3d fz = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d fy = fz.cross(fx);
+  Eigen::Matrix3d world_from_body;
+  world_from_body << fx, fy, fz;
+  const Eigen::Vector3d body_origin(mean_xy.x(), mean_xy.y(), floor_z);
+  Points local(body.size());
+  for (size_t i = 0; i < body.size(); ++i)
+    local[i] = world_from_body.transpose() * (body[i] - body_origin);
+  const double h = stature;
+
+  // Torso: the band between hips and armpits holds only the torso in this pose. Its
+  // horizontal section is a stadium (the model's rounded slab): from its two second
+  // moments solve for the half depth r and the flat half width w.
+  const double band_lo = 0.57 * h, band_hi = 0.70 * h;
+  Points band;
+  for (const auto& p : local)
+    if (p.z() >= band_lo && p.z() < band_hi) band.push_back(p);
+  if (band.size() < 20) return refuse("no torso between hips and shoulders");
+  Eigen::Vector2d torso_xy = Eigen::Vector2d::Zero();
+  for (const auto& p : band) torso_xy += p.head<2>();
+  torso_xy /= double(band.size());
+  double var_x = 0, y_extent = 0;
+  for (const auto& p : band) {
+    var_x += std::pow(p.x() - torso_xy.x(), 2);
+    y_extent = std::max(y_extent, std::abs(p.y() - torso_xy.y()));
+  }
+  // Both second moments, with Sheppard's correction for the grid. Moments rather than
+  // the area, because a carving that loses some voxels shrinks the area but not these.
+  double var_y = 0;
+  for (const auto& p : band) var_y += std::pow(p.y() - torso_xy.y(), 2);
+  var_x = var_x / band.size() - vs * vs / 12;
+  var_y = var_y / band.size() - vs * vs / 12;
+  // Stadium of flat half-width w and radius r: rectangle 2w x 2r plus two half discs.
+  auto stadiumVar = [](double w, double r, double* vx, double* vy) {
+    const double area = 4 * w * r + M_PI * r * r;
+    *vx = (4.0 / 3.0 * w * r * r * r + M_PI * r * r * r * r / 4) / area;
+    *vy = (4.0 / 3.0 * w * w * w * r + M_PI * r * r * w * w + 8.0 / 3.0 * w * r * r * r +
+           M_PI * r * r * r * r / 4) /
+          area;
+  };
+  double torso_r = std::sqrt(std::max(3 * var_x, 1e-6)), flat_w = 0;
+  for (int outer = 0; outer < 20; ++outer) {
+    double lo = 0, hi = 1.0, vx = 0, vy = 0;
+    for (int it = 0; it < 50; ++it) {  // var_y grows with w
+      const double mid = 0.5 * (lo + hi);
+      stadiumVar(mid, torso_r, &vx, &vy);
+      (vy < var_y ? lo : hi) = mid;
+    }
+    flat_w = 0.5 * (lo + hi);
+    lo = 0.01;
+    hi = 0.5;
+    for (int it = 0; it < 50; ++it) {  // var_x grows with r
+      const double mid = 0.5 * (lo + hi);
+      stadiumVar(flat_w, mid, &vx, &vy);
+      (vx < var_x ? lo : hi) = mid;
+    }
+    torso_r = 0.5 * (lo + hi);
+  }
+  const double torso_w = flat_w + torso_r;
+  if (y_extent > 0.35 * h) return refuse("arms are not extended to the sides (torso too wide)");
+
+  // Grow out from the torso: beyond its sides at chest height are the arms, below the
+  // crotch the legs, above the shoulders the head.
+  Points arm[2], leg[2], head;
+  for (const auto& p : local) {
+    const double dy = p.y() - torso_xy.y();
+    const int side = dy < 0 ? 0 : 1;  // 0 = right (-y)
+    if (p.z() > 0.6 * h && std::abs(dy) > torso_w + vs) arm[side].push_back(p);
+    else if (p.z() < 0.45 * h) leg[side].push_back(p);
+  }
+  const char* side_name[2] = {"right", "left"};
+  Axis arm_axis[2], leg_axis[2];
+  for (int s = 0; s < 2; ++s) {
+    if (arm[s].size() < 30)
+      return refuse(std::string("arms are not extended to the sides (no ") + side_name[s] + " arm)");
+    arm_axis[s] = principalAxis(arm[s]);
+    Eigen::Vector3d& d = arm_axis[s].direction;
+    if (d.y() * (s == 0 ? -1 : 1) < 0) d = -d;  // outwards
+    if (std::asin(std::min(1.0, std::abs(d.z()))) > options.maxArmElevation ||
+        std::abs(d.y()) < std::cos(0.7))
+      return refuse(std::string("arms are not extended to the sides (") + side_name[s] +
+                    " arm points elsewhere)");
+    if (leg[s].size() < 30) return refuse("legs are not apart");
+    leg_axis[s] = principalAxis(leg[s]);
+    if (leg_axis[s].direction.z() > 0) leg_axis[s].direction = -leg_axis[s].direction;
+    if (std::acos(std::min(1.0, -leg_axis[s].direction.z())) > options.maxLegTilt)
+      return refuse(std::string("legs are not apart (") + side_name[s] + " leg is not upright)");
+  }
+  // Legs apart: the column between them is empty from the shins to the thighs.
+  int between = 0;
+  for (const auto& p : local)
+    if (p.z() > 0.1 * h && p.z() < 0.4 * h && std::abs(p.y() - torso_xy.y()) < 0.5 * vs) ++between;
+  if (between > 0) return refuse("legs are not apart");
+
+  // Columns of the torso, keyed by (x, y) cell: lowest and highest voxel.
+  struct Column {
+    double x, y, low, high;
+  };
+  std::unordered_map<std::int64_t, Column> columns;
+  for (const auto& p : local) {
+    if (p.z() < 0.3 * h) continue;
+    const std::int64_t key = (std::int64_t(std::lround(p.x() / vs) + (1 << 20)) << 32) |
+                             std::int64_t(std::lround(p.y() / vs) + (1 << 20));
+    auto [it, fresh] = columns.emplace(key, Column{p.x(), p.y(), p.z(), p.z()});
+    if (!fresh) {
+      it->second.low = std::min(it->second.low, p.z());
+      it->second.high = std::max(it->second.high, p.z());
+    }
+  }
+  const double flat_half = std::max(torso_w - torso_r, 0.0);
+  auto rounding = [&](const Column& c) {
+    const double u = std::max(std::abs(c.y - torso_xy.y()) - flat_half, 0.0);
+    const double x = c.x - torso_xy.x();
+    const double q = torso_r * torso_r - x * x - u * u;
+    return q > 0.25 * torso_r * torso_r ? std::sqrt(q) : std::nan("");
+  };
+  // Pelvis height: between the legs the torso's bottom edge shows; the hips sit on its
+  // core's lower edge (the model's convention). Shoulders: between the head and the
+  // arms the top edge shows.
+  std::vector<double> bottoms, tops;
+  for (const auto& [key, c] : columns) {
+    const double dy = std::abs(c.y - torso_xy.y());
+    const double round = rounding(c);
+    if (std::isnan(round)) continue;
+    if (dy < 0.75 * vs && c.low < 0.6 * h) bottoms.push_back(c.low - 0.5 * vs + round);
+    if (dy > 0.65 * torso_w && dy < torso_w - vs && c.high > 0.6 * h)
+      tops.push_back(c.high + 0.5 * vs - round);
+  }
+  if (bottoms.empty()) return refuse("no torso bottom between the legs");
+  if (tops.empty()) return refuse("no shoulders beside the head");
+  const double pelvis_z = medianOf(bottoms);
+  const double torso_top = medianOf(tops) + torso_r;
+
+  std::array<SegmentDescription, kSegmentCount> seg = defaultBodyModel(h).segments();
+  // Arms: shoulder where the arm's axis is one upper-arm radius beyond the torso side;
+  // wrist from the forearm's volume; the elbow splits the straight arm by proportion.
+  double upper_len = 0, fore_len = 0, r_upper = 0, r_fore = 0, shoulder_z = 0;
+  Eigen::Vector3d shoulder_point[2], arm_dir[2];
+  for (int s = 0; s < 2; ++s) {
+    const Axis& a = arm_axis[s];
+    const double sign = s == 0 ? -1 : 1;
+    double r_ua = 0.05 * h / 1.75;
+    Eigen::Vector3d shoulder = a.centroid;
+    double length = 0, ra = 0, rf = 0;
+    for (int pass = 0; pass < 3; ++pass) {
+      const double target_y = torso_xy.y() + sign * (torso_w + r_ua);
+      const double t = (target_y - a.centroid.y()) / a.direction.y();
+      shoulder = a.centroid + t * a.direction;
+      double t_far = 0;
+      for (const auto& p : arm[s]) t_far = std::max(t_far, (p - shoulder).dot(a.direction));
+      const double fore_area = bandArea(arm[s], shoulder, a.direction, 0.65 * t_far, 0.85 * t_far, vs);
+      length = distalEnd(arm[s], shoulder, a.direction, 0.85 * t_far, fore_area, vs);
+      const double upper_area =
+          bandArea(arm[s], shoulder, a.direction, 0.3 * length, 0.5 * length, vs);
+      ra = std::sqrt(upper_area / M_PI);
+      rf = std::sqrt(fore_area / M_PI);
+      r_ua = ra;
+    }
+    upper_len += 0.5 * kUpperArmFraction * length;
+    fore_len += 0.5 * (1 - kUpperArmFraction) * length;
+    r_upper += 0.5 * ra;
+    r_fore += 0.5 * rf;
+    shoulder_z += 0.5 * (shoulder.z() - pelvis_z);
+    shoulder_point[s] = shoulder;
+    arm_dir[s] = a.direction;
+  }
+  // Legs: hip on the leg's axis at pelvis height, ankle from the shin's volume.
+  double thigh_len = 0, shin_len = 0, r_thigh = 0, r_shin = 0, hip_y = 0;
+  Eigen::Vector3d hip_point[2];
+  for (int s = 0; s < 2; ++s) {
+    const Axis& a = leg_axis[s];
+    const double t = (pelvis_z - a.centroid.z()) / a.direction.z();
+    const Eigen::Vector3d hip = a.centroid + t * a.direction;
+    double t_far = 0;
+    for (const auto& p : leg[s]) t_far = std::max(t_far, (p - hip).dot(a.direction));
+    const double shin_area = bandArea(leg[s], hip, a.direction, 0.65 * t_far, 0.85 * t_far, vs);
+    const double length = distalEnd(leg[s], hip, a.direction, 0.85 * t_far, shin_area, vs);
+    const double thigh_area =
+        bandArea(leg[s], hip, a.direction, 0.25 * length, 0.42 * length, vs);
+    thigh_len += 0.5 * kThighFraction * length;
+    shin_len += 0.5 * (1 - kThighFraction) * length;
+    r_thigh += 0.5 * std::sqrt(thigh_area / M_PI);
+    r_shin += 0.5 * std::sqrt(shin_area / M_PI);
+    hip_y += 0.5 * std::abs(hip.y() - torso_xy.y());
+    hip_point[s] = hip;
+  }
+  // Head: the voxels above the shoulders; its radius from its widest layers' area.
+  double head_top = -1e9;
+  std::vector<int> layer_count(64, 0);
+  for (const auto& p : local) {
+    if (p.z() <= torso_top + vs || std::abs(p.y() - torso_xy.y()) > torso_w) continue;
+    head.push_back(p);
+    head_top = std::max(head_top, p.z());
+  }
+  if (head.size() < 10) return refuse("no head above the shoulders");
+  head_top += 0.5 * vs;
+  for (const auto& p : head) {
+    const int layer = int((head_top - p.z()) / vs);
+    if (layer >= 0 && layer < 64) ++layer_count[layer];
+  }
+  const int widest = *std::max_element(layer_count.begin(), layer_count.end());
+  const double r_head = std::sqrt(widest * vs * vs / M_PI);
+
+  const double plausible_lo = 0.05 * h, plausible_hi = 0.4 * h;
+  for (double len : {upper_len, fore_len, thigh_len, shin_len})
+    if (!(len > plausible_lo && len < plausible_hi))
+      return refuse("limb lengths are implausible for an initialisation pose");
+
+  // Fill the model: limits and topology from the default, geometry measured.
+  const double core_height = torso_top - torso_r - pelvis_z;
+  if (!(core_height > 0.1 * h)) return refuse("torso is implausibly short");
+  SegmentDescription& torso = seg[int(Segment::Torso)];
+  torso.shape.coreCentre = {0, 0, core_height / 2};
+  torso.shape.coreHalfExtent = {0, std::max(torso_w - torso_r, 0.0), core_height / 2};
+  torso.shape.radius = torso_r;
+  SegmentDescription& hd = seg[int(Segment::Head)];
+  hd.placement = {0, 0, core_height + torso_r};
+  const double head_core_top = head_top - r_head - torso_top;
+  const double head_core_bottom = std::min(0.5 * r_head, head_core_top);
+  hd.shape.coreCentre = {0, 0, 0.5 * (head_core_top + head_core_bottom)};
+  hd.shape.coreHalfExtent = {0, 0, 0.5 * (head_core_top - head_core_bottom)};
+  hd.shape.radius = r_head;
+  auto limb = [&](Segment sgm, double len, double radius) {
+    SegmentDescription& d = seg[int(sgm)];
+    d.length = len;
+    d.shape.coreCentre = {0, 0, -len / 2};
+    d.shape.coreHalfExtent = {0, 0, len / 2};
+    d.shape.radius = radius;
+  };
+  for (int s = 0; s < 2; ++s) {
+    const double sign = s == 0 ? -1 : 1;
+    const Segment ua = s == 0 ? Segment::RightUpperArm : Segment::LeftUpperArm;
+    const Segment fa = s == 0 ? Segment::RightForearm : Segment::LeftForearm;
+    const Segment th = s == 0 ? Segment::RightThigh : Segment::LeftThigh;
+    const Segment sh = s == 0 ? Segment::RightShin : Segment::LeftShin;
+    limb(ua, upper_len, r_upper);
+    limb(fa, fore_len, r_fore);
+    limb(th, thigh_len, r_thigh);
+    limb(sh, shin_len, r_shin);
+    seg[int(ua)].placement = {0, sign * (torso_w + r_upper), shoulder_z};
+    seg[int(fa)].placement = {0, 0, -upper_len};
+    seg[int(th)].placement = {0, sign * hip_y, 0};
+    seg[int(sh)].placement = {0, 0, -thigh_len};
+  }
+  AcquisitionResult result;
+  try {
+    result.model.emplace(seg);
+  } catch (const std::exception& e) {
+    return refuse(std::string("measured body is inconsistent: ") + e.what());
+  }
+
+  // Initial pose: torso at the pelvis in the body frame; limbs along their axes.
+  Pose& pose = result.pose;
+  const Eigen::Vector3d pelvis_local(torso_xy.x(), torso_xy.y(), pelvis_z);
+  pose.torsoPosition = body_origin + world_from_body * pelvis_local;
+  pose.torsoRotation = Eigen::Quaterniond(world_from_body);
+  pose.jointRotation[int(Segment::RightUpperArm)] = swingTo(arm_dir[0]);
+  pose.jointRotation[int(Segment::LeftUpperArm)] = swingTo(arm_dir[1]);
+  pose.jointRotation[int(Segment::RightThigh)] = swingTo(leg_axis[0].direction);
+  pose.jointRotation[int(Segment::LeftThigh)] = swingTo(leg_axis[1].direction);
+  clampToLimits(*result.model, &pose);
+  return result;
+}
+
+}  // namespace hulltrack

@@ -1,0 +1,115 @@
+// Acquisition from an initialisation T-pose sampled from a body of known measurements.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "hulltrack/tracker.hpp"
+#include "test_track_voxels.hpp"
+
+namespace hulltrack {
+namespace {
+
+using test::kOneInch;
+
+// A body that is not the default at any height: broader torso, longer arms, shorter
+// legs, thicker limbs (the elbow and knee still split arm and leg in the standard
+// proportions, which a straight limb cannot show).
+BodyModel measuredBody() {
+  std::array<SegmentDescription, kSegmentCount> s = defaultBodyModel(1.68).segments();
+  auto scaleLimb = [&](Segment seg, double length_scale, double radius_scale) {
+    SegmentDescription& d = s[int(seg)];
+    d.length *= length_scale;
+    d.shape.coreCentre *= length_scale;
+    d.shape.coreHalfExtent *= length_scale;
+    d.shape.radius *= radius_scale;
+  };
+  for (Segment seg : {Segment::RightUpperArm, Segment::LeftUpperArm, Segment::RightForearm,
+                      Segment::LeftForearm})
+    scaleLimb(seg, 1.05, 1.1);
+  for (Segment seg : {Segment::RightThigh, Segment::LeftThigh, Segment::RightShin,
+                      Segment::LeftShin})
+    scaleLimb(seg, 0.96, 1.05);
+  s[int(Segment::RightForearm)].placement.z() = -s[int(Segment::RightUpperArm)].length;
+  s[int(Segment::LeftForearm)].placement.z() = -s[int(Segment::LeftUpperArm)].length;
+  s[int(Segment::RightShin)].placement.z() = -s[int(Segment::RightThigh)].length;
+  s[int(Segment::LeftShin)].placement.z() = -s[int(Segment::LeftThigh)].length;
+  SegmentDescription& torso = s[int(Segment::Torso)];
+  torso.shape.coreHalfExtent.y() += 0.012;
+  for (Segment seg : {Segment::RightUpperArm, Segment::LeftUpperArm}) {
+    SegmentDescription& d = s[int(seg)];
+    const double side = d.placement.y() < 0 ? -1 : 1;
+    d.placement.y() = side * (torso.shape.coreHalfExtent.y() + torso.shape.radius + d.shape.radius);
+  }
+  return BodyModel(s);
+}
+
+Pose tPose(const BodyModel& model, double yaw, double arm_droop, double leg_spread) {
+  Pose pose;
+  pose.torsoRotation = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ());
+  const SegmentDescription& shin = model.segment(Segment::RightShin);
+  const double leg = model.segment(Segment::RightThigh).length + shin.length;
+  pose.torsoPosition = {0.1, -0.05, shin.shape.radius + leg * std::cos(leg_spread)};
+  auto rx = [](double a) { return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX())); };
+  pose.jointRotation[int(Segment::RightUpperArm)] = rx(-M_PI / 2 + arm_droop);
+  pose.jointRotation[int(Segment::LeftUpperArm)] = rx(M_PI / 2 - arm_droop);
+  pose.jointRotation[int(Segment::RightThigh)] = rx(-leg_spread);
+  pose.jointRotation[int(Segment::LeftThigh)] = rx(leg_spread);
+  return pose;
+}
+
+TEST(Acquisition, RecoversSegmentLengthsFromSampledTPose) {
+  const BodyModel truth = measuredBody();
+  std::mt19937 rng(5);
+  for (double yaw : {0.3, -1.2}) {
+    const Pose pose = tPose(truth, yaw, 0.06, 0.14);
+    const auto voxels = test::sampledVoxels(truth, pose, rng);
+    AcquisitionOptions options;
+    options.facing = Eigen::Vector3d(std::cos(yaw + 0.4), std::sin(yaw + 0.4), 0.3);
+    const AcquisitionResult result = acquireBody(voxels, kOneInch, options);
+    ASSERT_TRUE(result) << result.reason;
+    const BodyModel& got = *result.model;
+    for (Segment s : {Segment::RightUpperArm, Segment::LeftForearm, Segment::RightThigh,
+                      Segment::LeftShin}) {
+      EXPECT_NEAR(got.segment(s).length, truth.segment(s).length, 0.01) << kSegmentNames[int(s)];
+      EXPECT_NEAR(got.segment(s).shape.radius, truth.segment(s).shape.radius, 0.01)
+          << kSegmentNames[int(s)];
+    }
+    const auto width = [](const BodyModel& m) {
+      const SegmentShape& t = m.segment(Segment::Torso).shape;
+      return t.coreHalfExtent.y() + t.radius;
+    };
+    EXPECT_NEAR(width(got), width(truth), 0.01);
+    EXPECT_NEAR(got.stature(), truth.stature(), 0.02);
+    // The fitted initial pose puts every joint near the truth.
+    BodyData a, b;
+    forwardKinematics(got, result.pose, a);
+    forwardKinematics(truth, pose, b);
+    for (int j = 0; j < kTableOneJointCount; ++j)
+      EXPECT_LT((a.jointCentre[j] - b.jointCentre[j]).norm(), 0.025) << kJointNames[j];
+  }
+}
+
+TEST(Acquisition, RefusesVoxelsNotInTheInitialisationPose) {
+  const BodyModel truth = measuredBody();
+  std::mt19937 rng(6);
+  // Arms hanging (the neutral pose).
+  Pose hanging = tPose(truth, 0.2, M_PI / 2, 0.14);
+  AcquisitionResult r = acquireBody(test::sampledVoxels(truth, hanging, rng), kOneInch);
+  EXPECT_FALSE(r);
+  EXPECT_NE(r.reason.find("arms"), std::string::npos) << r.reason;
+  // Arms out but feet together.
+  Pose together = tPose(truth, 0.2, 0.06, 0.0);
+  r = acquireBody(test::sampledVoxels(truth, together, rng), kOneInch);
+  EXPECT_FALSE(r);
+  EXPECT_NE(r.reason.find("legs"), std::string::npos) << r.reason;
+  // A walking pose.
+  r = acquireBody(test::sampledVoxels(truth, test::walkingPose(truth, 0.7), rng), kOneInch);
+  EXPECT_FALSE(r);
+  EXPECT_FALSE(r.reason.empty());
+  // Nothing at all.
+  r = acquireBody({}, kOneInch);
+  EXPECT_FALSE(r);
+}
+
+}  // namespace
+}  // namespace hulltrack
