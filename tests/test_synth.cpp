@@ -5,6 +5,8 @@
 #include <Eigen/Core>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "hulltrack/dataset.hpp"
@@ -320,6 +322,68 @@ TEST(Synth, CommandWritesADatasetThatLoadDatasetReads) {
   EXPECT_NE(out.find("error:"), std::string::npos) << out;
   EXPECT_EQ(test::runCli("synth --motion " + motion + " --out " + dir.string(), &out), 1);
   EXPECT_NE(out.find("--bvh-scale"), std::string::npos) << out;  // CMU units without scale
+}
+
+}  // namespace
+}  // namespace hulltrack
+
+namespace hulltrack {
+namespace {
+
+// utrecht4: real empty-scene video behind the person, a Z-down world in millimetres with
+// strong barrel distortion.
+TEST(Synth, RendersOverRealBackgroundsInAZDownRig) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  const auto utrecht = test::dataRoot() / "utrecht4";
+  const auto dir = test::tempDir();
+  {
+    nlohmann::json m;
+    m["hulltrack_dataset"] = 1;
+    for (int c = 1; c <= 4; ++c) {
+      const auto cam = utrecht / ("cam" + std::to_string(c));
+      m["cameras"].push_back({{"name", "cam" + std::to_string(c)},
+                              {"video", (cam / "video.avi").string()},
+                              {"background", (cam / "background.avi").string()},
+                              {"calibration", {{"utrecht_config", (cam / "config.xml").string()}}}});
+    }
+    std::ofstream(dir / "utrecht.json") << m.dump();
+  }
+  const Rig rig = loadDataset(dir / "utrecht.json").rig;
+  EXPECT_EQ(rigUp(rig), Eigen::Vector3d(0, 0, -1));
+  SynthOptions o = quickOptions();
+  o.empty_scene_frames = 2;
+  for (const Camera& cam : rig.cameras)
+    o.background_paths.push_back((utrecht / cam.name / "background.avi").string());
+  const Bvh& bvh = cmuMotion();
+  const SyntheticScene scene(bvh, recogniseJointRoles(bvh), rig, o);
+  const FrameTruth t = scene.truth(50);
+  // Standing on the floor z = 0 with the head towards -z.
+  EXPECT_LT(t.joints[int(Joint::Head)].z(), -1.2);
+  EXPECT_GT(t.joints[int(Joint::LeftAnkle)].z(), -0.2);
+  std::vector<cv::Mat> images, masks, empty;
+  scene.render(50, images, &masks);
+  scene.renderEmptyScene(0, empty);
+  auto background = FrameSource::open((utrecht / "cam1" / "background.avi").string());
+  cv::Mat first;
+  ASSERT_TRUE(background->read(0, first));
+  EXPECT_EQ(cv::norm(empty[0], first, cv::NORM_INF), 0);  // no noise asked: the real frame
+  for (std::size_t c = 0; c < 4; ++c) {
+    EXPECT_EQ(images[c].size(), cv::Size(644, 486));
+    EXPECT_GT(cv::countNonZero(masks[c]), 2000) << rig.cameras[c].name;
+    // Every truth joint is in view and on the rendered person (within 3 px).
+    cv::Mat near_person;
+    cv::dilate(masks[c], near_person, cv::Mat(), cv::Point(-1, -1), 3);
+    for (int j = 0; j < kJointCount; ++j) {
+      const auto px = rig.cameras[c].project(t.joints[j]);
+      ASSERT_TRUE(px && rig.cameras[c].inImage(*px)) << rig.cameras[c].name << kJointNames[j];
+      EXPECT_GT(near_person.at<uchar>(cvRound(px->y()), cvRound(px->x())), 0)
+          << rig.cameras[c].name << " " << kJointNames[j];
+    }
+    // Off the person the image is a real background frame, untouched.
+    cv::Mat diff;
+    cv::absdiff(images[c], empty[c], diff);
+    EXPECT_GT(cv::norm(diff, cv::NORM_L1, masks[c] == 0), 0);  // plates != empty-scene frames
+  }
 }
 
 }  // namespace

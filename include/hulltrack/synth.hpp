@@ -4,9 +4,10 @@
 // camera of a rig through that camera's distortion, and comes out as images plus the
 // world positions of its joints.
 //
-// Frames: world = hulltrack's Z-up world (metres), the floor is the plane z = 0. The BVH
-// is placed by bvhToWorld() ((x, y, z)_world = (x, -z, y)_bvh), then shifted horizontally
-// so that the middle of its root trajectory sits at the rig's focus (SynthOptions).
+// Frames: world = the rig's world (metres), the floor is the plane z = 0. In a Z-up world
+// (hulltrack's rigs) the BVH is placed by bvhToWorld() ((x, y, z)_world = (x, -z, y)_bvh);
+// in a Z-down world (rigUp() = -Z, e.g. utrecht4) by (x, z, -y)_bvh. Then it is shifted
+// over the floor so that the middle of its root trajectory sits below the rig's focus.
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
@@ -79,8 +80,11 @@ class BodySurface {
 // How the renderer paints. Colours are BGR grey levels.
 struct RenderOptions {
   double noise_sigma = 0;  // Gaussian sensor noise, grey levels, independent per channel
-  bool shadows = false;    // cast shadow of the body on the floor z = 0
-  // Direction towards the (distant) light that casts the shadow, world frame.
+  bool shadows = false;    // cast shadow of the body on the floor (the plane up . x = 0)
+  // The world's up direction; the floor is the plane through the origin normal to it.
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  // Direction towards the (distant) light that casts the shadow, world frame; must be
+  // above the floor (up . light > 0.05). SyntheticScene turns it with a Z-down world.
   Eigen::Vector3d light_direction = Eigen::Vector3d(0.35, 0.25, 1.0).normalized();
   double shadow_factor = 0.6;  // a shadowed floor pixel is this times as bright (same hue)
   // This segment gets the background's own colour plus `camouflage_offset` grey levels:
@@ -194,5 +198,8 @@ void writeSyntheticDataset(const SyntheticScene& scene, const std::filesystem::p
 // The world point the cameras of a rig look at: least-squares nearest point to all
 // optical axes (for the bench rig, (0, 0, 1)).
 Eigen::Vector3d rigFocus(const Rig& rig);
+// The up direction of a rig's world: +Z, or -Z when the cameras sit below z = 0 on average
+// (a Z-down world such as utrecht4's, whose floor checkerboard is z = 0 with Z down).
+Eigen::Vector3d rigUp(const Rig& rig);
 
 }  // namespace hulltrack

@@ -63,20 +63,26 @@ void applyBackground(const std::string& spec, const Rig& rig, SynthOptions& opti
 
 class ProgressBar {
  public:
-  explicit ProgressBar(bool enabled) : enabled_(enabled), start_(Clock::now()) {}
+  // On a terminal the bar redraws in place each percent; in a log it prints every 10 %.
+  explicit ProgressBar(bool enabled)
+      : enabled_(enabled), terminal_(isatty(STDERR_FILENO)), start_(Clock::now()) {}
   void operator()(int done, int total) {
-    if (!enabled_) return;
+    if (!enabled_ || total <= 0) return;
+    const int percent = 100 * done / total;
+    const int step = terminal_ ? 1 : 10;
+    if (percent / step == last_ / step && done != total) return;
+    last_ = percent;
     const double seconds = std::chrono::duration<double>(Clock::now() - start_).count();
-    const int width = 40, filled = total ? width * done / total : width;
-    fmt::print(stderr, "\r[{}{}] {:3d}% {}/{} frames, {:.1f} frames/s", std::string(filled, '#'),
-               std::string(width - filled, '.'), total ? 100 * done / total : 100, done, total,
-               seconds > 0 ? done / seconds : 0.0);
-    if (done == total) fmt::print(stderr, "\n");
+    const int width = 40, filled = width * done / total;
+    fmt::print(stderr, "{}[{}{}] {:3d}% {}/{} frames, {:.1f} frames/s{}", terminal_ ? "\r" : "",
+               std::string(filled, '#'), std::string(width - filled, '.'), percent, done, total,
+               seconds > 0 ? done / seconds : 0.0, terminal_ && done != total ? "" : "\n");
   }
 
  private:
   using Clock = std::chrono::steady_clock;
-  bool enabled_;
+  bool enabled_, terminal_;
+  int last_ = -1;
   Clock::time_point start_;
 };
 
@@ -157,10 +163,12 @@ void addSynthCommand(CLI::App& app) {
 
     const SyntheticScene scene(bvh, roles, rig, options);
     DatasetWriteOptions write;
-    // The capture volume: the bench box [-1,1] x [-1,1] x [0,2], about the rig's focus.
+    // The capture volume: the bench box [-1,1] x [-1,1] x [0,2] (2 m up from the floor),
+    // about the rig's focus, where the motion is centred.
     const Eigen::Vector3d focus = bench ? Eigen::Vector3d::Zero() : rigFocus(rig);
-    write.volume_min = Eigen::Vector3d(focus.x() - 1, focus.y() - 1, 0);
-    write.volume_max = Eigen::Vector3d(focus.x() + 1, focus.y() + 1, 2);
+    const bool z_down = rigUp(rig).z() < 0;
+    write.volume_min = Eigen::Vector3d(focus.x() - 1, focus.y() - 1, z_down ? -2 : 0);
+    write.volume_max = Eigen::Vector3d(focus.x() + 1, focus.y() + 1, z_down ? 0 : 2);
     ProgressBar progress(!a->quiet);
     const auto start = std::chrono::steady_clock::now();
     writeSyntheticDataset(scene, a->out, write, std::ref(progress));

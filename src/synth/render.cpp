@@ -169,8 +169,10 @@ BodyRenderer::BodyRenderer(const Rig& rig, const RenderOptions& options)
   if (!(options.noise_sigma >= 0) || options.noise_sigma > 100)
     throw Error(fmt::format("render options: noise sigma {} must be in [0, 100] grey levels",
                             options.noise_sigma));
-  if (!(options.light_direction.z() > 0.05))
-    throw Error("render options: the light must be above the floor (light_direction.z > 0.05)");
+  if (!(std::abs(options.up.norm() - 1) < 1e-6))
+    throw Error("render options: 'up' must be a unit vector");
+  if (!(options.up.dot(options.light_direction.normalized()) > 0.05))
+    throw Error("render options: the light must be above the floor (up . light_direction > 0.05)");
   if (!(options.shadow_factor >= 0 && options.shadow_factor <= 1))
     throw Error("render options: shadow_factor must be in [0, 1]");
   impl_->rig = rig;
@@ -250,6 +252,7 @@ void BodyRenderer::Impl::paint(const std::vector<Solid>& solids,
     if (masks) (*masks)[c].create(cam.height, cam.width, CV_8UC1);
   }
   const Eigen::Vector3f light = options.light_direction.cast<float>();
+  const Eigen::Vector3f up = options.up.cast<float>();
   const float shade_floor = static_cast<float>(options.shadow_factor);
   const int camouflaged = options.camouflaged_part ? static_cast<int>(*options.camouflaged_part) : -1;
   const int camouflage = static_cast<int>(std::lround(options.camouflage_offset));
@@ -310,8 +313,9 @@ void BodyRenderer::Impl::paint(const std::vector<Solid>& solids,
                 for (int k = 0; k < 3; ++k)
                   colour[k] = static_cast<int>(kPartColours[part][k] * light_amount + 0.5f);
               }
-            } else if (!shadows.empty() && dir.z() < 0 && t.origin.z() > 0) {
-              const Eigen::Vector3f floor_point = t.origin + dir * (-t.origin.z() / dir.z());
+            } else if (!shadows.empty() && up.dot(dir) < 0 && up.dot(t.origin) > 0) {
+              const Eigen::Vector3f floor_point =
+                  t.origin + dir * (-up.dot(t.origin) / up.dot(dir));
               for (int s : shadows)
                 if ((floor_point - shadow_bounds[s].bound_centre).squaredNorm() <=
                         shadow_bounds[s].bound_radius * shadow_bounds[s].bound_radius &&
@@ -340,13 +344,14 @@ void BodyRenderer::render(const std::vector<BodyPrimitive>& body,
   solids.reserve(body.size());
   for (const BodyPrimitive& p : body) solids.push_back(prepare(p));
   if (impl_->options.shadows) {
-    // The shadow of a bounding sphere on the floor z = 0 lies in the sphere of radius
-    // r / cos(light elevation from vertical) about the centre's shadow.
+    // The shadow of a bounding sphere on the floor lies in the sphere of radius
+    // r / cos(light angle from the vertical) about the centre's shadow.
     const Eigen::Vector3f light = impl_->options.light_direction.cast<float>();
+    const Eigen::Vector3f up = impl_->options.up.cast<float>();
     for (const Solid& s : solids) {
       Solid bound = s;
-      bound.bound_centre = s.bound_centre - light * (s.bound_centre.z() / light.z());
-      bound.bound_radius = s.bound_radius / light.z();
+      bound.bound_centre = s.bound_centre - light * (up.dot(s.bound_centre) / up.dot(light));
+      bound.bound_radius = s.bound_radius / up.dot(light);
       shadow_bounds.push_back(bound);
     }
   }

@@ -52,6 +52,12 @@ Eigen::Vector3d rigFocus(const Rig& rig) {
   return A.ldlt().solve(b);
 }
 
+Eigen::Vector3d rigUp(const Rig& rig) {
+  double height = 0;
+  for (const Camera& cam : rig.cameras) height += cam.centre().z();
+  return height < 0 ? Eigen::Vector3d(-Eigen::Vector3d::UnitZ()) : Eigen::Vector3d::UnitZ();
+}
+
 struct SyntheticScene::Impl {
   Bvh bvh;
   JointRoles roles;
@@ -149,7 +155,13 @@ struct SyntheticScene::Impl {
   }
 
   void placeInWorld() {
-    to_world = bvhToWorld();
+    // A Z-down world is the Z-up one turned by 180 degrees about x: (x, y, z) -> (x, -y, -z).
+    const Eigen::Vector3d up = rigUp(rig);
+    const Eigen::Matrix3d turn = up.z() > 0 ? Eigen::Matrix3d::Identity()
+                                            : Eigen::Matrix3d(Eigen::Vector3d(1, -1, -1).asDiagonal());
+    to_world = turn * bvhToWorld();
+    options.render.up = up;
+    options.render.light_direction = turn * options.render.light_direction;
     world_offset.setZero();
     if (!options.centre_motion) return;
     Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::max());
