@@ -1,7 +1,8 @@
 // The force-dynamics tracker on voxel sets sampled from the model itself.
 #include <gtest/gtest.h>
 
-#include <chrono>
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "hulltrack/error.hpp"
@@ -95,6 +96,189 @@ TEST(TrackGaussNewton, ReturnsFromPerturbationToUnderOneCentimetre) {
   }
   EXPECT_LT(total / trials, 0.01);
   std::printf("gauss-newton: mean %.2f mm, worst %.2f mm\n", 1e3 * total / trials, 1e3 * worst);
+}
+
+// A gait cycle at 30 frames per second, tracked frame to frame from the first pose.
+TEST(TrackForceDynamics, FollowsAWalkFrameToFrame) {
+  const BodyModel model = defaultBodyModel(1.75);
+  std::mt19937 rng(2);
+  const double dt = 2 * M_PI / 30;
+  Tracker tracker(model, test::walkingPose(model, 0));
+  double total = 0, worst = 0;
+  const int frames = 30;
+  for (int f = 1; f <= frames; ++f) {
+    const Pose truth = test::walkingPose(model, f * dt);
+    const TrackSummary summary = tracker.track(test::sampledVoxels(model, truth, rng), kOneInch);
+    EXPECT_EQ(summary.flags & (kTrackNoVoxels | kTrackNonFiniteStep), 0u);
+    const double error = test::meanJointError(model, tracker.pose(), truth);
+    total += error;
+    worst = std::max(worst, error);
+  }
+  EXPECT_LT(total / frames, 0.008);
+  EXPECT_LT(worst, 0.015);
+  std::printf("walk: mean %.2f mm, worst frame %.2f mm\n", 1e3 * total / frames, 1e3 * worst);
+}
+
+// Data from a body whose knee and elbow bend the wrong way: the tracker follows as far
+// as the limits allow and never beyond.
+TEST(TrackForceDynamics, JointLimitsHold) {
+  const BodyModel model = defaultBodyModel(1.75);
+  std::mt19937 rng(3);
+  Pose truth = test::walkingPose(model, 0.3);
+  Tracker tracker(model, truth);
+  truth.hingeAngle[int(Segment::RightShin)] = -0.5;     // knee bent forwards
+  truth.hingeAngle[int(Segment::LeftForearm)] = -0.6;   // elbow bent backwards
+  truth.jointRotation[int(Segment::Head)] =
+      Eigen::Quaterniond(Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitZ()));  // owl turn
+  ASSERT_FALSE(withinLimits(model, truth));
+  const auto voxels = test::sampledVoxels(model, truth, rng);
+  unsigned flags = 0;
+  for (int f = 0; f < 5; ++f) {
+    flags |= tracker.track(voxels, kOneInch).flags;
+    EXPECT_TRUE(withinLimits(model, tracker.pose(), 1e-9));
+  }
+  EXPECT_NE(flags & kTrackJointLimit, 0u);
+  EXPECT_NEAR(tracker.pose().hingeAngle[int(Segment::RightShin)],
+              model.segment(Segment::RightShin).lower.x(), 0.05);
+}
+
+// The right forearm vanishes from the data for 10 frames of a walk (occluded in every
+// view): the rest of the body carries it.
+TEST(TrackForceDynamics, ForearmWithoutVoxelsIsCarriedByItsNeighbours) {
+  const BodyModel model = defaultBodyModel(1.75);
+  std::mt19937 rng(4);
+  const double dt = 2 * M_PI / 30;
+  Tracker tracker(model, test::walkingPose(model, 0));
+  const int forearm = int(Segment::RightForearm);
+  double worst = 0;
+  for (int f = 1; f <= 20; ++f) {
+    const Pose truth = test::walkingPose(model, f * dt);
+    std::vector<Eigen::Vector3f> voxels = test::sampledVoxels(model, truth, rng);
+    // Around the elbow's extreme of the gait (its angle changes little, the shoulder
+    // swings): what the forearm does there is carried by the upper arm alone.
+    const bool occluded = f >= 3 && f <= 12;
+    if (occluded) {
+      BodyData data;
+      forwardKinematics(model, truth, data);
+      std::erase_if(voxels, [&](const Eigen::Vector3f& v) {
+        const Eigen::Vector3d local =
+            data.rotation[forearm].transpose() * (v.cast<double>() - data.origin[forearm]);
+        return signedDistance(model.segment(forearm).shape, local) < 0.01;
+      });
+    }
+    const TrackSummary summary = tracker.track(voxels, kOneInch);
+    ASSERT_TRUE(tracker.pose().torsoPosition.allFinite());
+    ASSERT_TRUE(std::isfinite(tracker.pose().hingeAngle[forearm]));
+    if (occluded) {
+      EXPECT_LT(summary.voxelsPerSegment[forearm], 15);
+      for (Joint j : {Joint::RightElbow, Joint::RightWrist})
+        worst = std::max(worst, test::jointError(model, tracker.pose(), truth, j));
+    }
+  }
+  EXPECT_LT(worst, 0.05);
+  std::printf("occluded forearm: worst elbow/wrist error %.1f mm\n", 1e3 * worst);
+}
+
+TEST(TrackForceDynamics, EmptyFrameLeavesThePoseAndSaysSo) {
+  const BodyModel model = defaultBodyModel();
+  const Pose start = test::walkingPose(model, 1.0);
+  Tracker tracker(model, start);
+  const TrackSummary summary = tracker.track({}, kOneInch);
+  EXPECT_NE(summary.flags & kTrackNoVoxels, 0u);
+  EXPECT_EQ(summary.iterations, 0);
+  EXPECT_EQ(tracker.pose().torsoPosition, start.torsoPosition);
+  EXPECT_EQ(difference(model, start, tracker.pose()).norm(), 0.0);
+  EXPECT_NE(tracker.track({Eigen::Vector3f(0, 0, 1)}, 0.0).flags & kTrackBadVoxelSize, 0u);
+}
+
+// Garbage in (a random cloud, a lone voxel, a far-away blob): finite poses out.
+TEST(TrackForceDynamics, NeverProducesNaN) {
+  const BodyModel model = defaultBodyModel();
+  std::mt19937 rng(9);
+  std::uniform_int_distribution<int> cell(-40, 40);
+  for (auto solver : {TrackerOptions::Solver::ForceDynamics, TrackerOptions::Solver::GaussNewton}) {
+    TrackerOptions options;
+    options.solver = solver;
+    Tracker tracker(model, test::walkingPose(model, 0.2), options);
+    std::vector<Eigen::Vector3f> cloud;
+    for (int i = 0; i < 3000; ++i)
+      cloud.push_back(kOneInch * Eigen::Vector3f(cell(rng), cell(rng), cell(rng) + 40));
+    const std::vector<std::vector<Eigen::Vector3f>> frames = {
+        cloud, {Eigen::Vector3f(0, 0, 1)}, {Eigen::Vector3f(5, 5, 5)}, cloud};
+    for (const auto& frame : frames) {
+      tracker.track(frame, kOneInch);
+      const Pose& p = tracker.pose();
+      ASSERT_TRUE(p.torsoPosition.allFinite() && p.torsoRotation.coeffs().allFinite());
+      for (int s = 0; s < kSegmentCount; ++s) {
+        ASSERT_TRUE(p.jointRotation[s].coeffs().allFinite());
+        ASSERT_TRUE(std::isfinite(p.hingeAngle[s]));
+      }
+      EXPECT_TRUE(withinLimits(model, p, 1e-9));
+    }
+  }
+}
+
+// A torso offset far beyond one frame's motion: the step is limited, and catching up
+// takes several frames.
+TEST(TrackForceDynamics, VelocityLimitsBoundTheChangePerFrame) {
+  const BodyModel model = defaultBodyModel();
+  std::mt19937 rng(10);
+  Pose truth = test::walkingPose(model, 0.5);
+  Pose start = truth;
+  start.torsoPosition.x() -= 0.11;
+  TrackerOptions options;
+  options.maxTorsoTranslationPerFrame = 0.04;
+  options.maxAssociationDistance = 0.2;
+  Tracker tracker(model, start, options);
+  const auto voxels = test::sampledVoxels(model, truth, rng);
+  Pose previous = start;
+  const TrackSummary first = tracker.track(voxels, kOneInch);
+  EXPECT_NE(first.flags & kTrackVelocityLimit, 0u);
+  EXPECT_LE((tracker.pose().torsoPosition - previous.torsoPosition).norm(), 0.04 + 1e-9);
+  for (int f = 0; f < 6; ++f) {
+    previous = tracker.pose();
+    tracker.track(voxels, kOneInch);
+    EXPECT_LE((tracker.pose().torsoPosition - previous.torsoPosition).norm(), 0.04 + 1e-9);
+  }
+  EXPECT_LT(test::meanJointError(model, tracker.pose(), truth), 0.01);
+}
+
+// Data that would drag the right forearm through the torso (a forearm's voxels inside
+// the chest): with self-collision on it stays out; with it off it goes in.
+TEST(TrackForceDynamics, ForearmDoesNotPassThroughTheTorso) {
+  const BodyModel model = defaultBodyModel();
+  std::mt19937 rng(11);
+  Pose start;
+  start.torsoPosition = {0, 0, 0.93};
+  const auto ry = [](double a) { return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY())); };
+  const auto rz = [](double a) { return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ())); };
+  // Upper arm forward and turned inwards, forearm bent across in front of the chest;
+  // the data has the arm drawn back so that the forearm lies 11 cm deep in the chest.
+  start.jointRotation[int(Segment::RightUpperArm)] = ry(-0.6) * rz(1.2);
+  start.hingeAngle[int(Segment::RightForearm)] = 1.5;
+  Pose inside = start;
+  inside.jointRotation[int(Segment::RightUpperArm)] = ry(0.1) * rz(1.2);
+  BodyData data;
+  forwardKinematics(model, start, data);
+  ASSERT_LT(detail::selfPenetration(model, data), 0.0);  // no pair in contact
+  forwardKinematics(model, inside, data);
+  ASSERT_GT(detail::selfPenetration(model, data), 0.06);
+  const auto voxels = test::sampledVoxels(model, inside, rng, {0, 0, false});
+  for (bool guard : {true, false}) {
+    TrackerOptions options;
+    options.selfCollision = guard;
+    Tracker tracker(model, start, options);
+    unsigned flags = 0;
+    for (int f = 0; f < 8; ++f) flags |= tracker.track(voxels, kOneInch).flags;
+    forwardKinematics(model, tracker.pose(), data);
+    const double overlap = detail::selfPenetration(model, data);
+    if (guard) {
+      EXPECT_LE(overlap, options.collisionTolerance + 1e-9);
+      EXPECT_NE(flags & kTrackSelfCollision, 0u);
+    } else {
+      EXPECT_GT(overlap, options.collisionTolerance + 0.01);
+    }
+  }
 }
 
 }  // namespace
