@@ -13,17 +13,20 @@ layout(local_size_x = 64) in;
 layout(std430, binding = 0) readonly buffer Frames { uint frame_words[]; };
 // All cameras' masks, 1 byte per pixel (0 or 255); this camera from word mask_word.
 layout(std430, binding = 1) writeonly buffer Masks { uint mask_words[]; };
-// Per pixel 2 words: M_B | M_G << 16, M_R (8.8 fixed point); this camera from pixel
-// model_pixel. Read and written (the adaptive update).
-layout(std430, binding = 2) buffer Means { uint means[]; };
-// Per pixel 3 words of Q15 int16 pairs: L00 | L10 << 16, L20 | L11 << 16, L21 | L22 << 16.
-layout(std430, binding = 3) readonly buffer Whitening { uint whitening[]; };
+// Per pixel 2 words: M_B | M_G << 16, M_R (8.8 fixed point), so 2 uvec4 per 4 pixels;
+// this camera from pixel 4 model_group. Read and written (the adaptive update).
+layout(std430, binding = 2) buffer Means { uvec4 means[]; };
+// Per pixel 3 words of Q15 int16 pairs: L00 | L10 << 16, L20 | L11 << 16, L21 | L22 << 16,
+// so 3 uvec4 per 4 pixels. The model is padded to whole groups of 4 pixels per camera,
+// so each invocation reads and writes its model with 16-byte loads and stores (lavapipe
+// turns every load of a lane into its own memory access; fewer, wider ones are faster).
+layout(std430, binding = 3) readonly buffer Whitening { uvec4 whitening[]; };
 
 layout(push_constant) uniform Params {
   uint pixel_count;   // this camera's width * height
   uint frame_word;    // first word of this camera's frame in frame_words
   uint mask_word;     // first word of this camera's mask in mask_words
-  uint model_pixel;   // first pixel of this camera's model in means / whitening
+  uint model_group;   // first group of 4 pixels of this camera's model
   uint detect_shadows;
   uint shadow_lo_q10;
   uint shadow_hi_q10;
@@ -34,59 +37,40 @@ layout(push_constant) uniform Params {
 int lowHalf(uint w) { return int(w << 16) >> 16; }  // sign-extended int16
 int highHalf(uint w) { return int(w) >> 16; }
 
-// Classifies pixel `p` (camera-relative) of colour (b, g, r); returns 255 or 0 and
-// applies the adaptive update to its mean.
-uint classifyPixel(uint p, uint b, uint g, uint r) {
-  const uint model = model_pixel + p;
-  const uint m0 = means[model * 2u], m1 = means[model * 2u + 1u];
-  const int mean[3] = int[3](int(m0 & 0xFFFFu), int(m0 >> 16), int(m1 & 0xFFFFu));
-  const int colour[3] = int[3](int(b), int(g), int(r));
-  int d[3];
-  int q[3];
-  for (int c = 0; c < 3; ++c) {
-    d[c] = colour[c] * 256 - mean[c];
-    q[c] = (d[c] + 32) >> 6;  // arithmetic shift: quarter levels
-  }
-  const uint w0 = whitening[model * 3u], w1 = whitening[model * 3u + 1u],
-             w2 = whitening[model * 3u + 2u];
-  const int e0 = abs(lowHalf(w0) * q[0] + highHalf(w0) * q[1] + lowHalf(w1) * q[2]);
-  const int e1 = abs(highHalf(w1) * q[1] + lowHalf(w2) * q[2]);
-  const int e2 = abs(highHalf(w2) * q[2]);
-  bool candidate = e0 > (1 << 17) || e1 > (1 << 17) || e2 > (1 << 17);
+// Classifies one pixel of colour `colour` (B, G, R) against its mean (words m_lo, m_hi,
+// updated in place by the adaptive step) and whitening (words w0 w1 w2); returns 255 or
+// 0. Written with vectors and no dynamically indexed local arrays: lavapipe (llvmpipe)
+// would spill those to memory.
+uint classifyPixel(ivec3 colour, inout uint m_lo, inout uint m_hi, uint w0, uint w1, uint w2) {
+  const ivec3 mean = ivec3(int(m_lo & 0xFFFFu), int(m_lo >> 16), int(m_hi & 0xFFFFu));
+  const ivec3 d = colour * 256 - mean;
+  const ivec3 q = (d + 32) >> 6;  // arithmetic shift: quarter levels
+  const ivec3 e = abs(ivec3(lowHalf(w0) * q.x + highHalf(w0) * q.y + lowHalf(w1) * q.z,
+                            highHalf(w1) * q.y + lowHalf(w2) * q.z, highHalf(w2) * q.z));
+  bool candidate = max(e.x, max(e.y, e.z)) > (1 << 17);
   if (!candidate) {
-    const int g0 = e0 >> 3, g1 = e1 >> 3, g2 = e2 >> 3;
-    candidate = g0 * g0 + g1 * g1 + g2 * g2 > (1 << 28);
+    const ivec3 g = e >> 3;
+    candidate = g.x * g.x + g.y * g.y + g.z * g.z > (1 << 28);
   }
   if (!candidate) {
-    const int a = int(rate_q12);
-    int updated[3];
-    for (int c = 0; c < 3; ++c) {
-      const int step = (abs(d[c]) * a + 2048) >> 12;
-      updated[c] = mean[c] + (d[c] < 0 ? -step : step);
-    }
-    means[model * 2u] = uint(updated[0]) | (uint(updated[1]) << 16);
-    means[model * 2u + 1u] = uint(updated[2]);
+    // sign(0) = 0 and the step of d = 0 is 0, as the CPU twin's d < 0 ? -step : step.
+    const ivec3 updated = mean + sign(d) * ((abs(d) * int(rate_q12) + 2048) >> 12);
+    m_lo = uint(updated.x) | (uint(updated.y) << 16);
+    m_hi = uint(updated.z);
     return 0u;
   }
   if (detect_shadows != 0u) {
-    const uint mi[3] = uint[3]((uint(mean[0]) + 128u) >> 8, (uint(mean[1]) + 128u) >> 8,
-                               (uint(mean[2]) + 128u) >> 8);
-    const uint s_i = b + g + r;
-    const uint s_m = mi[0] + mi[1] + mi[2];
-    bool shadow = s_i < s_m && 1024u * s_i >= shadow_lo_q10 * s_m &&
-                  1024u * s_i <= shadow_hi_q10 * s_m;
-    const uint bound = shadow_chroma_q10 * s_i * s_m;
-    for (int c = 0; c < 3 && shadow; ++c) {
-      const int diff = int(uint(colour[c]) * s_m) - int(mi[c] * s_i);
-      shadow = 1024u * uint(abs(diff)) <= bound;
+    const uvec3 mi = (uvec3(mean) + 128u) >> 8;
+    const uvec3 c = uvec3(colour);
+    const uint s_i = c.x + c.y + c.z;
+    const uint s_m = mi.x + mi.y + mi.z;
+    if (s_i < s_m && 1024u * s_i >= shadow_lo_q10 * s_m && 1024u * s_i <= shadow_hi_q10 * s_m) {
+      const uvec3 diff = uvec3(abs(ivec3(c * s_m) - ivec3(mi * s_i)));
+      const uint bound = shadow_chroma_q10 * s_i * s_m;
+      if (all(lessThanEqual(1024u * diff, uvec3(bound)))) return 0u;
     }
-    if (shadow) return 0u;
   }
   return 255u;
-}
-
-uint frameByte(uint words[3], uint byte_index) {
-  return (words[byte_index >> 2] >> ((byte_index & 3u) * 8u)) & 0xFFu;
 }
 
 void main() {
@@ -96,14 +80,28 @@ void main() {
   const uint n = min(4u, pixel_count - first);
   // The 3n bytes of these pixels are bytes 12 group .. 12 group + 3n - 1 of the frame:
   // words 3 group + k for 4k < 3n (never past the camera's frame).
-  uint words[3] = uint[3](0u, 0u, 0u);
-  for (uint k = 0u; k < 3u && 4u * k < 3u * n; ++k)
-    words[k] = frame_words[frame_word + group * 3u + k];
-  uint mask = 0u;
-  for (uint i = 0u; i < n; ++i) {
-    const uint v = classifyPixel(first + i, frameByte(words, 3u * i), frameByte(words, 3u * i + 1u),
-                                 frameByte(words, 3u * i + 2u));
-    mask |= v << (8u * i);
-  }
+  const uint base = frame_word + group * 3u;
+  const uint w0 = frame_words[base];
+  const uint w1 = n >= 2u ? frame_words[base + 1u] : 0u;
+  const uint w2 = n >= 3u ? frame_words[base + 2u] : 0u;
+  // Pixel i is bytes 3i, 3i + 1, 3i + 2 of w0 w1 w2 (little-endian).
+  const ivec3 p0 = ivec3(w0 & 0xFFu, (w0 >> 8) & 0xFFu, (w0 >> 16) & 0xFFu);
+  // Pixels past the camera's end (n < 4) are black, so their zero padding in the model
+  // stays zero (the bytes after the frame are not the camera's).
+  const ivec3 p1 = n >= 2u ? ivec3(w0 >> 24, w1 & 0xFFu, (w1 >> 8) & 0xFFu) : ivec3(0);
+  const ivec3 p2 = n >= 3u ? ivec3((w1 >> 16) & 0xFFu, w1 >> 24, w2 & 0xFFu) : ivec3(0);
+  const ivec3 p3 = n >= 4u ? ivec3((w2 >> 8) & 0xFFu, (w2 >> 16) & 0xFFu, w2 >> 24) : ivec3(0);
+  // Pixels past the camera's end are classified against the model's zero padding (and
+  // stay background, so the padding stays zero) and dropped from the mask word.
+  const uint g = model_group + group;
+  uvec4 ma = means[g * 2u], mb = means[g * 2u + 1u];
+  const uvec4 wa = whitening[g * 3u], wb = whitening[g * 3u + 1u], wc = whitening[g * 3u + 2u];
+  uint mask = classifyPixel(p0, ma.x, ma.y, wa.x, wa.y, wa.z);
+  mask |= classifyPixel(p1, ma.z, ma.w, wa.w, wb.x, wb.y) << 8;
+  mask |= classifyPixel(p2, mb.x, mb.y, wb.z, wb.w, wc.x) << 16;
+  mask |= classifyPixel(p3, mb.z, mb.w, wc.y, wc.z, wc.w) << 24;
+  if (n < 4u) mask &= (1u << (8u * n)) - 1u;
+  means[g * 2u] = ma;
+  means[g * 2u + 1u] = mb;
   mask_words[mask_word + group] = mask;
 }

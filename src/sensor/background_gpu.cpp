@@ -11,7 +11,7 @@ namespace {
 
 // Push constants of shaders/background.comp, in its order.
 struct Params {
-  uint32_t pixel_count, frame_word, mask_word, model_pixel;
+  uint32_t pixel_count, frame_word, mask_word, model_group;
   uint32_t detect_shadows, shadow_lo_q10, shadow_hi_q10, shadow_chroma_q10, rate_q12;
 };
 
@@ -26,14 +26,16 @@ std::string sizeText(cv::Size s) {
   return std::to_string(s.width) + "x" + std::to_string(s.height);
 }
 
-std::size_t pixelTotal(const std::vector<cv::Size>& sizes) {
+// Model pixels of all cameras, each camera padded to whole groups of 4 pixels (the
+// shader reads and writes a group's model with 16-byte vector accesses).
+std::size_t modelPixelTotal(const std::vector<cv::Size>& sizes) {
   if (sizes.empty()) throw Error("GpuBackgroundStage: no cameras");
   std::size_t n = 0;
   for (std::size_t c = 0; c < sizes.size(); ++c) {
     if (sizes[c].width <= 0 || sizes[c].height <= 0)
       throw Error("GpuBackgroundStage: " + cameraText(c) + " has an empty image size " +
                   sizeText(sizes[c]));
-    n += std::size_t(sizes[c].area());
+    n += roundUp4(std::size_t(sizes[c].area()));
   }
   return n;
 }
@@ -65,10 +67,10 @@ GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size
     : context_(context),
       options_(validated(options)),
       sizes_(std::move(sizes)),
-      total_pixels_(pixelTotal(sizes_)),
+      total_model_pixels_(modelPixelTotal(sizes_)),
       learned_(sizes_.size(), false),
-      means_(context, total_pixels_ * kMeanWords * 4, gpu::MemoryUse::DeviceOnly),
-      whitening_(context, total_pixels_ * kWhiteningWords * 4, gpu::MemoryUse::DeviceOnly),
+      means_(context, total_model_pixels_ * kMeanWords * 4, gpu::MemoryUse::DeviceOnly),
+      whitening_(context, total_model_pixels_ * kWhiteningWords * 4, gpu::MemoryUse::DeviceOnly),
       kernel_(context, background_spv, 4, sizeof(Params)) {
   std::size_t pixels = 0;
   for (const cv::Size& s : sizes_) {
@@ -79,7 +81,7 @@ GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size
     // Rounded to whole words so that every camera starts on a word of its own.
     frame_bytes_ += roundUp4(area * 3);
     mask_bytes_ += roundUp4(area);
-    pixels += area;
+    pixels += roundUp4(area);
   }
 }
 
@@ -97,9 +99,11 @@ void GpuBackgroundStage::learn(std::size_t camera, const std::vector<cv::Mat>& f
 
   // Means: CV_16UC3 (6 bytes per pixel) repacked to 2 words per pixel; whitening:
   // CV_16SC(6) is already 3 little-endian words of int16 pairs per pixel.
-  const std::size_t area = std::size_t(sizes_[camera].area());
-  std::vector<uint32_t> means(area * kMeanWords);
-  std::vector<uint32_t> whitening(area * kWhiteningWords);
+  // The padding up to a whole group of 4 pixels is uploaded as zeros, which the shader
+  // keeps zero.
+  const std::size_t padded = roundUp4(std::size_t(sizes_[camera].area()));
+  std::vector<uint32_t> means(padded * kMeanWords, 0);
+  std::vector<uint32_t> whitening(padded * kWhiteningWords, 0);
   std::size_t p = 0;
   for (int y = 0; y < model.means().rows; ++y) {
     const uint16_t* m = model.means().ptr<uint16_t>(y);
@@ -146,7 +150,7 @@ void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, g
     const Params params{pixels,
                         uint32_t(frame_offsets_[c] / 4),
                         uint32_t(mask_offsets_[c] / 4),
-                        uint32_t(model_pixels_[c]),
+                        uint32_t(model_pixels_[c] / 4),
                         fp.detect_shadows,
                         fp.shadow_lo_q10,
                         fp.shadow_hi_q10,

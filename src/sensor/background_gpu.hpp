@@ -63,10 +63,11 @@ class GpuBackgroundStage {
   BackgroundOptions options_;
   std::vector<cv::Size> sizes_;
   std::vector<std::size_t> frame_offsets_, mask_offsets_, model_pixels_;
-  std::size_t frame_bytes_ = 0, mask_bytes_ = 0, total_pixels_ = 0;
+  std::size_t frame_bytes_ = 0, mask_bytes_ = 0, total_model_pixels_ = 0;
   std::vector<bool> learned_;
-  gpu::Buffer means_;      // 2 words per pixel, all cameras
-  gpu::Buffer whitening_;  // 3 words per pixel, all cameras
+  // Models of all cameras, camera c from pixel model_pixels_[c] (a multiple of 4).
+  gpu::Buffer means_;      // 2 words per pixel
+  gpu::Buffer whitening_;  // 3 words per pixel
   gpu::Kernel kernel_;
   // One descriptor set per (frames, masks) pair seen by record(); kept for the stage's
   // life because recorded sequences refer to them.
