@@ -87,16 +87,28 @@ cv::Mat linePlot(const std::vector<Series>& series, const std::string& title,
   cv::Mat inner = img(area);
   for (const Series& s : series) {
     bool have = false;
-    cv::Point last;
-    int segment = 0;
+    cv::Point2d last;
+    double travelled = 0;  // along the curve, pixels: dashes of 8 px with gaps of 5 px
     for (std::size_t i = 0; i < s.x.size(); ++i) {
       if (!std::isfinite(s.y[i])) {
         have = false;
         continue;
       }
-      const cv::Point p = px(s.x[i], s.y[i]) - area.tl();
-      if (have && (!s.dashed || (segment++ / 3) % 2 == 0))
+      const cv::Point2d p = cv::Point2d(px(s.x[i], s.y[i]) - area.tl());
+      if (have && !s.dashed) {
         cv::line(inner, last, p, s.colour, s.thickness, cv::LINE_AA);
+      } else if (have) {
+        const double length = cv::norm(p - last);
+        for (double a = 0; a < length;) {
+          const double phase = std::fmod(travelled + a, 13.0);
+          const double piece = std::min(length - a, phase < 8 ? 8 - phase : 13 - phase);
+          if (phase < 8)
+            cv::line(inner, last + (p - last) * (a / length), last + (p - last) * ((a + piece) / length),
+                     s.colour, s.thickness, cv::LINE_AA);
+          a += std::max(piece, 1e-3);
+        }
+        travelled += length;
+      }
       last = p;
       have = true;
     }
