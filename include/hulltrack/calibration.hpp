@@ -60,13 +60,18 @@ struct BoardDetection {
 };
 
 struct DetectOptions {
-  // Detection runs on a copy scaled so its longer side is at most this many pixels
-  // (0 = never downscale) and the corners are then refined at full resolution.
+  // The first search runs on a copy scaled so its longer side is at most this many pixels
+  // (0 = never downscale); corners are always refined at full resolution.
   int detect_max_side = 800;
+  // When the first search fails on a downscaled copy, search the full-resolution image.
+  bool full_resolution_retry = true;
   // Small, blurry boards are found more often on an enlarged image: when nothing is found
-  // at the detection scale, the image is enlarged by this factor and searched again
-  // (1 = no second try).
+  // otherwise, the image is enlarged by this factor and searched again (1 = no such try).
   double upscale_retry = 2.0;
+  // After OpenCV's classic detector fails, try its sector-based one
+  // (findChessboardCornersSB), which finds blurred and foreshortened boards the classic one
+  // misses but costs 0.1-1 s per image.
+  bool sector_based = true;
   // Fewest ChArUco corners that make a usable view.
   int min_charuco_corners = 6;
 };
@@ -83,9 +88,10 @@ struct IntrinsicsOptions {
   int min_views = 6;        // fewer usable views than this is an error
   int frame_step = 0;       // examine every n-th frame; 0 = about 150 frames in all
   double max_rms_px = 1.0;  // a larger RMS reprojection error is reported as a warning
-  // Many frames: no enlarged second search (too slow per frame; the views it would add are
-  // the small, distant ones that teach the calibration least).
-  DetectOptions detect{.upscale_retry = 1.0};
+  // Many frames, so the fast searches only: a half-size first search, no enlarged or
+  // sector-based one (0.1-1 s per frame; the views they would add are the small, blurred
+  // ones that teach the calibration least).
+  DetectOptions detect{.detect_max_side = 400, .upscale_retry = 1.0, .sector_based = false};
   // Called after each examined frame with (frames examined, frames to examine, views found).
   std::function<void(int, int, int)> progress;
 };
@@ -160,16 +166,12 @@ struct ExtrinsicsView {
 
 struct ExtrinsicsOptions {
   DetectOptions detect;
-  // When the detector fails and the input rig already has a pose for the camera (a rough
-  // earlier calibration), the board outline is predicted through that pose and refined
-  // as if the user had given it.
-  bool outline_from_prior = true;
   double max_rms_px = 1.0;  // a camera above this is named in a warning
 };
 
 struct CameraExtrinsics {
   BoardPose pose;
-  std::string method;  // "detected", "given corners" or "predicted from the prior rig"
+  std::string method;  // "detected" or "given corners"
   // RMS px of the same corners through the input rig's camera; NaN when it had no pose.
   double prior_rms_px = 0;
 };

@@ -117,7 +117,8 @@ BoardDetection detectChessboard(const BoardSpec& board, const cv::Mat& gray,
                            ? double(options.detect_max_side) / longer
                            : 1.0;
   std::vector<double> scales{scale};
-  if (options.upscale_retry > 1) scales.push_back(scale * options.upscale_retry);
+  if (scale < 1.0 && options.full_resolution_retry) scales.push_back(1.0);
+  if (options.upscale_retry > 1) scales.push_back(options.upscale_retry);
   for (double s : scales) {
     cv::Mat scaled = gray;
     if (s != 1.0) cv::resize(gray, scaled, {}, s, s, s < 1 ? cv::INTER_AREA : cv::INTER_CUBIC);
@@ -127,7 +128,7 @@ BoardDetection detectChessboard(const BoardSpec& board, const cv::Mat& gray,
     bool found = cv::findChessboardCorners(
         scaled, pattern, corners,
         cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
-    if (!found)
+    if (!found && options.sector_based)
       found = cv::findChessboardCornersSB(scaled, pattern, corners,
                                           cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY);
     if (!found || int(corners.size()) != board.cornerCount()) continue;
@@ -300,6 +301,14 @@ BoardDetection refineBoardFromOutline(const BoardSpec& board, const Camera& cam,
   for (int k = 0; k < 4; ++k) twice_area += outline[k].cross(outline[(k + 1) % 4]);
   if (std::abs(twice_area) / 2 < 16)
     throw Error("camera '" + cam.name + "': the four outline corners enclose no area");
+  // Seen from its front (the side a board frame with Z away from the camera faces), the
+  // outline (0,0) -> (cols-1,0) -> ... runs clockwise on the image. Anticlockwise means a
+  // mirrored labelling, whose pose would put the camera behind the board.
+  if (twice_area < 0)
+    throw Error(fmt::format(
+        "camera '{}': the outline corners run anticlockwise on the image (a mirrored board); "
+        "give them clockwise: (0,0), ({},0), ({},{}), (0,{})",
+        cam.name, nx - 1, nx - 1, ny - 1, ny - 1));
   cv::Mat H = cv::getPerspectiveTransform(grid_outline, normalised_outline);
   H.convertTo(H, CV_64F);
   // Enough rectified pixels per square that no detail of the source image is lost along
@@ -310,25 +319,34 @@ BoardDetection refineBoardFromOutline(const BoardSpec& board, const Camera& cam,
     longest_square = std::max(longest_square, cv::norm(outline[i] - outline[(i + 1) % 4]) / steps);
   }
   const double ppu = std::clamp(2.0 * longest_square, 20.0, 48.0);
+  // In the rectified image every square is ppu wide and the only edges within 0.6 squares
+  // of a corner are the two lines through it, so the window can take in most of the four
+  // squares around the corner: on the blurred, grazing views of utrecht4 this halves the
+  // residual of a 0.4-square window (0.35 against 0.7-0.9 px) and stays clear of the next
+  // grid lines (at 1 square) with room for blur.
+  const int half_window = int(std::lround(0.6 * ppu));
+  const cv::Size rectified_window(half_window, half_window);
 
   std::vector<cv::Point2f> grid(nx * ny);
   for (int id = 0; id < nx * ny; ++id) grid[id] = {float(id % nx), float(id / nx)};
-  std::vector<cv::Point2f> rect_corners;
-  // Two passes: the first from the user's four corners, the second from the homography
-  // re-fitted to all refined corners (closer to the truth, so the refinement cannot slip).
-  for (int pass = 0; pass < 2; ++pass) {
+  // Three passes, each in a board image rectified through the latest homography: the first
+  // starts from the user's four corners, the later ones from the homography re-fitted to
+  // all refined corners (closer to the truth, so the refinement cannot slip).
+  std::vector<cv::Point2d> normalised(nx * ny);
+  for (int pass = 0; pass < 3; ++pass) {
     const Rectification r = rectify(gray, cam, H, nx, ny, ppu);
-    rect_corners.clear();
-    for (const cv::Point2f& g : grid) rect_corners.push_back(r.rectOf(g.x, g.y));
-    cv::cornerSubPix(r.image, rect_corners, subPixWindow(ppu), {-1, -1},
+    std::vector<cv::Point2f> start;
+    for (const cv::Point2f& g : grid) start.push_back(r.rectOf(g.x, g.y));
+    std::vector<cv::Point2f> rect_corners = start;
+    cv::cornerSubPix(r.image, rect_corners, rectified_window, {-1, -1},
                      {cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 60, 0.001});
-    std::vector<cv::Point2f> normalised;
+    std::vector<cv::Point2f> for_homography;
     double worst_shift = 0;
     for (int id = 0; id < nx * ny; ++id) {
       const cv::Point2d g = r.gridOf(rect_corners[id]);
       worst_shift = std::max(worst_shift, cv::norm(g - cv::Point2d(grid[id])));
-      const cv::Point2d n = r.normalisedOfGrid(g);
-      normalised.emplace_back(float(n.x), float(n.y));
+      normalised[id] = r.normalisedOfGrid(g);
+      for_homography.emplace_back(float(normalised[id].x), float(normalised[id].y));
     }
     if (worst_shift > 0.45)
       throw Error(fmt::format(
@@ -336,18 +354,15 @@ BoardDetection refineBoardFromOutline(const BoardSpec& board, const Camera& cam,
           "squares while refining; give the four outer INNER corners in the order "
           "(0,0), ({},0), ({},{}), (0,{})",
           cam.name, board.describe(), worst_shift, nx - 1, nx - 1, ny - 1, ny - 1));
-    H = cv::findHomography(grid, normalised, 0);
-    if (pass == 1) {
-      BoardDetection d;
-      for (int id = 0; id < nx * ny; ++id) {
-        const cv::Point2d p = pixelOf(cam, r.normalisedOfGrid(r.gridOf(rect_corners[id])));
-        d.pixels.emplace_back(float(p.x), float(p.y));
-        d.ids.push_back(id);
-      }
-      return d;
-    }
+    H = cv::findHomography(grid, for_homography, 0);
   }
-  return {};  // not reached
+  BoardDetection d;
+  for (int id = 0; id < nx * ny; ++id) {
+    const cv::Point2d p = pixelOf(cam, normalised[id]);
+    d.pixels.emplace_back(float(p.x), float(p.y));
+    d.ids.push_back(id);
+  }
+  return d;
 }
 
 // ---------------------------------------------------------------------------------------

@@ -16,20 +16,6 @@ namespace {
 // A camera straight out of intrinsic calibration has R = I, t = 0: no pose to lean on.
 bool hasPose(const Camera& c) { return !(c.R.isIdentity(1e-12) && c.t.isZero(1e-12)); }
 
-BoardOutline predictedOutline(const BoardSpec& board, const Camera& prior) {
-  const int nx = board.innerCornersX(), ny = board.innerCornersY();
-  const int ids[4] = {0, nx - 1, nx * ny - 1, (ny - 1) * nx};
-  BoardOutline outline;
-  for (int k = 0; k < 4; ++k) {
-    const cv::Point3d c = board.corner(ids[k]);
-    const auto p = prior.project({c.x, c.y, c.z});
-    if (!p)
-      throw Error("camera '" + prior.name + "': the prior rig puts the board behind the camera");
-    outline[k] = {p->x(), p->y()};
-  }
-  return outline;
-}
-
 }  // namespace
 
 cv::Mat meanFrame(FrameSource& source, int max_frames) {
@@ -76,16 +62,6 @@ ExtrinsicsResult calibrateExtrinsics(const BoardSpec& board, const Rig& rig,
           detection = orientLikePrior(board, prior, detection);
         else
           orientation_unresolved = true;
-      }
-      if (!detection.found() && options.outline_from_prior && hasPose(prior) &&
-          board.kind == BoardSpec::Kind::kChessboard) {
-        try {
-          detection =
-              refineBoardFromOutline(board, prior, view.image, predictedOutline(board, prior));
-          out.method = "predicted from the prior rig";
-        } catch (const Error&) {
-          detection = {};  // reported below as not found
-        }
       }
       if (!detection.found())
         throw Error(fmt::format(
