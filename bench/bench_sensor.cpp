@@ -1,0 +1,111 @@
+// The sensor on the standard bench rig (DESIGN.md): 4 cameras, 640x480, the [-1,1]^2 x
+// [0,2] m box, a person rendered from real motion capture (CMU 131_01) over a uniform
+// background with sensor noise. Per 4-camera frame: upload, background subtraction,
+// cleanup, carving + compaction, readback and the whole sensor, on the Vulkan device
+// (lavapipe on CI) and on the CPU twins in the same run, plus OpenCV's MOG2 on the same
+// four frames as the peer a user would otherwise pick.
+//
+// Stage times are reported as counters (milliseconds per frame, averaged over the run);
+// the benchmark's own time is the whole sensor.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <map>
+#include <opencv2/video/background_segm.hpp>
+
+#include "hulltrack/bvh.hpp"
+#include "hulltrack/sensor.hpp"
+#include "hulltrack/synth.hpp"
+
+namespace hulltrack {
+namespace {
+
+struct BenchScene {
+  Rig rig = makeBenchRig(4);
+  std::vector<std::vector<cv::Mat>> empty;  // per camera
+  std::vector<cv::Mat> frame;               // one synchronised frame set
+};
+
+const BenchScene& scene() {
+  static const BenchScene s = [] {
+    BenchScene s;
+    const auto bvh_path =
+        std::filesystem::path(HULLTRACK_DATA_DIR) / "mocap" / "cmu_131_01_metres.bvh";
+    Bvh bvh = readBvh(bvh_path);
+    JointRoles roles = recogniseJointRoles(bvh);
+    SynthOptions options;
+    options.render.noise_sigma = 2.0;
+    SyntheticScene synth(std::move(bvh), std::move(roles), s.rig, options);
+    s.empty.resize(s.rig.size());
+    std::vector<cv::Mat> images;
+    for (int i = 0; i < 20; ++i) {
+      synth.renderEmptyScene(i, images);
+      for (std::size_t c = 0; c < s.rig.size(); ++c) s.empty[c].push_back(images[c].clone());
+    }
+    // A frame in the walk, past the initialisation pose and the blend.
+    synth.render(std::min(synth.frameCount() - 1, 90), s.frame);
+    return s;
+  }();
+  return s;
+}
+
+std::shared_ptr<GpuContext> gpu() {
+  static auto ctx = GpuContext::create();
+  return ctx;
+}
+
+void BM_Sensor(benchmark::State& state, bool use_gpu, double voxel_size) {
+  const BenchScene& s = scene();
+  std::shared_ptr<GpuContext> ctx = use_gpu ? gpu() : nullptr;
+  Sensor sensor(s.rig, VoxelGrid::benchVolume(voxel_size), {}, ctx);
+  for (std::size_t c = 0; c < s.rig.size(); ++c) sensor.learnBackground(c, s.empty[c]);
+  sensor.process(s.frame);  // warm-up: first submission, page faults
+  SensorTimings sum;
+  std::size_t voxels = 0;
+  for (auto _ : state) {
+    const SensorFrame& f = sensor.process(s.frame);
+    sum.upload_ms += f.timings.upload_ms;
+    sum.background_ms += f.timings.background_ms;
+    sum.cleanup_ms += f.timings.cleanup_ms;
+    sum.carve_ms += f.timings.carve_ms;
+    sum.readback_ms += f.timings.readback_ms;
+    voxels = f.voxels.size();
+  }
+  const double n = double(state.iterations());
+  state.counters["upload_ms"] = sum.upload_ms / n;
+  state.counters["background_ms"] = sum.background_ms / n;
+  state.counters["cleanup_ms"] = sum.cleanup_ms / n;
+  state.counters["carve_ms"] = sum.carve_ms / n;
+  state.counters["readback_ms"] = sum.readback_ms / n;
+  state.counters["voxels"] = double(voxels);
+  state.counters["fps"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
+  state.SetLabel(sensor.deviceName());
+}
+
+void BM_Mog2FourCameras(benchmark::State& state) {
+  const BenchScene& s = scene();
+  std::vector<cv::Ptr<cv::BackgroundSubtractorMOG2>> mog;
+  for (std::size_t c = 0; c < s.rig.size(); ++c) {
+    mog.push_back(cv::createBackgroundSubtractorMOG2(500, 16, true));
+    cv::Mat m;
+    for (const cv::Mat& e : s.empty[c]) mog[c]->apply(e, m);
+  }
+  std::vector<cv::Mat> masks(s.rig.size());
+  for (auto _ : state)
+    for (std::size_t c = 0; c < s.rig.size(); ++c) mog[c]->apply(s.frame[c], masks[c], 0.0);
+  state.counters["fps"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+  state.SetLabel("opencv mog2, cpu");
+}
+
+BENCHMARK_CAPTURE(BM_Sensor, gpu_two_inch, true, kTwoInch)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Sensor, gpu_one_inch, true, kOneInch)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Sensor, gpu_half_inch, true, kHalfInch)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Sensor, cpu_two_inch, false, kTwoInch)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Sensor, cpu_one_inch, false, kOneInch)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Sensor, cpu_half_inch, false, kHalfInch)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Mog2FourCameras)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace hulltrack
+
+BENCHMARK_MAIN();
