@@ -131,8 +131,8 @@ TEST(Bvh, PoseToChannelsInvertsFramePose) {
 
 TEST(Bvh, RoundTripKeepsEveryChannel) {
   HULLTRACK_SKIP_WITHOUT_DATA();
-  for (const auto& [file, scale] : {std::pair{"cmu_131_01_metres.bvh", 1.0},
-                                    std::pair{"cmu_131_02.bvh", 0.0254 / 0.45}}) {
+  for (const auto& [file, scale] :
+       {std::pair{"cmu_131_01_metres.bvh", 1.0}, std::pair{"cmu_131_02.bvh", 0.0254 / 0.45}}) {
     const Bvh a = readBvh(mocap(file), scale);
     const auto path = test::tempDir() / "round_trip.bvh";
     writeBvh(a, path);
@@ -160,12 +160,14 @@ TEST(Bvh, MalformedFilesGiveTheLineNumber) {
   };
   // Missing closing brace of the End Site: the parser meets "}" where it wants one more,
   // and at the end finds MOTION where a '}' is due.
-  EXPECT_NE(parseError(replaced("      OFFSET 0 -1 0\n    }", "      OFFSET 0 -1 0")).find("test.bvh:"),
-            std::string::npos);
+  EXPECT_NE(
+      parseError(replaced("      OFFSET 0 -1 0\n    }", "      OFFSET 0 -1 0")).find("test.bvh:"),
+      std::string::npos);
   EXPECT_NE(parseError(replaced("CHANNELS 3 Zrotation", "CHANNELS 4 Zrotation"))
                 .find("test.bvh:9: CHANNELS count must be 3 or 6"),
             std::string::npos);
-  EXPECT_NE(parseError(replaced("CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 3 Zrotation Xrotation"))
+  EXPECT_NE(parseError(replaced("CHANNELS 3 Zrotation Xrotation Yrotation",
+                                "CHANNELS 3 Zrotation Xrotation"))
                 .find("test.bvh:9:"),
             std::string::npos);
   EXPECT_NE(parseError(replaced("1 2 3 30 -20 10 40 50 -60", "1 2 3 30 -20 10 40 50"))
@@ -174,20 +176,23 @@ TEST(Bvh, MalformedFilesGiveTheLineNumber) {
   EXPECT_NE(parseError(replaced("1 2 3 30 -20 10 40 50 -60", "1 2 3 30 -20 abc 40 50 -60"))
                 .find("test.bvh:20: expected a number, found 'abc'"),
             std::string::npos);
-  EXPECT_NE(parseError(replaced("OFFSET 1 2 3", "OFFSET 1 two 3")).find("test.bvh:8: expected a number"),
-            std::string::npos);
+  EXPECT_NE(
+      parseError(replaced("OFFSET 1 2 3", "OFFSET 1 two 3")).find("test.bvh:8: expected a number"),
+      std::string::npos);
   EXPECT_NE(parseError(replaced("Frames: 2", "Frames: 3")).find("motion row 3 of 3"),
             std::string::npos);
   EXPECT_NE(parseError(replaced("Frame Time: 0.5", "Frame Time: x")).find("test.bvh:18:"),
             std::string::npos);
-  EXPECT_NE(parseError(replaced("Xrotation\n  JOINT", "Wrotation\n  JOINT")).find("test.bvh:5: unknown channel"),
+  EXPECT_NE(parseError(replaced("Xrotation\n  JOINT", "Wrotation\n  JOINT"))
+                .find("test.bvh:5: unknown channel"),
             std::string::npos);
   EXPECT_NE(parseError(text.substr(0, text.find("MOTION"))).find("missing MOTION"),
             std::string::npos);
   EXPECT_NE(parseError(text.substr(0, 60)).find("test.bvh:"), std::string::npos);
   EXPECT_NE(parseError("").find("empty file"), std::string::npos);
-  EXPECT_NE(parseError("HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\n}\nMOTION\n").find("ROOT needs CHANNELS"),
-            std::string::npos);
+  EXPECT_NE(
+      parseError("HIERARCHY\nROOT Hips\n{\nOFFSET 0 0 0\n}\nMOTION\n").find("ROOT needs CHANNELS"),
+      std::string::npos);
   // Every truncation is an Error, never a crash.
   for (std::size_t n = 0; n < text.size(); n += 7) {
     if (text.substr(0, n).find("0 0 0 0 0 0 0 0 0\n1 2") != std::string::npos) break;

@@ -65,7 +65,8 @@ TEST(Eval, StatisticsPerJointAndLostFrames) {
   const JointTrack truth = makeTruth(10);
   JointTrack result = truth;
   // Left elbow off by 2 cm in half of the frames, 0 in the others: mean 1 cm, std 1 cm.
-  for (int f = 0; f < 10; f += 2) *result.frames[f].joints[int(Joint::LeftElbow)] += Eigen::Vector3d(0, 0, 0.02);
+  for (int f = 0; f < 10; f += 2)
+    *result.frames[f].joints[int(Joint::LeftElbow)] += Eigen::Vector3d(0, 0, 0.02);
   // Frame 7 far off everywhere: lost. Frame 8 not tracked at all: missing.
   for (auto& p : result.frames[7].joints) *p += Eigen::Vector3d(0.5, 0, 0);
   result.frames.erase(result.frames.begin() + 8);
@@ -103,7 +104,8 @@ TEST(Eval, JointFilesRoundTripAsJsonAndCsv) {
       EXPECT_EQ(back.frames[f].index, truth.frames[f].index);
       EXPECT_EQ(back.frames[f].phase, truth.frames[f].phase);
       for (int j = 0; j < kJointCount; ++j) {
-        ASSERT_EQ(bool(back.frames[f].joints[j]), bool(truth.frames[f].joints[j])) << name << f << j;
+        ASSERT_EQ(bool(back.frames[f].joints[j]), bool(truth.frames[f].joints[j]))
+            << name << f << j;
         if (truth.frames[f].joints[j])
           EXPECT_LT((*back.frames[f].joints[j] - *truth.frames[f].joints[j]).norm(), 1e-6);
       }
@@ -112,15 +114,18 @@ TEST(Eval, JointFilesRoundTripAsJsonAndCsv) {
     }
   }
   // Bad files name the file and the place.
-  std::ofstream(dir / "bad.csv") << "frame,time,right_shoulder_x,right_shoulder_y,right_shoulder_z\n"
-                                    "0,0,1,2,3\n1,0.03,1,x,3\n";
+  std::ofstream(dir / "bad.csv")
+      << "frame,time,right_shoulder_x,right_shoulder_y,right_shoulder_z\n"
+         "0,0,1,2,3\n1,0.03,1,x,3\n";
   try {
     readJointFile(dir / "bad.csv");
     FAIL() << "no error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("bad.csv:3: 'x' is not a number"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("bad.csv:3: 'x' is not a number"), std::string::npos)
+        << e.what();
   }
-  std::ofstream(dir / "bad.json") << R"({"hulltrack_joints": 1, "joints": ["head"], "frames": [{"index": 0, "joints": [[1, 2]]}]})";
+  std::ofstream(dir / "bad.json")
+      << R"({"hulltrack_joints": 1, "joints": ["head"], "frames": [{"index": 0, "joints": [[1, 2]]}]})";
   EXPECT_THROW(readJointFile(dir / "bad.json"), Error);
   EXPECT_THROW(readJointFile(dir / "joints.txt"), Error);
 }
@@ -147,7 +152,8 @@ TEST(Eval, CommandPrintsTheTableAndWritesEvalJsonAndPlots) {
   EXPECT_NEAR(j["joints"]["left_knee"]["mean_m"].get<double>(), 0.01, 1e-6);
   EXPECT_NEAR(j["joints"]["left_knee"]["max_m"].get<double>(), 0.01, 1e-6);
   EXPECT_NEAR(j["joints"]["left_knee"]["std_m"].get<double>(), 0, 1e-6);
-  for (const char* png : {"error_per_joint.png", "error_mean.png", "coordinate_right_shoulder_y.png"}) {
+  for (const char* png :
+       {"error_per_joint.png", "error_mean.png", "coordinate_right_shoulder_y.png"}) {
     const cv::Mat img = cv::imread((dir / "eval" / png).string());
     EXPECT_FALSE(img.empty()) << png;
     EXPECT_GT(img.cols, 500) << png;

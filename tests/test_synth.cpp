@@ -3,10 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core/eigen.hpp>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "hulltrack/dataset.hpp"
@@ -75,8 +75,8 @@ cv::Mat projectedSilhouette(const Camera& cam, const std::vector<Eigen::Vector3d
 }
 
 TEST(Synth, CapsuleSilhouetteMatchesItsProjection) {
-  for (const auto& distortion : {std::array<double, 5>{0, 0, 0, 0, 0},
-                                 std::array<double, 5>{-0.05, 0.01, 0, 0, 0}}) {
+  for (const auto& distortion :
+       {std::array<double, 5>{0, 0, 0, 0, 0}, std::array<double, 5>{-0.05, 0.01, 0, 0, 0}}) {
     const Rig rig = oneCamera(distortion);
     const Eigen::Vector3d a(0.3, -0.2, 0.6), b(-0.2, 0.3, 1.4);
     const double r = 0.08;
@@ -85,7 +85,6 @@ TEST(Synth, CapsuleSilhouetteMatchesItsProjection) {
     const cv::Mat analytic = projectedSilhouette(rig.cameras[0], capsuleSurface(a, b, r));
     EXPECT_GT(cv::countNonZero(rendered), 3000);
     EXPECT_GT(iou(rendered, analytic), 0.98) << "k1 = " << distortion[0];
-
   }
 }
 
@@ -100,9 +99,9 @@ TEST(Synth, DistortedCameraRendersWhereProjectPointsPutsPoints) {
   cv::Rodrigues(R, rvec);
   cv::eigen2cv(cam.t, tvec);
   int tested = 0;
-  for (const Eigen::Vector2d target : {Eigen::Vector2d(320, 240), Eigen::Vector2d(60, 50),
-                                       Eigen::Vector2d(590, 420), Eigen::Vector2d(80, 440),
-                                       Eigen::Vector2d(600, 70)}) {
+  for (const Eigen::Vector2d target :
+       {Eigen::Vector2d(320, 240), Eigen::Vector2d(60, 50), Eigen::Vector2d(590, 420),
+        Eigen::Vector2d(80, 440), Eigen::Vector2d(600, 70)}) {
     // A point at ~3.5 m along the target pixel's ray; a 2 cm sphere there is ~3 px across.
     const Eigen::Vector3d centre = cam.centre() + 3.5 * cam.rayDirection(target);
     const cv::Mat mask = renderMask(rig, {BodyPrimitive::sphere(BodyPart::Head, centre, 0.02)});
@@ -167,8 +166,9 @@ TEST(Synth, SequenceStartsWithTheInitialisationPoseThenTheMotion) {
   arms.z() = 0;
   EXPECT_GT(hips.normalized().dot(arms.normalized()), 0.99);
   // Same root position over the floor at the start of the blend as in the motion.
-  EXPECT_LT((t.joints[int(Joint::Pelvis)].head<2>() - m.joints[int(Joint::Pelvis)].head<2>()).norm(),
-            1e-9);
+  EXPECT_LT(
+      (t.joints[int(Joint::Pelvis)].head<2>() - m.joints[int(Joint::Pelvis)].head<2>()).norm(),
+      1e-9);
   // The motion frames are the BVH's own, placed in the world.
   const std::vector<Eigen::Vector3d> bvh_frame0 = forwardKinematics(bvh, framePose(bvh, 0));
   const Eigen::Vector3d offset = m.bvh_joints[0] - bvhToWorld() * bvh_frame0[0];
@@ -291,7 +291,8 @@ TEST(Synth, CommandWritesADatasetThatLoadDatasetReads) {
   const int rc = test::runCli("synth --motion " + motion +
                                   " --bvh-scale 0.05644 --cameras 3 --frames 100:116 --fps 30"
                                   " --hold 0.1 --blend 0.1 --empty-frames 2 --noise 2 --shadows"
-                                  " --quiet --out " + dir.string(),
+                                  " --quiet --out " +
+                                  dir.string(),
                               &out);
   ASSERT_EQ(rc, 0) << out;
   const Dataset d = loadDataset(dir / "manifest.json");
@@ -318,7 +319,8 @@ TEST(Synth, CommandWritesADatasetThatLoadDatasetReads) {
     EXPECT_EQ(frame.size(), cv::Size(640, 480));
   }
   // A bad option is an error, not a crash.
-  EXPECT_EQ(test::runCli("synth --motion " + motion + " --frames 50:10 --out " + dir.string(), &out), 1);
+  EXPECT_EQ(
+      test::runCli("synth --motion " + motion + " --frames 50:10 --out " + dir.string(), &out), 1);
   EXPECT_NE(out.find("error:"), std::string::npos) << out;
   EXPECT_EQ(test::runCli("synth --motion " + motion + " --out " + dir.string(), &out), 1);
   EXPECT_NE(out.find("--bvh-scale"), std::string::npos) << out;  // CMU units without scale
@@ -341,10 +343,11 @@ TEST(Synth, RendersOverRealBackgroundsInAZDownRig) {
     m["hulltrack_dataset"] = 1;
     for (int c = 1; c <= 4; ++c) {
       const auto cam = utrecht / ("cam" + std::to_string(c));
-      m["cameras"].push_back({{"name", "cam" + std::to_string(c)},
-                              {"video", (cam / "video.avi").string()},
-                              {"background", (cam / "background.avi").string()},
-                              {"calibration", {{"utrecht_config", (cam / "config.xml").string()}}}});
+      m["cameras"].push_back(
+          {{"name", "cam" + std::to_string(c)},
+           {"video", (cam / "video.avi").string()},
+           {"background", (cam / "background.avi").string()},
+           {"calibration", {{"utrecht_config", (cam / "config.xml").string()}}}});
     }
     std::ofstream(dir / "utrecht.json") << m.dump();
   }

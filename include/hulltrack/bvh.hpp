@@ -30,15 +30,15 @@ enum class BvhChannel : int { Xposition, Yposition, Zposition, Xrotation, Yrotat
 
 struct BvhJoint {
   std::string name;
-  int parent = -1;                                  // index into Bvh::joints, -1 for the root
+  int parent = -1;                                   // index into Bvh::joints, -1 for the root
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // from the parent, metres, BVH axes
-  std::vector<BvhChannel> channels;                 // 0, 3 or 6 entries
+  std::vector<BvhChannel> channels;                  // 0, 3 or 6 entries
   int first_channel = 0;  // column of the joint's first channel in Bvh::motion
   bool end_site = false;
 };
 
 struct Bvh {
-  std::vector<BvhJoint> joints;  // file (depth-first) order: a parent precedes its children
+  std::vector<BvhJoint> joints;     // file (depth-first) order: a parent precedes its children
   double frame_time = 1.0 / 120.0;  // seconds
   int channel_count = 0;
   // frames x channel_count, file column order; positions in metres, rotations in degrees.

@@ -30,8 +30,8 @@
 namespace hulltrack {
 
 struct JointFrame {
-  int index = 0;     // output frame number (matches a dataset's image numbers)
-  double time = 0;   // seconds
+  int index = 0;      // output frame number (matches a dataset's image numbers)
+  double time = 0;    // seconds
   std::string phase;  // "tpose", "blend", "motion" in a truth file; may be empty
   std::array<std::optional<Eigen::Vector3d>, kJointCount> joints;  // world metres
   std::vector<Eigen::Vector3d> extra_joints;  // one per JointTrack::extra_joint_names
@@ -61,9 +61,9 @@ struct Evaluation {
   std::array<JointErrorStats, kJointCount> joints;
   // Mean over the twelve Table-1 joints of their mean errors (the paper's "average").
   double mean_m = 0;
-  int frames = 0;        // truth frames compared (those with a result frame)
+  int frames = 0;          // truth frames compared (those with a result frame)
   int missing_frames = 0;  // truth frames without a result frame
-  int lost_frames = 0;   // frames whose mean Table-1 joint error exceeds lost_threshold_m
+  int lost_frames = 0;     // frames whose mean Table-1 joint error exceeds lost_threshold_m
   double lost_threshold_m = 0.10;
   // Per compared frame: index, time and the mean error over its Table-1 joints.
   std::vector<int> frame_index;

@@ -14,8 +14,8 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
-#include <optional>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -28,16 +28,28 @@ namespace hulltrack {
 
 // The body segments of the rendered person (one colour each).
 enum class BodyPart : int {
-  Torso, Pelvis, Neck, Head,
-  LeftUpperArm, RightUpperArm, LeftForearm, RightForearm, LeftHand, RightHand,
-  LeftThigh, RightThigh, LeftShin, RightShin, LeftFoot, RightFoot,
+  Torso,
+  Pelvis,
+  Neck,
+  Head,
+  LeftUpperArm,
+  RightUpperArm,
+  LeftForearm,
+  RightForearm,
+  LeftHand,
+  RightHand,
+  LeftThigh,
+  RightThigh,
+  LeftShin,
+  RightShin,
+  LeftFoot,
+  RightFoot,
 };
 inline constexpr int kBodyPartCount = 16;
 inline constexpr std::array<std::string_view, kBodyPartCount> kBodyPartNames = {
-    "torso",      "pelvis",      "neck",          "head",           "left_upper_arm",
-    "right_upper_arm", "left_forearm", "right_forearm", "left_hand", "right_hand",
-    "left_thigh", "right_thigh", "left_shin",     "right_shin",     "left_foot",
-    "right_foot"};
+    "torso",        "pelvis",        "neck",      "head",       "left_upper_arm", "right_upper_arm",
+    "left_forearm", "right_forearm", "left_hand", "right_hand", "left_thigh",     "right_thigh",
+    "left_shin",    "right_shin",    "left_foot", "right_foot"};
 // Throws hulltrack::Error listing the valid names.
 BodyPart bodyPartFromName(const std::string& name);
 
@@ -125,12 +137,12 @@ class BodyRenderer {
 
 // What the rendered sequence is made of.
 struct SynthOptions {
-  double fps = 30;              // output frame rate; the mocap is resampled to it
-  int first_bvh_frame = 0;      // --frames A:B, B exclusive; -1 = to the end
+  double fps = 30;          // output frame rate; the mocap is resampled to it
+  int first_bvh_frame = 0;  // --frames A:B, B exclusive; -1 = to the end
   int end_bvh_frame = -1;
-  double hold_seconds = 1.0;    // initialisation T-pose held this long ...
-  double blend_seconds = 0.5;   // ... then slerped into the first motion frame over this
-  bool centre_motion = true;    // shift the root trajectory's middle to the rig's focus
+  double hold_seconds = 1.0;   // initialisation T-pose held this long ...
+  double blend_seconds = 0.5;  // ... then slerped into the first motion frame over this
+  bool centre_motion = true;   // shift the root trajectory's middle to the rig's focus
   RenderOptions render;
   // Uniform background colour (BGR) when no background frames are given.
   cv::Scalar background_colour = cv::Scalar(128, 128, 128);
@@ -144,11 +156,11 @@ struct SynthOptions {
 // Ground truth of one output frame.
 struct FrameTruth {
   int index = 0;
-  double time = 0;              // seconds from the first output frame
-  std::string phase;            // "tpose", "blend" or "motion"
-  double bvh_frame = 0;         // fractional BVH frame shown (first frame during tpose/blend)
+  double time = 0;       // seconds from the first output frame
+  std::string phase;     // "tpose", "blend" or "motion"
+  double bvh_frame = 0;  // fractional BVH frame shown (first frame during tpose/blend)
   std::array<Eigen::Vector3d, kJointCount> joints;  // joints.hpp order, world metres
-  std::vector<Eigen::Vector3d> bvh_joints;           // every BVH joint, world metres
+  std::vector<Eigen::Vector3d> bvh_joints;          // every BVH joint, world metres
 };
 
 // A rendered sequence in memory: per frame the camera images and the truth. Thread-safe
@@ -170,8 +182,7 @@ class SyntheticScene {
   std::vector<BodyPrimitive> body(int frame) const;
   // Images of output frame `frame`, one per camera in rig order (BGR8, camera size), and
   // optionally the exact foreground masks (see BodyRenderer::render).
-  void render(int frame, std::vector<cv::Mat>& images,
-              std::vector<cv::Mat>* masks = nullptr) const;
+  void render(int frame, std::vector<cv::Mat>& images, std::vector<cv::Mat>* masks = nullptr) const;
   // Empty-scene frame `index` (same noise model, independent noise).
   int emptySceneFrameCount() const;
   void renderEmptyScene(int index, std::vector<cv::Mat>& images) const;

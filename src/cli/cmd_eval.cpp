@@ -23,8 +23,10 @@ void addEvalCommand(CLI::App& app) {
                   "Ground truth: a dataset directory, its manifest.json, or a joint file")
       ->required()
       ->check(CLI::ExistingPath);
-  cmd->add_option("--out", a->out, "Directory for eval.json and the plots (default: beside RESULT)");
-  cmd->add_option("--plot-joint", a->plot_joint, "Joint of the coordinate plot")->capture_default_str();
+  cmd->add_option("--out", a->out,
+                  "Directory for eval.json and the plots (default: beside RESULT)");
+  cmd->add_option("--plot-joint", a->plot_joint, "Joint of the coordinate plot")
+      ->capture_default_str();
   cmd->add_option("--plot-axis", a->plot_axis, "Axis of the coordinate plot")
       ->capture_default_str()
       ->check(CLI::IsMember({"x", "y", "z"}));
@@ -46,9 +48,9 @@ void addEvalCommand(CLI::App& app) {
     options.motion_only = a->motion_only;
     const Evaluation e = evaluateJoints(result, truth, options);
     fmt::print("{}", formatEvaluationTable(e));
-    const std::filesystem::path out =
-        a->out.empty() ? std::filesystem::path(a->result).parent_path() / "eval"
-                       : std::filesystem::path(a->out);
+    const std::filesystem::path out = a->out.empty()
+                                          ? std::filesystem::path(a->result).parent_path() / "eval"
+                                          : std::filesystem::path(a->out);
     writeEvaluationJson(e, out / "eval.json");
     fmt::print("wrote {}\n", (out / "eval.json").string());
     if (!a->no_plots)

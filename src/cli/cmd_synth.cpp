@@ -1,10 +1,10 @@
 // `hulltrack synth`: renders a BVH motion into a rig and writes a dataset with ground truth.
 #include <fmt/core.h>
+#include <unistd.h>
 
 #include <chrono>
-#include <nlohmann/json.hpp>
 #include <fstream>
-#include <unistd.h>
+#include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
 #include "hulltrack/bvh.hpp"
@@ -19,7 +19,8 @@ namespace {
 // "A:B" (B exclusive; either may be empty) -> [A, B).
 std::pair<int, int> parseFrameRange(const std::string& text) {
   const auto colon = text.find(':');
-  if (colon == std::string::npos) throw Error("--frames '" + text + "': expected A:B (B exclusive)");
+  if (colon == std::string::npos)
+    throw Error("--frames '" + text + "': expected A:B (B exclusive)");
   auto number = [&](const std::string& s, int fallback) {
     if (s.empty()) return fallback;
     std::size_t used = 0;
@@ -29,7 +30,8 @@ std::pair<int, int> parseFrameRange(const std::string& text) {
     } catch (const std::exception&) {
       used = 0;
     }
-    if (used != s.size() || v < 0) throw Error("--frames '" + text + "': '" + s + "' is not a frame number");
+    if (used != s.size() || v < 0)
+      throw Error("--frames '" + text + "': '" + s + "' is not a frame number");
     return v;
   };
   return {number(text.substr(0, colon), 0), number(text.substr(colon + 1), -1)};
@@ -100,20 +102,23 @@ void addSynthCommand(CLI::App& app) {
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--motion", a->motion, "BVH motion file")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--bvh-scale", a->bvh_scale,
-                  "Metres per BVH length unit (CMU units: 0.05644)")->capture_default_str();
+  cmd->add_option("--bvh-scale", a->bvh_scale, "Metres per BVH length unit (CMU units: 0.05644)")
+      ->capture_default_str();
   cmd->add_option("--joint-map", a->joint_map,
                   "Joint role mapping file for skeletons with other joint names")
       ->check(CLI::ExistingFile);
-  auto* rig_option = cmd->add_option("--rig", a->rig, "Rig file, or a dataset manifest whose rig to use")
-                         ->check(CLI::ExistingFile);
+  auto* rig_option =
+      cmd->add_option("--rig", a->rig, "Rig file, or a dataset manifest whose rig to use")
+          ->check(CLI::ExistingFile);
   cmd->add_option("--cameras", a->cameras, "Cameras on the standard bench ring (without --rig)")
       ->capture_default_str()
       ->check(CLI::Range(1, 64))
       ->excludes(rig_option);
   cmd->add_option("--frames", a->frames, "BVH frames A:B to use (B exclusive; default all)");
-  cmd->add_option("--fps", a->fps, "Output frame rate; the mocap is resampled")->capture_default_str();
-  cmd->add_option("--noise", a->noise, "Gaussian sensor noise sigma, grey levels")->capture_default_str();
+  cmd->add_option("--fps", a->fps, "Output frame rate; the mocap is resampled")
+      ->capture_default_str();
+  cmd->add_option("--noise", a->noise, "Gaussian sensor noise sigma, grey levels")
+      ->capture_default_str();
   cmd->add_flag("--shadows", a->shadows, "Cast the body's shadow on the floor");
   cmd->add_option("--background", a->background,
                   "grey | black | white | R,G,B | a frame source path with {camera} "
@@ -122,7 +127,8 @@ void addSynthCommand(CLI::App& app) {
   cmd->add_option("--camouflage", a->camouflage,
                   "Colour this body part close to the background (e.g. left_forearm)");
   cmd->add_option("--seed", a->seed, "Noise seed (same seed, same images)")->capture_default_str();
-  cmd->add_option("--hold", a->hold, "Seconds the initialisation T-pose is held")->capture_default_str();
+  cmd->add_option("--hold", a->hold, "Seconds the initialisation T-pose is held")
+      ->capture_default_str();
   cmd->add_option("--blend", a->blend, "Seconds of blending from the T-pose into the motion")
       ->capture_default_str();
   cmd->add_option("--empty-frames", a->empty_frames, "Empty-scene frames per camera")
@@ -134,14 +140,15 @@ void addSynthCommand(CLI::App& app) {
   cmd->add_option("--out", a->out, "Dataset directory to write")->required();
   cmd->callback([a] {
     const Bvh bvh = readBvh(a->motion, a->bvh_scale);
-    const JointRoles roles = a->joint_map.empty() ? recogniseJointRoles(bvh)
-                                                  : loadJointRoles(a->joint_map, bvh);
+    const JointRoles roles =
+        a->joint_map.empty() ? recogniseJointRoles(bvh) : loadJointRoles(a->joint_map, bvh);
     Rig rig;
     bool bench = false;
     if (!a->rig.empty()) {
       std::ifstream probe(a->rig);
-      const bool manifest = a->rig.size() > 5 && a->rig.substr(a->rig.size() - 5) == ".json" &&
-                            nlohmann::json::parse(probe, nullptr, false).contains("hulltrack_dataset");
+      const bool manifest =
+          a->rig.size() > 5 && a->rig.substr(a->rig.size() - 5) == ".json" &&
+          nlohmann::json::parse(probe, nullptr, false).contains("hulltrack_dataset");
       rig = manifest ? loadDataset(a->rig).rig : loadRig(a->rig);
     } else {
       rig = makeBenchRig(a->cameras);
@@ -174,9 +181,10 @@ void addSynthCommand(CLI::App& app) {
     writeSyntheticDataset(scene, a->out, write, std::ref(progress));
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    fmt::print("wrote {} frames x {} cameras ({} empty-scene frames each) and the ground truth to "
-               "{} in {:.1f} s\n",
-               scene.frameCount(), rig.size(), scene.emptySceneFrameCount(), a->out, seconds);
+    fmt::print(
+        "wrote {} frames x {} cameras ({} empty-scene frames each) and the ground truth to "
+        "{} in {:.1f} s\n",
+        scene.frameCount(), rig.size(), scene.emptySceneFrameCount(), a->out, seconds);
   });
 }
 

@@ -1,4 +1,6 @@
 // Ground-truth comparison: per-joint error statistics (the paper's Table 1), eval.json.
+#include "hulltrack/evaluation.hpp"
+
 #include <fmt/core.h>
 
 #include <cmath>
@@ -7,7 +9,6 @@
 #include <nlohmann/json.hpp>
 
 #include "hulltrack/error.hpp"
-#include "hulltrack/evaluation.hpp"
 
 namespace hulltrack {
 
@@ -64,20 +65,21 @@ Evaluation evaluateJoints(const JointTrack& result, const JointTrack& truth,
     if (j < kTableOneJointCount) mean_sum += s.mean_m, ++mean_count;
   }
   if (e.frames == 0)
-    throw Error(fmt::format("eval: no frame of the result matches a truth frame ({} result "
-                            "frames, {} truth frames; frames are matched by \"index\")",
-                            result.frames.size(), truth.frames.size()));
+    throw Error(
+        fmt::format("eval: no frame of the result matches a truth frame ({} result "
+                    "frames, {} truth frames; frames are matched by \"index\")",
+                    result.frames.size(), truth.frames.size()));
   e.mean_m = mean_count ? mean_sum / mean_count : std::numeric_limits<double>::quiet_NaN();
   return e;
 }
 
 std::string formatEvaluationTable(const Evaluation& e) {
-  std::string out = fmt::format("{:<16}{:>10}{:>10}{:>10}{:>8}\n", "joint", "mean (m)",
-                                "std (m)", "max (m)", "frames");
+  std::string out = fmt::format("{:<16}{:>10}{:>10}{:>10}{:>8}\n", "joint", "mean (m)", "std (m)",
+                                "max (m)", "frames");
   auto row = [&](int j) {
     const JointErrorStats& s = e.joints[j];
-    if (s.frames == 0) return fmt::format("{:<16}{:>10}{:>10}{:>10}{:>8}\n", kJointLabels[j],
-                                          "-", "-", "-", 0);
+    if (s.frames == 0)
+      return fmt::format("{:<16}{:>10}{:>10}{:>10}{:>8}\n", kJointLabels[j], "-", "-", "-", 0);
     return fmt::format("{:<16}{:>10.4f}{:>10.4f}{:>10.4f}{:>8}\n", kJointLabels[j], s.mean_m,
                        s.std_m, s.max_m, s.frames);
   };
@@ -85,8 +87,8 @@ std::string formatEvaluationTable(const Evaluation& e) {
   out += fmt::format("{:<16}{:>10.4f}\n", "Mean (Table 1)", e.mean_m);
   out += "-- not in the paper's table:\n";
   for (int j = kTableOneJointCount; j < kJointCount; ++j) out += row(j);
-  out += fmt::format("frames {}, lost {} (mean error > {:.2f} m), without a result {}\n",
-                     e.frames, e.lost_frames, e.lost_threshold_m, e.missing_frames);
+  out += fmt::format("frames {}, lost {} (mean error > {:.2f} m), without a result {}\n", e.frames,
+                     e.lost_frames, e.lost_threshold_m, e.missing_frames);
   return out;
 }
 
@@ -101,7 +103,8 @@ void writeEvaluationJson(const Evaluation& e, const std::filesystem::path& path)
   j["lost_threshold_m"] = e.lost_threshold_m;
   j["missing_frames"] = e.missing_frames;
   j["mean_over"] = json::array();
-  for (int k = 0; k < kTableOneJointCount; ++k) j["mean_over"].push_back(std::string(kJointNames[k]));
+  for (int k = 0; k < kTableOneJointCount; ++k)
+    j["mean_over"].push_back(std::string(kJointNames[k]));
   for (int k = 0; k < kJointCount; ++k) {
     const JointErrorStats& s = e.joints[k];
     j["joints"][std::string(kJointNames[k])] = {{"mean_m", number(s.frames ? s.mean_m : NAN)},

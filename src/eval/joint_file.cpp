@@ -22,7 +22,9 @@ using nlohmann::json;
 // files readable.
 double micrometres(double v) { return std::round(v * 1e6) / 1e6; }
 
-json point(const Eigen::Vector3d& p) { return {micrometres(p.x()), micrometres(p.y()), micrometres(p.z())}; }
+json point(const Eigen::Vector3d& p) {
+  return {micrometres(p.x()), micrometres(p.y()), micrometres(p.z())};
+}
 
 std::string lowerExtension(const fs::path& path) {
   std::string e = path.extension().string();
@@ -68,14 +70,16 @@ JointTrack readJson(const fs::path& path) {
   std::array<int, kJointCount> column;
   column.fill(-1);
   for (std::size_t k = 0; k < j["joints"].size(); ++k) {
-    if (!j["joints"][k].is_string()) throw Error(path.string() + ": field 'joints': names must be strings");
+    if (!j["joints"][k].is_string())
+      throw Error(path.string() + ": field 'joints': names must be strings");
     const std::string name = j["joints"][k].get<std::string>();
     for (int r = 0; r < kJointCount; ++r)
       if (kJointNames[r] == name) column[r] = static_cast<int>(k);
   }
   if (j.contains("extra_joints")) {
     for (const json& n : j["extra_joints"]) {
-      if (!n.is_string()) throw Error(path.string() + ": field 'extra_joints': names must be strings");
+      if (!n.is_string())
+        throw Error(path.string() + ": field 'extra_joints': names must be strings");
       track.extra_joint_names.push_back(n.get<std::string>());
     }
   }
@@ -88,8 +92,10 @@ JointTrack readJson(const fs::path& path) {
       throw Error(path.string() + ": " + where + ": needs an integer \"index\"");
     JointFrame jf;
     jf.index = fr["index"].get<int>();
-    if (fr.contains("time") && fr["time"].is_number()) jf.time = fr["time"].get<double>();
-    else jf.time = jf.index / track.fps;
+    if (fr.contains("time") && fr["time"].is_number())
+      jf.time = fr["time"].get<double>();
+    else
+      jf.time = jf.index / track.fps;
     if (fr.contains("phase") && fr["phase"].is_string()) jf.phase = fr["phase"].get<std::string>();
     if (!fr.contains("joints") || !fr["joints"].is_array() ||
         fr["joints"].size() != j["joints"].size())
@@ -254,7 +260,8 @@ void writeJointFile(const JointTrack& track, const fs::path& path) {
   } else {
     std::string header = "frame,time,phase";
     for (auto n : kJointNames) header += fmt::format(",{0}_x,{0}_y,{0}_z", n);
-    for (const std::string& n : track.extra_joint_names) header += fmt::format(",{0}_x,{0}_y,{0}_z", n);
+    for (const std::string& n : track.extra_joint_names)
+      header += fmt::format(",{0}_x,{0}_y,{0}_z", n);
     out << header << "\n";
     for (const JointFrame& f : track.frames) {
       std::string line = fmt::format("{},{:.6f},{}", f.index, f.time, f.phase);

@@ -53,7 +53,8 @@ cv::Mat linePlot(const std::vector<Series>& series, const std::string& title,
   if (!std::isfinite(x0)) x0 = 0, x1 = 1, y0 = 0, y1 = 1;
   if (y_from_zero) y0 = std::min(0.0, y0);
   if (x1 - x0 < 1e-9) x1 = x0 + 1;
-  if (y1 - y0 < 1e-9) y1 = y0 + std::max(1e-3, std::abs(y0) * 0.1), y0 -= y_from_zero ? 0 : (y1 - y0);
+  if (y1 - y0 < 1e-9)
+    y1 = y0 + std::max(1e-3, std::abs(y0) * 0.1), y0 -= y_from_zero ? 0 : (y1 - y0);
   const double y_pad = 0.05 * (y1 - y0);
   y1 += y_pad;
   if (!y_from_zero) y0 -= y_pad;
@@ -103,8 +104,9 @@ cv::Mat linePlot(const std::vector<Series>& series, const std::string& title,
           const double phase = std::fmod(travelled + a, 13.0);
           const double piece = std::min(length - a, phase < 8 ? 8 - phase : 13 - phase);
           if (phase < 8)
-            cv::line(inner, last + (p - last) * (a / length), last + (p - last) * ((a + piece) / length),
-                     s.colour, s.thickness, cv::LINE_AA);
+            cv::line(inner, last + (p - last) * (a / length),
+                     last + (p - last) * ((a + piece) / length), s.colour, s.thickness,
+                     cv::LINE_AA);
           a += std::max(piece, 1e-3);
         }
         travelled += length;
@@ -132,7 +134,8 @@ cv::Mat linePlot(const std::vector<Series>& series, const std::string& title,
     const int lx = area.x + area.width + 15;
     if (s.dashed) {
       for (int k = 0; k < 3; ++k)
-        cv::line(img, {lx + k * 12, row}, {lx + k * 12 + 7, row}, s.colour, s.thickness, cv::LINE_AA);
+        cv::line(img, {lx + k * 12, row}, {lx + k * 12 + 7, row}, s.colour, s.thickness,
+                 cv::LINE_AA);
     } else {
       cv::line(img, {lx, row}, {lx + 32, row}, s.colour, s.thickness, cv::LINE_AA);
     }
@@ -180,7 +183,9 @@ std::vector<std::filesystem::path> writeEvaluationPlots(const Evaluation& e,
   Series threshold{fmt::format("lost > {:.0f} cm", e.lost_threshold_m * 100),
                    {e.frame_time.front(), e.frame_time.back()},
                    {e.lost_threshold_m * 100, e.lost_threshold_m * 100},
-                   cv::Scalar(40, 39, 214), 1, true};
+                   cv::Scalar(40, 39, 214),
+                   1,
+                   true};
   save(linePlot({mean, threshold},
                 fmt::format("Average joint position error (mean {:.2f} cm)", e.mean_m * 100),
                 "time (s)", "error averaged over joints (cm)", true),

@@ -133,8 +133,8 @@ std::vector<BodyPrimitive> BodySurface::primitives(
     const Eigen::Vector3d ankle = pick(Joint::LeftAnkle, Joint::RightAnkle);
     out.push_back(BodyPrimitive::capsule(part(BodyPart::LeftUpperArm, BodyPart::RightUpperArm),
                                          shoulder, elbow, kUpperArmRadius * s));
-    out.push_back(BodyPrimitive::capsule(part(BodyPart::LeftForearm, BodyPart::RightForearm),
-                                         elbow, wrist, kForearmRadius * s));
+    out.push_back(BodyPrimitive::capsule(part(BodyPart::LeftForearm, BodyPart::RightForearm), elbow,
+                                         wrist, kForearmRadius * s));
     // The hand ends a radius short of the fingertips so that its rounded end is the tip.
     const Eigen::Vector3d finger_tip = world.at(hand_end_[side]);
     const Eigen::Vector3d hand_end =
@@ -143,10 +143,10 @@ std::vector<BodyPrimitive> BodySurface::primitives(
             : wrist;
     out.push_back(BodyPrimitive::capsule(part(BodyPart::LeftHand, BodyPart::RightHand), wrist,
                                          hand_end, kHandRadius * s));
-    out.push_back(BodyPrimitive::capsule(part(BodyPart::LeftThigh, BodyPart::RightThigh), hip,
-                                         knee, kThighRadius * s));
-    out.push_back(BodyPrimitive::capsule(part(BodyPart::LeftShin, BodyPart::RightShin), knee,
-                                         ankle, kShinRadius * s));
+    out.push_back(BodyPrimitive::capsule(part(BodyPart::LeftThigh, BodyPart::RightThigh), hip, knee,
+                                         kThighRadius * s));
+    out.push_back(BodyPrimitive::capsule(part(BodyPart::LeftShin, BodyPart::RightShin), knee, ankle,
+                                         kShinRadius * s));
     out.push_back(BodyPrimitive::capsule(part(BodyPart::LeftFoot, BodyPart::RightFoot), ankle,
                                          world.at(foot_end_[side]), kFootRadius * s));
   }

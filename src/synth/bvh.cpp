@@ -119,8 +119,8 @@ void parseJointBody(BvhLexer& lex, Bvh& bvh, int index, int depth) {
     for (int i = 0; i < static_cast<int>(count); ++i) {
       const Token name = lex.take();
       if (name.line != count_token.line)
-        lex.fail(count_token.line, fmt::format("CHANNELS {} lists only {} channel names",
-                                               count_token.text, i));
+        lex.fail(count_token.line,
+                 fmt::format("CHANNELS {} lists only {} channel names", count_token.text, i));
       bvh.joints[index].channels.push_back(parseChannel(lex, name));
     }
     if (!lex.done() && lex.peek().line == count_token.line && lex.peek().text != "}")
@@ -169,7 +169,8 @@ Eigen::Quaterniond channelRotation(const BvhJoint& joint, const double* values) 
   Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
   for (std::size_t i = 0; i < joint.channels.size(); ++i) {
     if (!isRotation(joint.channels[i])) continue;
-    q = q * Eigen::AngleAxisd(values[i] * kDegrees, Eigen::Vector3d::Unit(axisOf(joint.channels[i])));
+    q = q *
+        Eigen::AngleAxisd(values[i] * kDegrees, Eigen::Vector3d::Unit(axisOf(joint.channels[i])));
   }
   return q;
 }
@@ -209,9 +210,8 @@ void writeJoint(const Bvh& bvh, int index, int depth, std::ostream& out) {
 
 // Normalises a joint name for recognition: drops "prefix:" and lower-cases.
 std::string canonicalName(const std::string& name) {
-  std::string n = name.substr(name.find_last_of(':') == std::string::npos
-                                  ? 0
-                                  : name.find_last_of(':') + 1);
+  std::string n =
+      name.substr(name.find_last_of(':') == std::string::npos ? 0 : name.find_last_of(':') + 1);
   for (char& c : n) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return n;
 }
@@ -286,7 +286,8 @@ void recogniseByName(const Bvh& bvh, JointRoles& roles) {
 void requireAllRoles(const JointRoles& roles, const std::string& what) {
   std::string missing;
   for (int r = 0; r < kJointCount; ++r)
-    if (roles.joints[r][0] < 0) missing += (missing.empty() ? "" : ", ") + std::string(kJointNames[r]);
+    if (roles.joints[r][0] < 0)
+      missing += (missing.empty() ? "" : ", ") + std::string(kJointNames[r]);
   if (!missing.empty())
     throw Error(what + ": no joint found for the roles " + missing +
                 " (give a joint mapping file: one \"<role> <bvh joint>\" per line)");
@@ -317,7 +318,8 @@ Bvh parseBvh(std::istream& in, const std::string& source, double scale) {
   if (lex.done()) lex.fail(lex.lastLine(), "missing MOTION section");
   const Token motion = lex.take();
   if (motion.text == "ROOT") lex.fail(motion.line, "only one ROOT is supported");
-  if (motion.text != "MOTION") lex.fail(motion.line, "expected MOTION, found '" + motion.text + "'");
+  if (motion.text != "MOTION")
+    lex.fail(motion.line, "expected MOTION, found '" + motion.text + "'");
 
   // MOTION: "Frames: N", "Frame Time: T", then N rows of channel_count numbers.
   const std::vector<Token>& lines = lex.motionLines();
@@ -352,20 +354,21 @@ Bvh parseBvh(std::istream& in, const std::string& source, double scale) {
   const int frame_count = static_cast<int>(frames);
   bvh.motion.resize(frame_count, bvh.channel_count);
   for (int f = 0; f < frame_count; ++f) {
-    const Token& row = nextLine(fmt::format("motion row {} of {} (file ends early)", f + 1,
-                                            frame_count).c_str());
+    const Token& row =
+        nextLine(fmt::format("motion row {} of {} (file ends early)", f + 1, frame_count).c_str());
     std::istringstream words(row.text);
     std::string word;
     int column = 0;
     while (words >> word) {
       if (column >= bvh.channel_count)
         lex.fail(row.line, fmt::format("motion row has more than the {} values the HIERARCHY "
-                                       "declares", bvh.channel_count));
+                                       "declares",
+                                       bvh.channel_count));
       bvh.motion(f, column++) = lex.number({word, row.line});
     }
     if (column != bvh.channel_count)
-      lex.fail(row.line, fmt::format("motion row has {} values, the HIERARCHY declares {}",
-                                     column, bvh.channel_count));
+      lex.fail(row.line, fmt::format("motion row has {} values, the HIERARCHY declares {}", column,
+                                     bvh.channel_count));
   }
   while (next < lines.size()) {
     if (lines[next].text.find_first_not_of(" \t") != std::string::npos)
@@ -522,8 +525,8 @@ JointRoles recogniseJointRoles(const Bvh& bvh) {
   JointRoles roles;
   for (auto& r : roles.joints) r = {-1, -1};
   recogniseByName(bvh, roles);
-  requireAllRoles(roles, "BVH skeleton (root '" + (bvh.joints.empty() ? "" : bvh.joints[0].name) +
-                             "')");
+  requireAllRoles(roles,
+                  "BVH skeleton (root '" + (bvh.joints.empty() ? "" : bvh.joints[0].name) + "')");
   return roles;
 }
 

@@ -87,8 +87,7 @@ float intersect(const Solid& s, const Eigen::Vector3f& origin, const Eigen::Vect
   if (s.capsule) {
     // Capsule = cylinder + two hemispherical caps (after I. Quilez' closed form).
     const Eigen::Vector3f oa = origin - s.a;
-    const float bard = s.ba.dot(dir), baoa = s.ba.dot(oa), rdoa = dir.dot(oa),
-                oaoa = oa.dot(oa);
+    const float bard = s.ba.dot(dir), baoa = s.ba.dot(oa), rdoa = dir.dot(oa), oaoa = oa.dot(oa);
     const float qa = s.baba - bard * bard;
     const float qb = s.baba * rdoa - baoa * bard;
     const float qc = s.baba * oaoa - baoa * baoa - s.radius * s.radius * s.baba;
@@ -132,9 +131,9 @@ float intersect(const Solid& s, const Eigen::Vector3f& origin, const Eigen::Vect
 struct CameraTables {
   int width = 0, height = 0, tiles_x = 0, tiles_y = 0;
   Eigen::Vector3f origin;
-  std::vector<Eigen::Vector3f> rays;          // per pixel, row-major, unit, world frame
-  std::vector<Eigen::Vector3f> tile_axis;     // per tile, unit
-  std::vector<float> tile_half_angle;         // per tile, radians, covers every pixel ray
+  std::vector<Eigen::Vector3f> rays;       // per pixel, row-major, unit, world frame
+  std::vector<Eigen::Vector3f> tile_axis;  // per tile, unit
+  std::vector<float> tile_half_angle;      // per tile, radians, covers every pixel ray
 };
 
 // Whether a sphere can meet any ray of a cone (apex `origin`).
@@ -205,7 +204,8 @@ BodyRenderer::BodyRenderer(const Rig& rig, const RenderOptions& options)
     for (int ty = 0; ty < t.tiles_y; ++ty)
       for (int tx = 0; tx < t.tiles_x; ++tx) {
         Eigen::Vector3f sum = Eigen::Vector3f::Zero();
-        const int u1 = std::min(cam.width, (tx + 1) * kTile), v1 = std::min(cam.height, (ty + 1) * kTile);
+        const int u1 = std::min(cam.width, (tx + 1) * kTile),
+                  v1 = std::min(cam.height, (ty + 1) * kTile);
         for (int v = ty * kTile; v < v1; ++v)
           for (int u = tx * kTile; u < u1; ++u) sum += t.rays[v * cam.width + u];
         const Eigen::Vector3f axis = sum.normalized();
@@ -237,24 +237,26 @@ void BodyRenderer::Impl::paint(const std::vector<Solid>& solids,
                                std::vector<cv::Mat>& images, std::vector<cv::Mat>* masks,
                                bool empty) const {
   if (backgrounds.size() != rig.size())
-    throw Error(fmt::format("render: {} background images for {} cameras", backgrounds.size(),
-                            rig.size()));
+    throw Error(
+        fmt::format("render: {} background images for {} cameras", backgrounds.size(), rig.size()));
   images.resize(rig.size());
   if (masks) masks->resize(rig.size());
   for (std::size_t c = 0; c < rig.size(); ++c) {
     const Camera& cam = rig.cameras[c];
     const cv::Mat& bg = backgrounds[c];
     if (bg.type() != CV_8UC3 || bg.cols != cam.width || bg.rows != cam.height)
-      throw Error(fmt::format("render: background of camera '{}' is {}x{} type {}, the camera is "
-                              "{}x{} (BGR8 needed)",
-                              cam.name, bg.cols, bg.rows, bg.type(), cam.width, cam.height));
+      throw Error(
+          fmt::format("render: background of camera '{}' is {}x{} type {}, the camera is "
+                      "{}x{} (BGR8 needed)",
+                      cam.name, bg.cols, bg.rows, bg.type(), cam.width, cam.height));
     images[c].create(cam.height, cam.width, CV_8UC3);
     if (masks) (*masks)[c].create(cam.height, cam.width, CV_8UC1);
   }
   const Eigen::Vector3f light = options.light_direction.cast<float>();
   const Eigen::Vector3f up = options.up.cast<float>();
   const float shade_floor = static_cast<float>(options.shadow_factor);
-  const int camouflaged = options.camouflaged_part ? static_cast<int>(*options.camouflaged_part) : -1;
+  const int camouflaged =
+      options.camouflaged_part ? static_cast<int>(*options.camouflaged_part) : -1;
   const int camouflage = static_cast<int>(std::lround(options.camouflage_offset));
   const bool noisy = !noise.empty();
 
@@ -288,8 +290,8 @@ void BodyRenderer::Impl::paint(const std::vector<Solid>& solids,
         std::uint8_t* mask_row = masks ? (*masks)[c].ptr<std::uint8_t>(v) : nullptr;
         const std::size_t noise_row =
             noisy ? splitmix(splitmix(options.seed ^ frame_key * 0x100000001B3ull) ^ (c << 20) ^
-                                   std::uint64_t(v))
-                        : 0;
+                             std::uint64_t(v))
+                  : 0;
         for (int u = u0; u < u1; ++u) {
           int colour[3] = {bg_row[u][0], bg_row[u][1], bg_row[u][2]};
           bool foreground = false;

@@ -157,8 +157,9 @@ struct SyntheticScene::Impl {
   void placeInWorld() {
     // A Z-down world is the Z-up one turned by 180 degrees about x: (x, y, z) -> (x, -y, -z).
     const Eigen::Vector3d up = rigUp(rig);
-    const Eigen::Matrix3d turn = up.z() > 0 ? Eigen::Matrix3d::Identity()
-                                            : Eigen::Matrix3d(Eigen::Vector3d(1, -1, -1).asDiagonal());
+    const Eigen::Matrix3d turn = up.z() > 0
+                                     ? Eigen::Matrix3d::Identity()
+                                     : Eigen::Matrix3d(Eigen::Vector3d(1, -1, -1).asDiagonal());
     to_world = turn * bvhToWorld();
     options.render.up = up;
     options.render.light_direction = turn * options.render.light_direction;
@@ -240,8 +241,9 @@ SyntheticScene::SyntheticScene(Bvh motion, JointRoles roles, Rig rig, SynthOptio
                             s.first, s.end, s.bvh.frameCount()));
   s.hold_frames = static_cast<int>(std::lround(s.options.hold_seconds * s.options.fps));
   s.blend_frames = static_cast<int>(std::lround(s.options.blend_seconds * s.options.fps));
-  s.motion_frames =
-      static_cast<int>(std::floor((s.end - 1 - s.first) * s.bvh.frame_time * s.options.fps + 1e-9)) + 1;
+  s.motion_frames = static_cast<int>(std::floor(
+                        (s.end - 1 - s.first) * s.bvh.frame_time * s.options.fps + 1e-9)) +
+                    1;
   s.surface = std::make_unique<BodySurface>(s.bvh, s.roles);
   s.buildInitialisationPose();
   s.placeInWorld();
@@ -295,8 +297,8 @@ int SyntheticScene::emptySceneFrameCount() const {
 
 void SyntheticScene::renderEmptyScene(int index, std::vector<cv::Mat>& images) const {
   if (index < 0 || index >= emptySceneFrameCount())
-    throw Error(fmt::format("empty-scene frame {} out of range [0, {})", index,
-                            emptySceneFrameCount()));
+    throw Error(
+        fmt::format("empty-scene frame {} out of range [0, {})", index, emptySceneFrameCount()));
   std::vector<cv::Mat> backgrounds;
   for (std::size_t c = 0; c < impl_->rig.size(); ++c)
     backgrounds.push_back(impl_->empty_scene[c].empty() ? impl_->plates[c][0]
