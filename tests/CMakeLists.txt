@@ -17,3 +17,11 @@ gtest_discover_tests(hulltrack_tests
   DISCOVERY_TIMEOUT 60
   PROPERTIES ENVIRONMENT "HULLTRACK_VALIDATION=1;HULLTRACK_DATA=${PROJECT_SOURCE_DIR}/../shared/data"
              TIMEOUT 600)
+
+# Package like a library: an outside project builds against the installed package.
+add_test(NAME Package.ConsumerBuildsAgainstInstalledLibrary
+         COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
+                 -P ${PROJECT_SOURCE_DIR}/cmake/TestConsumer.cmake)
+set_tests_properties(Package.ConsumerBuildsAgainstInstalledLibrary PROPERTIES TIMEOUT 300)
