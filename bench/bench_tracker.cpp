@@ -14,7 +14,9 @@ Pose walk(const BodyModel& model, double t) {
   Pose pose;
   pose.torsoPosition = {0.4 * t, 0.0, 0.9 - 0.01 * std::cos(2 * t)};
   pose.torsoRotation = Eigen::AngleAxisd(0.08 * std::sin(t), Eigen::Vector3d::UnitZ());
-  auto ry = [](double a) { return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY())); };
+  auto ry = [](double a) {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()));
+  };
   const double swing = 0.45 * std::sin(t);
   pose.jointRotation[int(Segment::RightThigh)] = ry(-swing);
   pose.jointRotation[int(Segment::LeftThigh)] = ry(swing);

@@ -23,11 +23,11 @@ BodyModel measuredBody() {
     d.shape.coreHalfExtent *= length_scale;
     d.shape.radius *= radius_scale;
   };
-  for (Segment seg : {Segment::RightUpperArm, Segment::LeftUpperArm, Segment::RightForearm,
-                      Segment::LeftForearm})
+  for (Segment seg :
+       {Segment::RightUpperArm, Segment::LeftUpperArm, Segment::RightForearm, Segment::LeftForearm})
     scaleLimb(seg, 1.05, 1.1);
-  for (Segment seg : {Segment::RightThigh, Segment::LeftThigh, Segment::RightShin,
-                      Segment::LeftShin})
+  for (Segment seg :
+       {Segment::RightThigh, Segment::LeftThigh, Segment::RightShin, Segment::LeftShin})
     scaleLimb(seg, 0.96, 1.05);
   s[int(Segment::RightForearm)].placement.z() = -s[int(Segment::RightUpperArm)].length;
   s[int(Segment::LeftForearm)].placement.z() = -s[int(Segment::LeftUpperArm)].length;
@@ -49,7 +49,9 @@ Pose tPose(const BodyModel& model, double yaw, double arm_droop, double leg_spre
   const SegmentDescription& shin = model.segment(Segment::RightShin);
   const double leg = model.segment(Segment::RightThigh).length + shin.length;
   pose.torsoPosition = {0.1, -0.05, shin.shape.radius + leg * std::cos(leg_spread)};
-  auto rx = [](double a) { return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX())); };
+  auto rx = [](double a) {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()));
+  };
   pose.jointRotation[int(Segment::RightUpperArm)] = rx(-M_PI / 2 + arm_droop);
   pose.jointRotation[int(Segment::LeftUpperArm)] = rx(M_PI / 2 - arm_droop);
   pose.jointRotation[int(Segment::RightThigh)] = rx(-leg_spread);
@@ -68,8 +70,8 @@ TEST(Acquisition, RecoversSegmentLengthsFromSampledTPose) {
     const AcquisitionResult result = acquireBody(voxels, kOneInch, options);
     ASSERT_TRUE(result) << result.reason;
     const BodyModel& got = *result.model;
-    for (Segment s : {Segment::RightUpperArm, Segment::LeftForearm, Segment::RightThigh,
-                      Segment::LeftShin}) {
+    for (Segment s :
+         {Segment::RightUpperArm, Segment::LeftForearm, Segment::RightThigh, Segment::LeftShin}) {
       EXPECT_NEAR(got.segment(s).length, truth.segment(s).length, 0.01) << kSegmentNames[int(s)];
       EXPECT_NEAR(got.segment(s).shape.radius, truth.segment(s).shape.radius, 0.01)
           << kSegmentNames[int(s)];

@@ -25,19 +25,20 @@ TEST(BodyModel, DefaultStatureAndSymmetry) {
     forwardKinematics(model, Pose(), data);
     const auto& j = data.jointCentre;
     // Pelvis is the midpoint of the hips; left and right mirror in Y.
-    EXPECT_LT((j[int(Joint::Pelvis)] - 0.5 * (j[int(Joint::RightHip)] + j[int(Joint::LeftHip)]))
-                  .norm(),
-              1e-12);
+    EXPECT_LT(
+        (j[int(Joint::Pelvis)] - 0.5 * (j[int(Joint::RightHip)] + j[int(Joint::LeftHip)])).norm(),
+        1e-12);
     for (auto [r, l] : {std::pair{Joint::RightWrist, Joint::LeftWrist},
-                        {Joint::RightAnkle, Joint::LeftAnkle}, {Joint::RightKnee, Joint::LeftKnee}}) {
+                        {Joint::RightAnkle, Joint::LeftAnkle},
+                        {Joint::RightKnee, Joint::LeftKnee}}) {
       EXPECT_NEAR(j[int(r)].y(), -j[int(l)].y(), 1e-12);
       EXPECT_LT(j[int(r)].y(), 0);
     }
     // Arm length is the sum of its segments, and the head is above the neck.
-    EXPECT_NEAR((j[int(Joint::RightWrist)] - j[int(Joint::RightShoulder)]).norm(),
-                model.segment(Segment::RightUpperArm).length +
-                    model.segment(Segment::RightForearm).length,
-                1e-12);
+    EXPECT_NEAR(
+        (j[int(Joint::RightWrist)] - j[int(Joint::RightShoulder)]).norm(),
+        model.segment(Segment::RightUpperArm).length + model.segment(Segment::RightForearm).length,
+        1e-12);
     EXPECT_GT(j[int(Joint::Head)].z(), j[int(Joint::Neck)].z());
   }
   EXPECT_THROW(defaultBodyModel(-1), Error);
@@ -78,7 +79,7 @@ TEST(BodyPose, IntegrateIsSingularityFreeThroughHalfTurns) {
   Pose pose;
   for (int step = 0; step < 8; ++step) {
     PoseTangent dq = PoseTangent::Zero();
-    dq.segment<3>(3) = 0.9 * axis;                              // torso
+    dq.segment<3>(3) = 0.9 * axis;                                                // torso
     dq.segment<3>(model.segment(Segment::RightUpperArm).dofOffset) = 0.9 * axis;  // shoulder
     pose = integrate(model, pose, dq);
     ASSERT_TRUE(pose.torsoRotation.coeffs().allFinite());
@@ -163,8 +164,8 @@ TEST(BodyShape, SignedDistanceOfCapsuleAndSlab) {
   EXPECT_NEAR(signedDistance(capsule, {0.1, 0, -0.1}, &surface, &normal), 0.05, 1e-12);
   EXPECT_LT((surface - Eigen::Vector3d(0.05, 0, -0.1)).norm(), 1e-12);
   EXPECT_LT((normal - Eigen::Vector3d::UnitX()).norm(), 1e-12);
-  EXPECT_NEAR(signedDistance(capsule, {0, 0.02, -0.3}), -0.03, 1e-12);      // inside
-  EXPECT_NEAR(signedDistance(capsule, {0, 0, 0.1}), 0.05, 1e-12);          // beyond the cap
+  EXPECT_NEAR(signedDistance(capsule, {0, 0.02, -0.3}), -0.03, 1e-12);  // inside
+  EXPECT_NEAR(signedDistance(capsule, {0, 0, 0.1}), 0.05, 1e-12);       // beyond the cap
   SegmentShape slab = defaultBodyModel().segment(Segment::Torso).shape;
   const double front = slab.radius + 0.02;
   EXPECT_NEAR(signedDistance(slab, {front, 0, slab.coreCentre.z()}), 0.02, 1e-12);

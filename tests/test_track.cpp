@@ -18,7 +18,7 @@ using test::kOneInch;
 // Up to 10 cm of torso translation and 20 degrees about a random axis at every joint.
 Pose perturbed(const BodyModel& model, const Pose& truth, std::mt19937& rng) {
   std::uniform_real_distribution<double> u(-1, 1);
-  auto randomVector = [&](double max_norm) {
+  auto randomVector = [&](double max_norm) -> Eigen::Vector3d {
     Eigen::Vector3d v = Eigen::Vector3d::Zero();
     do v = Eigen::Vector3d(u(rng), u(rng), u(rng));
     while (v.norm() > 1 || v.norm() < 0.3);
@@ -126,8 +126,8 @@ TEST(TrackForceDynamics, JointLimitsHold) {
   std::mt19937 rng(3);
   Pose truth = test::walkingPose(model, 0.3);
   Tracker tracker(model, truth);
-  truth.hingeAngle[int(Segment::RightShin)] = -0.5;     // knee bent forwards
-  truth.hingeAngle[int(Segment::LeftForearm)] = -0.6;   // elbow bent backwards
+  truth.hingeAngle[int(Segment::RightShin)] = -0.5;    // knee bent forwards
+  truth.hingeAngle[int(Segment::LeftForearm)] = -0.6;  // elbow bent backwards
   truth.jointRotation[int(Segment::Head)] =
       Eigen::Quaterniond(Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitZ()));  // owl turn
   ASSERT_FALSE(withinLimits(model, truth));
@@ -250,8 +250,12 @@ TEST(TrackForceDynamics, ForearmDoesNotPassThroughTheTorso) {
   std::mt19937 rng(11);
   Pose start;
   start.torsoPosition = {0, 0, 0.93};
-  const auto ry = [](double a) { return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY())); };
-  const auto rz = [](double a) { return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ())); };
+  const auto ry = [](double a) {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()));
+  };
+  const auto rz = [](double a) {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()));
+  };
   // Upper arm forward and turned inwards, forearm bent across in front of the chest;
   // the data has the arm drawn back so that the forearm lies 11 cm deep in the chest.
   start.jointRotation[int(Segment::RightUpperArm)] = ry(-0.6) * rz(1.2);

@@ -79,8 +79,12 @@ inline Pose walkingPose(const BodyModel& model, double t) {
   pose.torsoRotation = Eigen::AngleAxisd(0.4 + 0.08 * std::sin(t), Eigen::Vector3d::UnitZ()) *
                        Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY());
   const double swing = 0.45 * std::sin(t);
-  auto ry = [](double a) { return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY())); };
-  auto rx = [](double a) { return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX())); };
+  auto ry = [](double a) {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()));
+  };
+  auto rx = [](double a) {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()));
+  };
   pose.jointRotation[int(Segment::RightThigh)] = ry(-swing) * rx(-0.05);
   pose.jointRotation[int(Segment::LeftThigh)] = ry(swing) * rx(0.05);
   pose.hingeAngle[int(Segment::RightShin)] = 0.35 + 0.3 * std::sin(t + 1.2);
@@ -89,7 +93,8 @@ inline Pose walkingPose(const BodyModel& model, double t) {
   pose.jointRotation[int(Segment::LeftUpperArm)] = ry(-0.8 * swing) * rx(0.25);
   pose.hingeAngle[int(Segment::RightForearm)] = 0.6 + 0.2 * std::sin(t);
   pose.hingeAngle[int(Segment::LeftForearm)] = 0.6 - 0.2 * std::sin(t);
-  pose.jointRotation[int(Segment::Head)] = ry(-0.1) * Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * std::sin(t), Eigen::Vector3d::UnitZ()));
+  pose.jointRotation[int(Segment::Head)] =
+      ry(-0.1) * Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * std::sin(t), Eigen::Vector3d::UnitZ()));
   return pose;
 }
 

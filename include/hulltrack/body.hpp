@@ -25,13 +25,21 @@
 namespace hulltrack {
 
 enum class Segment : int {
-  Torso, Head, RightUpperArm, RightForearm, LeftUpperArm, LeftForearm,
-  RightThigh, RightShin, LeftThigh, LeftShin,
+  Torso,
+  Head,
+  RightUpperArm,
+  RightForearm,
+  LeftUpperArm,
+  LeftForearm,
+  RightThigh,
+  RightShin,
+  LeftThigh,
+  LeftShin,
 };
 inline constexpr int kSegmentCount = 10;
 inline constexpr std::array<std::string_view, kSegmentCount> kSegmentNames = {
-    "torso",      "head",      "right_upper_arm", "right_forearm", "left_upper_arm",
-    "left_forearm", "right_thigh", "right_shin",  "left_thigh",    "left_shin"};
+    "torso",        "head",        "right_upper_arm", "right_forearm", "left_upper_arm",
+    "left_forearm", "right_thigh", "right_shin",      "left_thigh",    "left_shin"};
 
 // Dimension of the tangent space (the paper's 25 DOF). Layout, by segment order:
 //   [0,3)  torso translation, world frame      [3,6)  torso rotation, world frame
@@ -56,7 +64,7 @@ struct SegmentShape {
 
 struct SegmentDescription {
   Segment segment = Segment::Torso;
-  int parent = -1;                 // segment index; -1 for the torso (the root)
+  int parent = -1;  // segment index; -1 for the torso (the root)
   JointType joint = JointType::Free;
   // Proximal joint position in the parent's frame (shoulders, hips and neck are fixed
   // points of the torso frame; elbows and knees the parents' distal joints).
@@ -97,7 +105,7 @@ BodyModel defaultBodyModel(double height = 1.75);
 // (parent_from_segment); hinge angles are about the segment's hingeAxis. Entries not
 // used by a segment's joint type stay identity / zero.
 struct Pose {
-  Eigen::Vector3d torsoPosition = Eigen::Vector3d::Zero();  // pelvis, world, m
+  Eigen::Vector3d torsoPosition = Eigen::Vector3d::Zero();            // pelvis, world, m
   Eigen::Quaterniond torsoRotation = Eigen::Quaterniond::Identity();  // world_from_torso
   std::array<Eigen::Quaterniond, kSegmentCount> jointRotation;
   std::array<double, kSegmentCount> hingeAngle{};
@@ -149,14 +157,13 @@ void pointJacobian(const BodyModel& model, const BodyData& data, int segment,
 // Signed distance (negative inside) from a segment-frame point to a shape, with the
 // nearest surface point and the outward normal there (zero on the core itself).
 double signedDistance(const SegmentShape& shape, const Eigen::Vector3d& local,
-                      Eigen::Vector3d* surface_point = nullptr,
-                      Eigen::Vector3d* normal = nullptr);
+                      Eigen::Vector3d* surface_point = nullptr, Eigen::Vector3d* normal = nullptr);
 
 // Voxel centres of the grid cells (side voxel_size, centres at integer multiples of it
 // plus grid_offset) whose centre lies inside the posed body. Ground truth for tests,
 // benchmarks and the synthetic pipeline.
-std::vector<Eigen::Vector3f> voxelizeBody(const BodyModel& model, const Pose& pose,
-                                          double voxel_size,
-                                          const Eigen::Vector3d& grid_offset = Eigen::Vector3d::Zero());
+std::vector<Eigen::Vector3f> voxelizeBody(
+    const BodyModel& model, const Pose& pose, double voxel_size,
+    const Eigen::Vector3d& grid_offset = Eigen::Vector3d::Zero());
 
 }  // namespace hulltrack

@@ -31,14 +31,16 @@ struct TrackerOptions {
   Solver solver = Solver::ForceDynamics;
   // Iterations per frame (the paper's "several small adjustments"); stops earlier
   // once no point of the body moved more than convergenceDistance in an iteration.
-  int maxIterations = 12;
+  int maxIterations = 10;
   double convergenceDistance = 2e-4;  // m
   // Voxels farther than this from every segment surface exert no pull (the paper's
   // maximum distance beyond which voxels are taken to be erroneous).
   double maxAssociationDistance = 0.12;  // m
-  // k t^2 / 2: spring constant times the virtual time step squared over two. With 1,
-  // a lone torso moves by the mean voxel offset in one iteration. (0, 2).
-  double stepGain = 1.0;
+  // k t^2 / 2: spring constant times the virtual time step squared over two (the
+  // paper's time is arbitrary). With 1 a torso moves by the mean pull in one iteration;
+  // but a surface pulls only along its normal (round a limb, half an offset on
+  // average), so 1 under-steps and 1.4 converges in fewer iterations. In (0, 2).
+  double stepGain = 1.4;
   // Levenberg-Marquardt damping (GaussNewton only): relative to the Hessian diagonal.
   double damping = 1e-3;
   // Velocity limits: the largest change from the previous frame's pose per frame.
@@ -58,14 +60,14 @@ struct TrackerOptions {
 
 // Bits of TrackSummary::flags.
 enum TrackFlag : unsigned {
-  kTrackNoVoxels = 1u << 0,           // empty voxel list: the pose was left unchanged
+  kTrackNoVoxels = 1u << 0,              // empty voxel list: the pose was left unchanged
   kTrackSegmentWithoutVoxels = 1u << 1,  // some segment had no voxels (carried by others)
-  kTrackJointLimit = 1u << 2,         // a joint limit stopped a step
-  kTrackVelocityLimit = 1u << 3,      // a velocity limit stopped a step
-  kTrackSelfCollision = 1u << 4,      // a limb step was refused to avoid interpenetration
-  kTrackNotConverged = 1u << 5,       // maxIterations reached before convergence
-  kTrackNonFiniteStep = 1u << 6,      // a step was not finite and was dropped
-  kTrackBadVoxelSize = 1u << 7,       // voxel_size <= 0: the frame was not used
+  kTrackJointLimit = 1u << 2,            // a joint limit stopped a step
+  kTrackVelocityLimit = 1u << 3,         // a velocity limit stopped a step
+  kTrackSelfCollision = 1u << 4,         // a limb step was refused to avoid interpenetration
+  kTrackNotConverged = 1u << 5,          // maxIterations reached before convergence
+  kTrackNonFiniteStep = 1u << 6,         // a step was not finite and was dropped
+  kTrackBadVoxelSize = 1u << 7,          // voxel_size <= 0: the frame was not used
 };
 
 struct TrackSummary {

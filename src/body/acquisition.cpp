@@ -255,14 +255,17 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   for (const auto& p : local) {
     const double dy = p.y() - torso_xy.y();
     const int side = dy < 0 ? 0 : 1;  // 0 = right (-y)
-    if (p.z() > 0.6 * h && std::abs(dy) > torso_w + vs) arm[side].push_back(p);
-    else if (p.z() < 0.45 * h) leg[side].push_back(p);
+    if (p.z() > 0.6 * h && std::abs(dy) > torso_w + vs)
+      arm[side].push_back(p);
+    else if (p.z() < 0.45 * h)
+      leg[side].push_back(p);
   }
   const char* side_name[2] = {"right", "left"};
   Axis arm_axis[2], leg_axis[2];
   for (int s = 0; s < 2; ++s) {
     if (arm[s].size() < 30)
-      return refuse(std::string("arms are not extended to the sides (no ") + side_name[s] + " arm)");
+      return refuse(std::string("arms are not extended to the sides (no ") + side_name[s] +
+                    " arm)");
     arm_axis[s] = principalAxis(arm[s]);
     Eigen::Vector3d& d = arm_axis[s].direction;
     if (d.y() * (s == 0 ? -1 : 1) < 0) d = -d;  // outwards
@@ -338,7 +341,8 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
       shoulder = a.centroid + t * a.direction;
       double t_far = 0;
       for (const auto& p : arm[s]) t_far = std::max(t_far, (p - shoulder).dot(a.direction));
-      const double fore_area = bandArea(arm[s], shoulder, a.direction, 0.65 * t_far, 0.85 * t_far, vs);
+      const double fore_area =
+          bandArea(arm[s], shoulder, a.direction, 0.65 * t_far, 0.85 * t_far, vs);
       length = distalEnd(arm[s], shoulder, a.direction, 0.85 * t_far, fore_area, vs);
       const double upper_area =
           bandArea(arm[s], shoulder, a.direction, 0.3 * length, 0.5 * length, vs);
@@ -365,8 +369,7 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     for (const auto& p : leg[s]) t_far = std::max(t_far, (p - hip).dot(a.direction));
     const double shin_area = bandArea(leg[s], hip, a.direction, 0.65 * t_far, 0.85 * t_far, vs);
     const double length = distalEnd(leg[s], hip, a.direction, 0.85 * t_far, shin_area, vs);
-    const double thigh_area =
-        bandArea(leg[s], hip, a.direction, 0.25 * length, 0.42 * length, vs);
+    const double thigh_area = bandArea(leg[s], hip, a.direction, 0.25 * length, 0.42 * length, vs);
     thigh_len += 0.5 * kThighFraction * length;
     shin_len += 0.5 * (1 - kThighFraction) * length;
     r_thigh += 0.5 * std::sqrt(thigh_area / M_PI);

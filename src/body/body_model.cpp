@@ -10,14 +10,17 @@ namespace {
 
 constexpr int kExpectedParent[kSegmentCount] = {-1, 0, 0, 2, 0, 4, 0, 6, 0, 8};
 constexpr JointType kExpectedJoint[kSegmentCount] = {
-    JointType::Free, JointType::Ball, JointType::Ball,  JointType::Hinge, JointType::Ball,
-    JointType::Hinge, JointType::Ball, JointType::Hinge, JointType::Ball, JointType::Hinge};
+    JointType::Free,  JointType::Ball, JointType::Ball,  JointType::Hinge, JointType::Ball,
+    JointType::Hinge, JointType::Ball, JointType::Hinge, JointType::Ball,  JointType::Hinge};
 
 int dofCountOf(JointType type) {
   switch (type) {
-    case JointType::Free: return 6;
-    case JointType::Ball: return 3;
-    case JointType::Hinge: return 1;
+    case JointType::Free:
+      return 6;
+    case JointType::Ball:
+      return 3;
+    case JointType::Hinge:
+      return 1;
   }
   return 0;
 }
@@ -141,7 +144,8 @@ BodyModel defaultBodyModel(double height) {
     SegmentDescription& upper_leg = limb(th, thigh, r_thigh);
     upper_leg.placement = {0, y * hip_half_width, 0};
     // Hip: abduction 45 deg, adduction 30; flexion 125 (-y swing), extension 30; +-45 turn.
-    upper_leg.lower = side == 0 ? Eigen::Vector3d(-0.8, -2.2, -0.8) : Eigen::Vector3d(-0.5, -2.2, -0.8);
+    upper_leg.lower =
+        side == 0 ? Eigen::Vector3d(-0.8, -2.2, -0.8) : Eigen::Vector3d(-0.5, -2.2, -0.8);
     upper_leg.upper = side == 0 ? Eigen::Vector3d(0.5, 0.55, 0.8) : Eigen::Vector3d(0.8, 0.55, 0.8);
     SegmentDescription& lower_leg = limb(sh, shin, r_shin);
     lower_leg.placement = {0, 0, -thigh};

@@ -17,8 +17,8 @@ std::vector<Eigen::Vector3f> voxelizeBody(const BodyModel& model, const Pose& po
   for (int s = 0; s < kSegmentCount; ++s) {
     const SegmentShape& shape = model.segment(s).shape;
     const Eigen::Vector3d c = toWorld(data, s, shape.coreCentre);
-    const Eigen::Vector3d half =
-        data.rotation[s].cwiseAbs() * shape.coreHalfExtent + Eigen::Vector3d::Constant(shape.radius);
+    const Eigen::Vector3d half = data.rotation[s].cwiseAbs() * shape.coreHalfExtent +
+                                 Eigen::Vector3d::Constant(shape.radius);
     lo = lo.cwiseMin(c - half);
     hi = hi.cwiseMax(c + half);
   }

@@ -10,8 +10,8 @@ void Associator::reserve(int voxel_count) {
   capacity_ = n;
   best_.resize(n);
   owner_.resize(n);
-  for (Eigen::ArrayXf* a : {&gx_, &gy_, &gz_, &t0_, &t1_, &t2_, &t3_, &t4_, &t5_, &t6_, &t7_,
-                            &t8_, &t9_})
+  for (Eigen::ArrayXf* a :
+       {&gx_, &gy_, &gz_, &t0_, &t1_, &t2_, &t3_, &t4_, &t5_, &t6_, &t7_, &t8_, &t9_})
     a->resize(n);
 }
 
@@ -85,8 +85,8 @@ void Associator::run(const BodyModel& model, const BodyData& data, const VoxelFr
   // 3. Per segment sums over its own voxels.
   for (int s = 0; s < kSegmentCount; ++s) {
     const int count = start[s + 1] - start[s];
-    if (count > 0) accumulate(s, model.segment(s).shape, surface_inset, start[s], count, second_order,
-                 sums[s]);
+    if (count > 0)
+      accumulate(s, model.segment(s).shape, surface_inset, start[s], count, second_order, sums[s]);
   }
 }
 

@@ -14,11 +14,11 @@ namespace hulltrack::detail {
 // relative to its origin). The force of a voxel p on its nearest surface point a is the
 // spring f = (p - a) = -d n, with d the signed distance and n the outward normal.
 struct SegmentSums {
-  int count = 0;                                        // the segment's "mass"
-  Eigen::Vector3d pointSum = Eigen::Vector3d::Zero();   // sum of voxel positions
-  Eigen::Vector3d force = Eigen::Vector3d::Zero();      // sum f
-  Eigen::Vector3d moment = Eigen::Vector3d::Zero();     // sum a x f (about the origin)
-  double squaredDistance = 0;                           // sum d^2
+  int count = 0;                                       // the segment's "mass"
+  Eigen::Vector3d pointSum = Eigen::Vector3d::Zero();  // sum of voxel positions
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();     // sum f
+  Eigen::Vector3d moment = Eigen::Vector3d::Zero();    // sum a x f (about the origin)
+  double squaredDistance = 0;                          // sum d^2
   // Gauss-Newton: g_i = (n, a x n) is minus the derivative of d by the segment's local
   // twist (velocity of the origin, angular velocity); hessian = sum g g^T,
   // gradient = sum d g.
@@ -37,8 +37,7 @@ class Associator {
 
  private:
   void accumulate(int segment, const SegmentShape& shape, float inset, int begin, int count,
-                  bool second_order,
-                  SegmentSums& out);
+                  bool second_order, SegmentSums& out);
   int capacity_ = 0;
   Eigen::ArrayXf best_;
   Eigen::ArrayXi owner_;

@@ -14,10 +14,10 @@ struct GuardedPair {
   Segment other;
 };
 constexpr GuardedPair kPairs[] = {
-    {Segment::RightForearm, Segment::Torso},       {Segment::LeftForearm, Segment::Torso},
-    {Segment::RightForearm, Segment::LeftForearm}, {Segment::RightForearm, Segment::LeftUpperArm},
+    {Segment::RightForearm, Segment::Torso},        {Segment::LeftForearm, Segment::Torso},
+    {Segment::RightForearm, Segment::LeftForearm},  {Segment::RightForearm, Segment::LeftUpperArm},
     {Segment::LeftForearm, Segment::RightUpperArm}, {Segment::RightShin, Segment::LeftShin},
-    {Segment::RightShin, Segment::LeftThigh},      {Segment::LeftShin, Segment::RightThigh},
+    {Segment::RightShin, Segment::LeftThigh},       {Segment::LeftShin, Segment::RightThigh},
 };
 
 // Overlap of a capsule segment with another shape: the capsule's axis sampled at 7
@@ -29,10 +29,8 @@ double overlap(const BodyModel& model, const BodyData& data, Segment a, Segment 
   constexpr int kSamples = 7;
   for (int k = 0; k < kSamples; ++k) {
     const double t = -1.0 + 2.0 * k / (kSamples - 1);
-    const Eigen::Vector3d world =
-        toWorld(data, int(a), sa.coreCentre + t * sa.coreHalfExtent);
-    const Eigen::Vector3d local =
-        data.rotation[int(b)].transpose() * (world - data.origin[int(b)]);
+    const Eigen::Vector3d world = toWorld(data, int(a), sa.coreCentre + t * sa.coreHalfExtent);
+    const Eigen::Vector3d local = data.rotation[int(b)].transpose() * (world - data.origin[int(b)]);
     worst = std::max(worst, sa.radius - signedDistance(sb, local));
   }
   return worst;
@@ -75,7 +73,8 @@ bool limitVelocity(const BodyModel& model, const Pose& frame_start, const Tracke
 
 double selfPenetration(const BodyModel& model, const BodyData& data) {
   double worst = -1e9;
-  for (const GuardedPair& p : kPairs) worst = std::max(worst, overlap(model, data, p.moving, p.other));
+  for (const GuardedPair& p : kPairs)
+    worst = std::max(worst, overlap(model, data, p.moving, p.other));
   return worst;
 }
 

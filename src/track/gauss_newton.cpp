@@ -28,8 +28,7 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
   const double scale = hessian.trace() / kPoseDof;
   if (!(scale > 0)) return PoseTangent::Zero();
   // Unobservable directions (the twist of a straight capsule) get a tiny ridge.
-  hessian.diagonal() = hessian.diagonal() * (1 + damping) +
-                       PoseTangent::Constant(1e-6 * scale);
+  hessian.diagonal() = hessian.diagonal() * (1 + damping) + PoseTangent::Constant(1e-6 * scale);
   return hessian.ldlt().solve(gradient);
 }
 

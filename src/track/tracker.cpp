@@ -103,7 +103,8 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
     }
     Pose next = integrate(s.model, s.pose, dq);
     if (clampToLimits(s.model, &next)) summary.flags |= kTrackJointLimit;
-    if (detail::limitVelocity(s.model, frame_start, opt, &next)) summary.flags |= kTrackVelocityLimit;
+    if (detail::limitVelocity(s.model, frame_start, opt, &next))
+      summary.flags |= kTrackVelocityLimit;
     if (opt.selfCollision &&
         detail::preventSelfCollision(s.model, s.pose, opt, &next, s.before_data, s.scratch))
       summary.flags |= kTrackSelfCollision;

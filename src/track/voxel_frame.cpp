@@ -37,8 +37,9 @@ int VoxelFrame::prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel
   if (cells > occupancy_.size()) occupancy_.assign(cells, 0);
   const int sx = 1, sy = dims.x(), sz = dims.x() * dims.y();
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3i c = Eigen::Vector3i(((voxels[i] - origin) * inv).array().round().cast<int>()) -
-                              lo + Eigen::Vector3i::Constant(2);
+    const Eigen::Vector3i c =
+        Eigen::Vector3i(((voxels[i] - origin) * inv).array().round().cast<int>()) - lo +
+        Eigen::Vector3i::Constant(2);
     cell_[i] = c.x() * sx + c.y() * sy + c.z() * sz;
     occupancy_[cell_[i]] = 1;
   }
@@ -48,8 +49,7 @@ int VoxelFrame::prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel
     // Open towards a face direction = the next two cells that way are empty, so that a
     // voxel beside a single missing interior voxel (a carving hole) does not count.
     auto open = [&](int step) { return !(occupancy_[c + step] | occupancy_[c + 2 * step]); };
-    if (open(sx) || open(-sx) || open(sy) || open(-sy) || open(sz) || open(-sz))
-      keep_[kept++] = i;
+    if (open(sx) || open(-sx) || open(sy) || open(-sy) || open(sz) || open(-sz)) keep_[kept++] = i;
   }
   for (int i = 0; i < n; ++i) occupancy_[cell_[i]] = 0;  // leave the grid clean
   // Counting sort of the kept voxels by z layer.

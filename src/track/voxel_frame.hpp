@@ -30,9 +30,9 @@ class VoxelFrame {
  private:
   int size_ = 0;
   std::vector<float> x_, y_, z_;
-  std::vector<int> cell_;        // per input voxel: its linear grid cell
-  std::vector<int> keep_;        // boundary voxel indices (into the input)
-  std::vector<int> bucket_;      // counting sort by z layer
+  std::vector<int> cell_;                // per input voxel: its linear grid cell
+  std::vector<int> keep_;                // boundary voxel indices (into the input)
+  std::vector<int> bucket_;              // counting sort by z layer
   std::vector<std::uint8_t> occupancy_;  // dense grid over the voxels' box; kept all zero
 };
 
