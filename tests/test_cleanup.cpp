@@ -98,6 +98,60 @@ TEST(Cleanup, SpeckInsideASmallHoleIsRemovedThenTheHoleFilled) {
   EXPECT_EQ(count(mask), 900);
 }
 
+// The definition, spelled out on the whole image with cv::connectedComponentsWithStats:
+// cleanupSilhouette's faster labelling and its search for holes only inside the
+// foreground's bounding box must give exactly this.
+cv::Mat referenceCleanup(cv::Mat mask, const CleanupOptions& o) {
+  cv::Mat labels, stats, centroids;
+  int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  for (int y = 0; y < mask.rows; ++y)
+    for (int x = 0; x < mask.cols; ++x) {
+      const int l = labels.at<int32_t>(y, x);
+      if (l > 0 && stats.at<int32_t>(l, cv::CC_STAT_AREA) < o.min_blob_area)
+        mask.at<uint8_t>(y, x) = 0;
+    }
+  n = cv::connectedComponentsWithStats(mask == 0, labels, stats, centroids, 4, CV_32S);
+  std::vector<bool> hole(std::size_t(n), false);
+  for (int l = 1; l < n; ++l) {
+    const int x0 = stats.at<int32_t>(l, cv::CC_STAT_LEFT),
+              y0 = stats.at<int32_t>(l, cv::CC_STAT_TOP);
+    const int x1 = x0 + stats.at<int32_t>(l, cv::CC_STAT_WIDTH);
+    const int y1 = y0 + stats.at<int32_t>(l, cv::CC_STAT_HEIGHT);
+    hole[l] = x0 > 0 && y0 > 0 && x1 < mask.cols && y1 < mask.rows &&
+              stats.at<int32_t>(l, cv::CC_STAT_AREA) < o.max_hole_area;
+  }
+  for (int y = 0; y < mask.rows; ++y)
+    for (int x = 0; x < mask.cols; ++x)
+      if (hole[std::size_t(labels.at<int32_t>(y, x))]) mask.at<uint8_t>(y, x) = 255;
+  return mask;
+}
+
+TEST(Cleanup, EqualsTheWholeImageDefinitionOnRandomMasks) {
+  cv::RNG rng(9);
+  int changed = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    cv::Mat mask = cv::Mat::zeros(rng.uniform(20, 90), rng.uniform(20, 90), CV_8U);
+    // Blobs (some touching the border), then salt and pepper noise of varying density.
+    for (int i = rng.uniform(0, 6); i > 0; --i)
+      cv::ellipse(mask, {rng.uniform(0, mask.cols), rng.uniform(0, mask.rows)},
+                  {rng.uniform(2, 25), rng.uniform(2, 25)}, rng.uniform(0, 180), 0, 360, 255,
+                  cv::FILLED);
+    const double density = rng.uniform(0.0, 0.3);
+    for (int y = 0; y < mask.rows; ++y)
+      for (int x = 0; x < mask.cols; ++x)
+        if (rng.uniform(0.0, 1.0) < density) mask.at<uint8_t>(y, x) ^= 255;
+    CleanupOptions o;
+    o.min_blob_area = rng.uniform(0, 12);
+    o.max_hole_area = rng.uniform(0, 40);
+    const cv::Mat expected = referenceCleanup(mask.clone(), o);
+    cv::Mat got = mask.clone();
+    cleanupSilhouette(got, o);
+    ASSERT_EQ(cv::countNonZero(got != expected), 0) << "trial " << trial;
+    changed += cv::countNonZero(got != mask) > 0;
+  }
+  EXPECT_GT(changed, 30);  // the cleanup did something in most trials
+}
+
 TEST(Cleanup, RefusesBadInput) {
   cv::Mat colour(10, 10, CV_8UC3, cv::Scalar::all(0));
   EXPECT_THROW(cleanupSilhouette(colour, {}), Error);

@@ -2,6 +2,7 @@
 // remove small foreground specks, then fill small enclosed holes. Unlike morphological
 // opening/closing this leaves every pixel of a kept region, and every pixel of a kept
 // hole, exactly as the background stage classified it, so the outline does not move.
+#include <algorithm>
 #include <opencv2/imgproc.hpp>
 #include <string>
 #include <vector>
@@ -12,8 +13,23 @@
 namespace hulltrack {
 namespace {
 
-// Relabels every pixel of `mask` whose value is `region_value` and whose region (in
-// `labels`) is marked in `flip` to `new_value`.
+// Labels the non-zero pixels of `binary` and returns the pixel count of every label
+// (label 0, the zero pixels, included). cv::connectedComponents without stats plus this
+// one histogram pass costs about a third of cv::connectedComponentsWithStats, whose
+// per-pixel bounding-box bookkeeping this cleanup does not need.
+std::vector<int> labelAreas(const cv::Mat& binary, int connectivity, cv::Mat& labels) {
+  // Grana's block-based algorithm for 8-connectivity; OpenCV falls back to SAUF for 4.
+  const int n = cv::connectedComponents(binary, labels, connectivity, CV_32S,
+                                        connectivity == 8 ? cv::CCL_GRANA : cv::CCL_DEFAULT);
+  std::vector<int> area(std::size_t(n), 0);
+  for (int y = 0; y < labels.rows; ++y) {
+    const int32_t* l = labels.ptr<int32_t>(y);
+    for (int x = 0; x < labels.cols; ++x) ++area[std::size_t(l[x])];
+  }
+  return area;
+}
+
+// Sets every pixel of `mask` whose label is marked in `flip` to `new_value`.
 void applyFlips(cv::Mat& mask, const cv::Mat& labels, const std::vector<uint8_t>& flip,
                 uint8_t new_value) {
   for (int y = 0; y < mask.rows; ++y) {
@@ -48,35 +64,41 @@ void cleanupSilhouette(cv::Mat& mask, const CleanupOptions& options) {
     throw Error("cleanupSilhouette: the mask is not 8-bit single-channel (OpenCV type " +
                 std::to_string(mask.type()) + ")");
 
-  cv::Mat labels, stats, centroids;
+  cv::Mat labels;
   std::vector<uint8_t> flip;
   // Specks: 8-connected foreground regions, so a diagonal chain of pixels (a thin arm
   // seen at an angle) counts as one region and survives.
   if (options.min_blob_area > 0) {
-    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
-    flip.assign(std::size_t(n), 0);
+    const std::vector<int> area = labelAreas(mask, 8, labels);
+    flip.assign(area.size(), 0);
     bool any = false;
-    for (int i = 1; i < n; ++i)  // label 0 is the background
-      if (stats.at<int32_t>(i, cv::CC_STAT_AREA) < options.min_blob_area) flip[i] = any = true;
+    for (std::size_t i = 1; i < area.size(); ++i)  // label 0 is the background
+      if (area[i] < options.min_blob_area) flip[i] = any = true;
     if (any) applyFlips(mask, labels, flip, 0);
   }
   // Holes: 4-connected background regions (the dual of 8-connected foreground, so a hole
   // is only a hole when the silhouette closes around it) that do not touch the border.
+  // Only the foreground's bounding box is searched: a hole lies inside it, and a
+  // background region that reaches the box's edge either reaches the image border there
+  // or continues outside the box, where everything is background, so it is no hole.
   if (options.max_hole_area > 0) {
-    cv::Mat background = mask == 0;
-    const int n = cv::connectedComponentsWithStats(background, labels, stats, centroids, 4, CV_32S);
-    flip.assign(std::size_t(n), 0);
-    bool any = false;
-    for (int i = 1; i < n; ++i) {  // label 0 is the foreground here
-      const int left = stats.at<int32_t>(i, cv::CC_STAT_LEFT);
-      const int top = stats.at<int32_t>(i, cv::CC_STAT_TOP);
-      const int right = left + stats.at<int32_t>(i, cv::CC_STAT_WIDTH);
-      const int bottom = top + stats.at<int32_t>(i, cv::CC_STAT_HEIGHT);
-      const bool enclosed = left > 0 && top > 0 && right < mask.cols && bottom < mask.rows;
-      if (enclosed && stats.at<int32_t>(i, cv::CC_STAT_AREA) < options.max_hole_area)
-        flip[i] = any = true;
-    }
-    if (any) applyFlips(mask, labels, flip, 255);
+    const cv::Rect box = cv::boundingRect(mask);
+    if (box.width < 3 || box.height < 3) return;  // too small to enclose anything
+    cv::Mat roi = mask(box);
+    const cv::Mat background = roi == 0;
+    const std::vector<int> area = labelAreas(background, 4, labels);
+    flip.assign(area.size(), 0);
+    for (std::size_t i = 1; i < area.size(); ++i)  // label 0 is the foreground here
+      flip[i] = area[i] < options.max_hole_area;
+    // Regions on the box's edge are not holes.
+    for (int x = 0; x < box.width; ++x)
+      flip[std::size_t(labels.at<int32_t>(0, x))] =
+          flip[std::size_t(labels.at<int32_t>(box.height - 1, x))] = 0;
+    for (int y = 0; y < box.height; ++y)
+      flip[std::size_t(labels.at<int32_t>(y, 0))] =
+          flip[std::size_t(labels.at<int32_t>(y, box.width - 1))] = 0;
+    flip[0] = 0;
+    if (std::find(flip.begin(), flip.end(), 1) != flip.end()) applyFlips(roi, labels, flip, 255);
   }
 }
 
