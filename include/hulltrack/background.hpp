@@ -9,8 +9,9 @@
 // swaying tree or a flickering screen mixes two colours (sky and leaf), which moves the
 // pixel along one line in RGB space. The covariance follows that line, so a person in
 // front of the tree, whose colour lies off the line, still stands out; per-channel sigmas
-// would have to cover the whole box around the line. (On Wallflower WavingTrees this is
-// the difference between F1 0.81 and 0.95; tests/test_wallflower.cpp.)
+// would have to cover the whole box around the line. (On Wallflower WavingTrees,
+// per-channel thresholds reached at best F1 0.87 over a grid of sigma factors and
+// floors; the covariance model reaches 0.96 with its defaults; tests/test_wallflower.cpp.)
 // A pixel that is darker than the background but keeps its chromaticity is a shadow and
 // counts as background (the paper's "hue differencing"). Background pixels are blended
 // slowly into the mean (adaptive update), so slow lighting drift does not eat silhouettes.
