@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -151,6 +153,45 @@ TEST(CalibSynthetic, CheckerboardLabellingIsCanonical) {
       ASSERT_LT(cv::norm(d.pixels[i] - truth.pixels[d.ids[i]]), 0.5) << "corner " << i;
   }
   EXPECT_GE(checked, 5);
+}
+
+TEST(CalibSynthetic, CharucoCornersAreFoundWithTheirIds) {
+  // OpenCV's own drawing of the board, seen at an angle (a homography): every detected
+  // corner must sit where the homography puts it and carry the id BoardSpec::corner()
+  // places there.
+  const BoardSpec board = BoardSpec::parse("charuco:7x5:0.04:0.03:4x4_50");
+  const auto dictionary = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
+  const auto charuco = cv::aruco::CharucoBoard::create(7, 5, 0.04f, 0.03f, dictionary);
+  cv::Mat drawn;
+  charuco->draw({700, 500}, drawn, 0, 1);  // 100 px per square
+  cv::Mat flat(600, 800, CV_8U, cv::Scalar(255));
+  drawn.copyTo(flat(cv::Rect(50, 50, 700, 500)));
+  const BoardDetection straight = detectBoard(board, flat);
+  ASSERT_EQ(straight.ids.size(), 24u);
+  const std::vector<cv::Point2f> from{{0, 0}, {800, 0}, {800, 600}, {0, 600}};
+  const std::vector<cv::Point2f> to{{90, 60}, {560, 110}, {600, 430}, {40, 400}};
+  const cv::Mat H = cv::getPerspectiveTransform(from, to);
+  // Warped at twice the size and averaged down, so the board is not aliased: pixel centre
+  // x of the image is 2x + 0.5 at twice the size.
+  const cv::Mat twice = (cv::Mat_<double>(3, 3) << 2, 0, 0.5, 0, 2, 0.5, 0, 0, 1);
+  cv::Mat big, seen;
+  cv::warpPerspective(flat, big, twice * H, {1280, 960}, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                      128);
+  cv::resize(big, seen, {640, 480}, 0, 0, cv::INTER_AREA);
+  const BoardDetection d = detectBoard(board, seen);
+  ASSERT_GE(d.ids.size(), 20u);
+  for (std::size_t i = 0; i < d.ids.size(); ++i) {
+    const auto at = std::find(straight.ids.begin(), straight.ids.end(), d.ids[i]);
+    ASSERT_NE(at, straight.ids.end());
+    std::vector<cv::Point2f> in{straight.pixels[at - straight.ids.begin()]}, expected;
+    cv::perspectiveTransform(in, expected, H);
+    EXPECT_LT(cv::norm(expected[0] - d.pixels[i]), 0.5) << "id " << d.ids[i];
+    // Ids follow BoardSpec::corner(): x along the drawn rows, y down the drawn columns.
+    const cv::Point3d c = board.corner(d.ids[i]);
+    const cv::Point2f drawn_at = straight.pixels[at - straight.ids.begin()];
+    EXPECT_NEAR(drawn_at.x, 150 + c.x / 0.04 * 100, 1.0);
+    EXPECT_NEAR(drawn_at.y, 150 + c.y / 0.04 * 100, 1.0);
+  }
 }
 
 TEST(CalibSynthetic, TooFewViewsSaysHowMany) {

@@ -156,6 +156,14 @@ BoardDetection detectCharuco(const BoardSpec& board, const cv::Mat& gray,
   BoardDetection d;
   cv::aruco::interpolateCornersCharuco(marker_corners, marker_ids, gray, charuco, d.pixels, d.ids);
   if (int(d.ids.size()) < options.min_charuco_corners) return {};
+  // interpolateCornersCharuco refines with a fixed small window; refine again with one
+  // sized to the board as seen (well inside a square), as for checkerboards.
+  double spacing = 1e30;
+  for (std::size_t i = 0; i < d.pixels.size(); ++i)
+    for (std::size_t j = i + 1; j < d.pixels.size(); ++j)
+      spacing = std::min(spacing, double(cv::norm(d.pixels[i] - d.pixels[j])));
+  cv::cornerSubPix(gray, d.pixels, subPixWindow(spacing), {-1, -1},
+                   {cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 40, 0.001});
   return d;
 }
 
