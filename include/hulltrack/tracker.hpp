@@ -34,8 +34,16 @@ struct TrackerOptions {
   int maxIterations = 10;
   double convergenceDistance = 2e-4;  // m
   // Voxels farther than this from every segment surface exert no pull (the paper's
-  // maximum distance beyond which voxels are taken to be erroneous).
-  double maxAssociationDistance = 0.12;  // m
+  // maximum distance beyond which voxels are taken to be erroneous). A frame may start
+  // with a longer reach, initialAssociationDistance, shrunk linearly to this one over
+  // the first three iterations: far data then catches a badly placed limb, but stray
+  // voxels also pull on segments whose own data is missing, so it is off by default.
+  double maxAssociationDistance = 0.12;      // m
+  double initialAssociationDistance = 0.12;  // m, >= maxAssociationDistance
+  // A segment's inertia uses at least this many voxels of mass, so that one or two
+  // stray voxels cannot fling a segment whose own data is missing (the paper sets the
+  // mass to the voxel count; with a single voxel it takes the full pull).
+  double minimumSegmentMass = 20;
   // k t^2 / 2: spring constant times the virtual time step squared over two (the
   // paper's time is arbitrary). With 1 a torso moves by the mean pull in one iteration;
   // but a surface pulls only along its normal (round a limb, half an offset on

@@ -35,7 +35,7 @@ Eigen::Vector3d unitInertia(const SegmentShape& shape) {
 
 PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
                               const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
-                              double gain) {
+                              double gain, double minimum_mass) {
   PoseTangent dq = PoseTangent::Zero();
 
   // 3.2.1 Torso: a = F / m with m the number of voxels on it; alpha = I^-1 tau with tau
@@ -44,9 +44,9 @@ PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
   if (const SegmentSums& t = sums[0]; t.count > 0) {
     const Eigen::Matrix3d& r = data.rotation[0];
     const Eigen::Vector3d& o = data.origin[0];
-    const double m = t.count;
+    const double m = std::max(double(t.count), minimum_mass);
     const Eigen::Vector3d force = r * t.force;
-    const Eigen::Vector3d centroid = o + r * (t.pointSum / m);
+    const Eigen::Vector3d centroid = o + r * (t.pointSum / t.count);
     const Eigen::Vector3d torque = r * t.moment + (o - centroid).cross(force);
     const Eigen::Vector3d inertia = m * unitInertia(model.segment(0).shape);
     const Eigen::Vector3d alpha = r * (r.transpose() * torque).cwiseQuotient(inertia);
@@ -74,12 +74,12 @@ PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
       const SegmentSums& seg = sums[s];
       if (seg.count == 0) continue;
       const Eigen::Matrix3d& r = data.rotation[s];
-      const double m = seg.count;
+      const double m = std::max(double(seg.count), minimum_mass);
       const Eigen::Matrix<double, 3, 4> jv = jacobians[s].block<3, 4>(0, first_dof);
       const Eigen::Matrix<double, 3, 4> jw = jacobians[s].block<3, 4>(3, first_dof);
       tau += jv.transpose() * (r * seg.force) + jw.transpose() * (r * seg.moment);
       const Eigen::Matrix<double, 3, 4> jc =
-          limbPointJacobian(jacobians[s], r * (seg.pointSum / m), first_dof);
+          limbPointJacobian(jacobians[s], r * (seg.pointSum / seg.count), first_dof);
       const Eigen::Matrix3d rot_inertia =
           m * r * unitInertia(model.segment(s).shape).asDiagonal() * r.transpose();
       inertia += m * jc.transpose() * jc + jw.transpose() * rot_inertia * jw;
@@ -94,7 +94,7 @@ PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
   // 3.2.3 Head: alpha = I^-1 tau with torques and inertia about the base of the head.
   if (const SegmentSums& h = sums[int(Segment::Head)]; h.count > 0) {
     const SegmentShape& shape = model.segment(Segment::Head).shape;
-    const double m = h.count;
+    const double m = std::max(double(h.count), minimum_mass);
     const Eigen::Vector3d c = shape.coreCentre;
     const Eigen::Matrix3d inertia =
         m * (Eigen::Matrix3d(unitInertia(shape).asDiagonal()) +

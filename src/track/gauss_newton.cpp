@@ -11,18 +11,29 @@ namespace hulltrack::detail {
 
 PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
                             const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
-                            double damping) {
-  (void)model;
+                            double damping, double minimum_mass) {
   Eigen::Matrix<double, kPoseDof, kPoseDof> hessian =
       Eigen::Matrix<double, kPoseDof, kPoseDof>::Zero();
   PoseTangent gradient = PoseTangent::Zero();
   for (int s = 0; s < kSegmentCount; ++s) {
-    if (sums[s].count == 0) continue;
+    // The floor: minimum_mass voxels spread over the shape resist a twist about the
+    // shape's centre like a point cloud of that inertia would.
+    const SegmentShape& shape = model.segment(s).shape;
+    Eigen::Matrix<double, 6, 6> floor = Eigen::Matrix<double, 6, 6>::Zero();
+    const Eigen::Vector3d c = shape.coreCentre;
+    const Eigen::Matrix3d cx =
+        (Eigen::Matrix3d() << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0).finished();
+    floor.topLeftCorner<3, 3>().setIdentity();
+    floor.topRightCorner<3, 3>() = -cx;
+    floor.bottomLeftCorner<3, 3>() = cx;
+    floor.bottomRightCorner<3, 3>() = Eigen::Matrix3d(unitInertia(shape).asDiagonal()) - cx * cx;
+    floor *= minimum_mass / 3.0;  // point-to-plane sees about a third of each direction
+    if (sums[s].count == 0 && minimum_mass <= 0) continue;
     // Local twist of the segment = blockdiag(R^T, R^T) * world twist.
     SegmentJacobian local;
     local.topRows<3>() = data.rotation[s].transpose() * jacobians[s].topRows<3>();
     local.bottomRows<3>() = data.rotation[s].transpose() * jacobians[s].bottomRows<3>();
-    hessian.noalias() += local.transpose() * sums[s].hessian * local;
+    hessian.noalias() += local.transpose() * (sums[s].hessian + floor) * local;
     gradient.noalias() += local.transpose() * sums[s].gradient;
   }
   const double scale = hessian.trace() / kPoseDof;

@@ -17,13 +17,14 @@ Eigen::Vector3d unitInertia(const SegmentShape& shape);
 // The paper's force dynamics; gain = k t^2 / 2.
 PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
                               const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
-                              double gain);
+                              double gain, double minimum_mass);
 
 // argmin of the sum of squared signed distances, linearised, with damping
-// `damping` * diag(H): all 25 DOF coupled.
+// `damping` * diag(H): all 25 DOF coupled. Each segment also gets the stiffness of
+// minimum_mass voxels spread over it, the counterpart of the force dynamics' floor.
 PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
                             const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
-                            double damping);
+                            double damping, double minimum_mass);
 
 // Upper bound on how far any surface point moves under a tangent step dq.
 double motionBound(const BodyModel& model, const AllSegmentJacobians& jacobians,

@@ -2,6 +2,7 @@
 // then joint limits, velocity limits and self-collision.
 #include "hulltrack/tracker.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -22,6 +23,9 @@ bool TrackerOptions::isValid(std::string* why) const {
   if (!(convergenceDistance >= 0)) return fail("convergenceDistance must be >= 0");
   if (!(maxAssociationDistance > 0 && maxAssociationDistance < 2))
     return fail("maxAssociationDistance must be in (0, 2) m");
+  if (!(initialAssociationDistance >= maxAssociationDistance && initialAssociationDistance < 2))
+    return fail("initialAssociationDistance must be in [maxAssociationDistance, 2) m");
+  if (!(minimumSegmentMass >= 0)) return fail("minimumSegmentMass must be >= 0");
   if (!(stepGain > 0 && stepGain < 2)) return fail("stepGain must be in (0, 2)");
   if (!(damping >= 0 && damping < 1e6)) return fail("damping must be >= 0");
   if (!(maxTorsoTranslationPerFrame > 0) || !(maxTorsoRotationPerFrame > 0) ||
@@ -88,14 +92,18 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
     forwardKinematics(s.model, s.pose, s.data);
     // Boundary voxel centres lie between 0 and one voxel inside the true surface, half a
     // voxel on average; measuring to the surface moved in by that removes the bias.
-    s.associator.run(s.model, s.data, s.frame, float(opt.maxAssociationDistance),
-                     float(0.5 * voxel_size), second_order, s.sums);
+    const double blend = std::max(0.0, 1.0 - iteration / 3.0);
+    const double reach = opt.maxAssociationDistance +
+                         blend * (opt.initialAssociationDistance - opt.maxAssociationDistance);
+    s.associator.run(s.model, s.data, s.frame, float(reach), float(0.5 * voxel_size), second_order,
+                     s.sums);
     for (int seg = 0; seg < kSegmentCount; ++seg)
       segmentJacobian(s.model, s.data, seg, s.jacobians[seg]);
-    const PoseTangent dq =
-        second_order
-            ? detail::gaussNewtonStep(s.model, s.data, s.sums, s.jacobians, opt.damping)
-            : detail::forceDynamicsStep(s.model, s.data, s.sums, s.jacobians, opt.stepGain);
+    const PoseTangent dq = second_order
+                               ? detail::gaussNewtonStep(s.model, s.data, s.sums, s.jacobians,
+                                                         opt.damping, opt.minimumSegmentMass)
+                               : detail::forceDynamicsStep(s.model, s.data, s.sums, s.jacobians,
+                                                           opt.stepGain, opt.minimumSegmentMass);
     summary.iterations = iteration + 1;
     if (!dq.allFinite()) {
       summary.flags |= kTrackNonFiniteStep;
