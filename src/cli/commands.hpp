@@ -13,5 +13,7 @@ void addHullCommand(CLI::App& app);     // cmd_hull.cpp: silhouettes + visual hu
 void addSynthCommand(CLI::App& app);    // cmd_synth.cpp: render a BVH into a dataset
 void addEvalCommand(CLI::App& app);     // cmd_eval.cpp: tracked joints vs ground truth
 void addCalibrateCommand(CLI::App& app);  // cmd_calibrate.cpp: intrinsics, extrinsics, formats
+void addRunCommand(CLI::App& app);      // cmd_run.cpp: the pipeline end to end; the built-in default
+void addBenchCommand(CLI::App& app);    // cmd_bench.cpp: end-to-end throughput per voxel size
 
 }  // namespace hulltrack::cli

@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
   hulltrack::cli::addSynthCommand(app);
   hulltrack::cli::addEvalCommand(app);
   hulltrack::cli::addCalibrateCommand(app);
+  hulltrack::cli::addRunCommand(app);
+  hulltrack::cli::addBenchCommand(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,229 @@
+#pragma once
+// The whole system end to end (the paper's Figure 1): synchronised frames -> Sensor
+// (silhouettes, visual hull) -> model acquisition from the initialisation pose -> the
+// force-dynamics Tracker on every following frame -> joint centres per frame.
+//
+//   PipelineSource      frames in: a dataset on disk, a SyntheticScene rendered on
+//                       demand, or frame sets already in host memory (benchmarks)
+//   Pipeline            built once per rig and voxel size (the voxel LUT), learns the
+//                       background, then run() processes a frame range
+//   PipelineResult      per frame the pose, joint centres, voxel count, tracker flags
+//                       and per-stage milliseconds; the model; the error that stopped
+//                       the run, if any (everything before it is kept)
+//
+// Acquisition: frames are scanned from the first until acquireBody() accepts one; that
+// frame's result is the acquisition pose (it is also the first frame of the BVH export),
+// and the Tracker runs on every frame after it. When no frame of the range shows the
+// initialisation pose, the result says so (acquisitionReport()) and holds the sensor's
+// outputs of every frame but no skeleton.
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "hulltrack/body.hpp"
+#include "hulltrack/bvh.hpp"
+#include "hulltrack/dataset.hpp"
+#include "hulltrack/evaluation.hpp"
+#include "hulltrack/sensor.hpp"
+#include "hulltrack/synth.hpp"
+#include "hulltrack/tracker.hpp"
+
+namespace hulltrack {
+
+// ---------------------------------------------------------------------------------
+// Frames in
+
+class PipelineSource {
+ public:
+  virtual ~PipelineSource() = default;
+  virtual const Rig& rig() const = 0;
+  virtual int frameCount() const = 0;  // -1 when unknown
+  virtual double fps() const = 0;
+  // Up to `max_frames` empty-scene frames of a camera (all when max_frames <= 0).
+  virtual std::vector<cv::Mat> emptyScene(std::size_t camera, int max_frames) = 0;
+  // Frame `index` of every camera, rig order. False past the end; throws hulltrack::Error
+  // naming the camera when only some cameras have the frame (a camera dropping out).
+  virtual bool read(int index, std::vector<cv::Mat>& frames) = 0;
+};
+
+// Reads a dataset's videos (DatasetReader). Keeps its own copy of `dataset`.
+std::unique_ptr<PipelineSource> makeDatasetSource(const Dataset& dataset);
+// Renders `scene` frame by frame; `scene` must outlive the source.
+std::unique_ptr<PipelineSource> makeSceneSource(const SyntheticScene& scene);
+// Frames already in host memory: frames[f][camera], empty_scene[camera][k].
+std::unique_ptr<PipelineSource> makeMemorySource(Rig rig,
+                                                 std::vector<std::vector<cv::Mat>> frames,
+                                                 std::vector<std::vector<cv::Mat>> empty_scene,
+                                                 double fps);
+
+// ---------------------------------------------------------------------------------
+// Options and results
+
+struct PipelineOptions {
+  double voxel_size = kTwoInch;  // m
+  // Capture volume, world metres; the default is the bench box [-1,1] x [-1,1] x [0,2].
+  Eigen::Vector3d volume_min = Eigen::Vector3d(-1, -1, 0);
+  Eigen::Vector3d volume_max = Eigen::Vector3d(1, 1, 2);
+  int first_frame = 0;  // frames [first_frame, end_frame) are processed
+  int end_frame = -1;   // -1: to the end of the source
+  int background_frames = 0;  // empty-scene frames learnt per camera; 0 = all
+  // Until the body is acquired, frames are also carved at min(this, voxel_size) for
+  // acquireBody(): at two-inch voxels a forearm is a line of a dozen voxels, too few to
+  // measure a limb from, while tracking at two-inch works. 0 = acquire at voxel_size.
+  double acquisition_voxel_size = kOneInch;
+  SensorOptions sensor;
+  AcquisitionOptions acquisition;
+  TrackerOptions tracker;
+
+  bool isValid(std::string* why) const;
+};
+
+// Milliseconds of one frame per stage, measured on the host. `total_ms` is the time from
+// frames in host memory to pose out (the sensor's total plus tracking); `read_ms` is the
+// time the source took to deliver the frames (decoding, rendering) and is not in it.
+struct StageTimes {
+  double read_ms = 0;
+  double upload_ms = 0, background_ms = 0, cleanup_ms = 0, carve_ms = 0, readback_ms = 0;
+  double tracking_ms = 0;  // acquisition attempts before the body is acquired
+  double total_ms = 0;
+  StageTimes& operator+=(const StageTimes& other);
+};
+
+struct PipelineFrame {
+  int index = 0;    // source frame number
+  double time = 0;  // seconds, index / fps
+  // True when `pose` and `joints` hold the body: the acquisition frame and every frame
+  // tracked after it.
+  bool tracked = false;
+  bool acquisition = false;  // the frame the body model was acquired from
+  Pose pose;
+  std::array<Eigen::Vector3d, kJointCount> joints{};  // joints.hpp order, world metres
+  int voxels = 0;
+  TrackSummary track;  // zero for frames that were not tracked
+  StageTimes times;
+};
+
+struct PipelineResult {
+  std::string device;  // Sensor::deviceName()
+  double voxel_size = 0;
+  VoxelGrid grid;
+  int first_frame = 0, end_frame = 0;  // the range asked for (end = source end if known)
+  double fps = 30;                     // the source's frame rate
+  std::optional<BodyModel> model;
+  int acquisition_frame = -1;
+  std::string acquisition_refusal;  // acquireBody's reason on the last frame refused
+  std::vector<PipelineFrame> frames;  // every frame processed, increasing index
+  // Why the run stopped before the end of the range ("" when it did not): a camera
+  // dropping out, an unreadable frame. Frames before it are kept.
+  std::string error;
+  double wall_seconds = 0;  // the processing loop, reading included
+
+  bool acquired() const { return model.has_value(); }
+  // Frames from frames in memory to pose out per second: frames / sum of total_ms.
+  double pipelineFps() const;
+  StageTimes totals() const;
+  // "acquired the body at frame N" or "no initialisation pose in frames A..B (last
+  // refusal: ...)".
+  std::string acquisitionReport() const;
+  // Joint centres of the tracked frames in the format of hulltrack eval (joint files);
+  // frames before the acquisition have every joint null.
+  JointTrack jointTrack() const;
+};
+
+struct PipelineCallbacks {
+  std::function<void(int done, int total)> progress;  // total -1 when unknown
+  // After each frame, with the sensor's output of that frame (its masks are valid only
+  // during the call).
+  std::function<void(const PipelineFrame&, const SensorFrame&)> frame;
+};
+
+// ---------------------------------------------------------------------------------
+// The pipeline
+
+class Pipeline {
+ public:
+  // Builds the sensor (voxel LUT) for `rig`; `gpu` null runs the CPU twins. Throws
+  // hulltrack::Error for invalid options.
+  Pipeline(const Rig& rig, const PipelineOptions& options, std::shared_ptr<GpuContext> gpu);
+  ~Pipeline();
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
+
+  // Learns every camera's background from the source's empty-scene frames.
+  void learnBackground(PipelineSource& source);
+  // Acquires and tracks over the options' frame range. Never throws for what a frame
+  // brings (a camera dropping out, a bad image, a non-finite pose): the result's
+  // `error` says what stopped the run and keeps the frames before it.
+  PipelineResult run(PipelineSource& source, const PipelineCallbacks& callbacks = {});
+
+  const Sensor& sensor() const;
+  const PipelineOptions& options() const;
+  // The body acquired by the run in progress (from its acquisition frame on) or by the
+  // last run; null before any acquisition. Lets a frame callback draw the model.
+  const BodyModel* model() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// ---------------------------------------------------------------------------------
+// Exports
+
+// The tracked motion as a BVH skeleton of the model's segments, Y up (BVH axes =
+// bvhToWorld()^T world): root "Hips" (the torso, 6 channels), LeftHip/LeftKnee/LeftAnkle,
+// RightHip/..., Neck/Head, LeftShoulder/LeftElbow/LeftWrist, RightShoulder/... (CMU joint
+// names, so recogniseJointRoles() reads the joint centres back), every rotation channel
+// Zrotation Xrotation Yrotation in degrees. The rest pose (all channels zero) is the
+// model's neutral pose. `units_per_metre` 1 writes metres, 100 centimetres (read such a
+// file back with readBvh(path, 0.01)). One motion row per pose.
+Bvh trackedMotionBvh(const BodyModel& model, const std::vector<Pose>& poses, double frame_time,
+                     double units_per_metre = 1.0);
+// The BVH of a result: the acquisition frame (the initialisation pose) and every frame
+// after it. Throws hulltrack::Error when the result has no body.
+Bvh resultBvh(const PipelineResult& result, double units_per_metre = 1.0);
+
+// The model projected onto a camera over a silhouette: the mask dimmed to grey, each
+// segment drawn as its projected swept-sphere outline in its own colour, joint centres
+// as dots. BGR8 of the camera's size.
+cv::Mat drawModelOverlay(const cv::Mat& mask, const Camera& camera, const BodyModel& model,
+                         const Pose& pose);
+
+// ---------------------------------------------------------------------------------
+// The built-in standard scene (DESIGN.md "Standard scenes")
+
+// A few seconds of CMU subject 131 trial 01 (walking) carried inside the library, so the
+// default needs no file: frames 480-958 of cmu_131_01_metres.bvh, every second frame (60
+// Hz), metres. The data used in this project was obtained from mocap.cs.cmu.edu. The
+// database was created with funding from NSF EIA-0196217.
+Bvh standardMotion();
+extern const char* const kStandardMotionAttribution;
+
+// The standard scene's options for `motion`: 30 fps, the initialisation T-pose held 1 s
+// and blended into the motion over 0.5 s, a uniform grey background, `render` as given.
+// `quick` keeps 0.3 s of T-pose, 0.3 s of blend and the first second of motion (tests, CI).
+SynthOptions standardSceneOptions(const Bvh& motion, bool quick, const RenderOptions& render = {});
+// Turns a motion about the vertical (BVH +Y) by `yaw` radians: the root's position and
+// rotation channels of every frame (and its offset).
+void turnMotion(Bvh& motion, double yaw);
+// The standard scene turns its motion by this much so that the walker heads towards a
+// camera of the bench rig (cameras at 45 + k 90 degrees): then a camera looks between the
+// legs of the initialisation pose, which the visual hull otherwise fills in, and the walk
+// runs along the capture volume's diagonal.
+inline constexpr double kStandardSceneYaw = M_PI / 4;
+// The standard scene: the bench rig and the standard motion (or `motion` when given),
+// turned by kStandardSceneYaw, with standardSceneOptions().
+std::unique_ptr<SyntheticScene> makeStandardScene(bool quick, const RenderOptions& render = {},
+                                                  const Bvh* motion = nullptr);
+// The horizontal direction the person of frame 0 of a scene faces (from its hips), for
+// AcquisitionOptions::facing.
+Eigen::Vector3d sceneFacing(const SyntheticScene& scene);
+// The truth of a scene in joint-file form (every frame, every joint).
+JointTrack sceneTruth(const SyntheticScene& scene);
+
+}  // namespace hulltrack

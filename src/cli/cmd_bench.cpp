@@ -1,0 +1,158 @@
+// `hulltrack bench`: end-to-end throughput, frames in host memory to pose out, on the
+// standard bench rig at two-inch, one-inch and half-inch voxels, GPU pipeline and CPU twins
+// in the same run, with the per-stage breakdown.
+#include <fmt/core.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "cli/commands.hpp"
+#include "cli/options.hpp"
+#include "cli/progress.hpp"
+#include "hulltrack/error.hpp"
+#include "hulltrack/pipeline.hpp"
+
+namespace hulltrack::cli {
+namespace {
+
+struct BenchArgs {
+  std::string json, device, voxels = "two-inch,one-inch,half-inch";
+  bool quick = false, no_cpu = false, quiet = false;
+};
+
+struct BenchRow {
+  std::string pipeline;  // "gpu" or "cpu"
+  double voxel_size = 0;
+  PipelineResult result;
+};
+
+// The paper's figures with 4 cameras (Luck et al. 2002): 20 fps at two-inch, 9 Hz at
+// one-inch voxels; it gives none for half-inch.
+std::string paperFps(double voxel_size) {
+  if (std::abs(voxel_size - kTwoInch) < 1e-9) return "20";
+  if (std::abs(voxel_size - kOneInch) < 1e-9) return "9";
+  return "-";
+}
+
+void runBench(const BenchArgs& a) {
+  // Frames rendered up front so that the timed loop starts from frames in host memory.
+  const std::unique_ptr<SyntheticScene> scene = makeStandardScene(a.quick);
+  const Rig& rig = scene->rig();
+  std::vector<std::vector<cv::Mat>> frames(scene->frameCount()), empty(rig.size());
+  {
+    ProgressBar progress(!a.quiet, "rendering");
+    std::vector<cv::Mat> images;
+    for (int i = 0; i < scene->emptySceneFrameCount(); ++i) {
+      scene->renderEmptyScene(i, images);
+      for (std::size_t c = 0; c < rig.size(); ++c) empty[c].push_back(images[c].clone());
+    }
+    for (int f = 0; f < scene->frameCount(); ++f) {
+      scene->render(f, frames[f]);
+      progress(f + 1, scene->frameCount());
+    }
+  }
+  const std::unique_ptr<PipelineSource> source =
+      makeMemorySource(rig, std::move(frames), std::move(empty), scene->fps());
+  std::shared_ptr<GpuContext> gpu = GpuContext::create({a.device, false});
+
+  std::vector<double> sizes;
+  {
+    std::stringstream items(a.voxels);
+    std::string item;
+    while (std::getline(items, item, ',')) sizes.push_back(parseVoxelSize(item));
+  }
+  if (sizes.empty()) throw Error("--voxels: no voxel size given");
+  std::vector<BenchRow> rows;
+  for (const double size : sizes) {
+    for (const bool use_gpu : {true, false}) {
+      if (!use_gpu && a.no_cpu) continue;
+      PipelineOptions options;
+      options.voxel_size = size;
+      options.acquisition.facing = sceneFacing(*scene);
+      Pipeline pipeline(rig, options, use_gpu ? gpu : nullptr);
+      pipeline.learnBackground(*source);
+      ProgressBar progress(!a.quiet, fmt::format("{} {}", use_gpu ? "gpu" : "cpu",
+                                                 voxelSizeName(size)));
+      PipelineCallbacks callbacks;
+      callbacks.progress = std::ref(progress);
+      rows.push_back({use_gpu ? "gpu" : "cpu", size, pipeline.run(*source, callbacks)});
+      progress.finish();
+      const PipelineResult& r = rows.back().result;
+      if (!r.error.empty()) throw Error("bench: " + r.error);
+    }
+  }
+
+  fmt::print("\nEnd to end, frames in host memory to pose out: {} cameras {}x{}, {} frames of "
+             "the standard scene\ndevice: {}\n\n",
+             rig.size(), rig.cameras[0].width, rig.cameras[0].height, scene->frameCount(),
+             gpu->device().name);
+  fmt::print("{:<10} {:<5} {:>8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>6}\n", "voxels",
+             "path", "fps", "upload", "bgnd", "clean", "carve", "rdback", "track", "total",
+             "voxels", "paper");
+  nlohmann::json report;
+  report["hulltrack_bench"] = 1;
+  report["device"] = gpu->device().name;
+  report["cameras"] = rig.size();
+  report["image_size"] = {rig.cameras[0].width, rig.cameras[0].height};
+  report["frames"] = scene->frameCount();
+  report["quick"] = a.quick;
+  for (const BenchRow& row : rows) {
+    const PipelineResult& r = row.result;
+    const StageTimes s = r.totals();
+    const double n = r.frames.empty() ? 1.0 : double(r.frames.size());
+    double voxels = 0;
+    for (const PipelineFrame& f : r.frames) voxels += f.voxels;
+    fmt::print(
+        "{:<10} {:<5} {:>8.1f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} "
+        "{:>8.0f} {:>6}\n",
+        voxelSizeName(row.voxel_size), row.pipeline, r.pipelineFps(), s.upload_ms / n,
+        s.background_ms / n, s.cleanup_ms / n, s.carve_ms / n, s.readback_ms / n,
+        s.tracking_ms / n, s.total_ms / n, voxels / n, row.pipeline == "gpu" ? paperFps(row.voxel_size) : "");
+    report["results"].push_back(
+        {{"voxel_size", voxelSizeName(row.voxel_size)},
+         {"voxel_size_m", row.voxel_size},
+         {"pipeline", row.pipeline},
+         {"device", r.device},
+         {"frames", r.frames.size()},
+         {"acquired", r.acquired()},
+         {"fps", r.pipelineFps()},
+         {"voxels_per_frame", voxels / n},
+         {"stage_ms_per_frame",
+          {{"upload", s.upload_ms / n},
+           {"background", s.background_ms / n},
+           {"cleanup", s.cleanup_ms / n},
+           {"carve", s.carve_ms / n},
+           {"readback", s.readback_ms / n},
+           {"tracking", s.tracking_ms / n},
+           {"total", s.total_ms / n}}}});
+  }
+  fmt::print("(milliseconds per frame per stage; fps = frames / sum of per-frame totals; paper: "
+             "Luck et al. 2002, 4 cameras)\n");
+  if (!a.json.empty()) {
+    std::ofstream out(a.json);
+    if (!out) throw Error(a.json + ": cannot be written");
+    out << report.dump(2) << "\n";
+    fmt::print("wrote {}\n", a.json);
+  }
+}
+
+}  // namespace
+
+void addBenchCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "bench",
+      "End-to-end throughput (frames in host memory to pose out) on the standard bench rig "
+      "at two-inch, one-inch and half-inch voxels: GPU pipeline and CPU twins, per stage");
+  auto a = std::make_shared<BenchArgs>();
+  cmd->add_flag("--quick", a->quick, "The short standard scene (for CI)");
+  cmd->add_option("--json", a->json, "Also write the results as JSON to this file");
+  cmd->add_option("--voxels", a->voxels, "Comma-separated voxel sizes to time")
+      ->capture_default_str();
+  cmd->add_option("--device", a->device, "Vulkan device: name substring or index");
+  cmd->add_flag("--no-cpu", a->no_cpu, "Leave out the CPU-twin pipeline");
+  cmd->add_flag("--quiet", a->quiet, "No progress bars");
+  cmd->callback([a] { runBench(*a); });
+}
+
+}  // namespace hulltrack::cli

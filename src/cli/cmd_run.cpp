@@ -1,0 +1,380 @@
+// `hulltrack run [DATASET]`: the whole system end to end (sensor, acquisition, tracking)
+// on a dataset, or with no dataset on the built-in standard scene, evaluated against its
+// truth. Writes joints, BVH, report.json, overlays and voxel clouds (see addRunCommand).
+#include <fmt/core.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <set>
+#include <sstream>
+
+#include "cli/commands.hpp"
+#include "cli/options.hpp"
+#include "cli/progress.hpp"
+#include "hulltrack/error.hpp"
+#include "hulltrack/pipeline.hpp"
+#include "hulltrack/ply.hpp"
+
+namespace hulltrack::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Exit codes besides 0 (success) and 1 (bad input, main.cpp).
+constexpr int kExitNoInitialisationPose = 2;
+constexpr int kExitStoppedEarly = 3;
+
+struct RunArgs {
+  std::string dataset, voxel = "two-inch", frames, out, device, overlays, ply, bvh_units = "m";
+  std::string facing, motion, background = "grey";
+  double noise = 0;
+  int background_frames = 0;
+  bool cpu = false, quick = false, quiet = false, shadows = false;
+};
+
+// "all", or a comma-separated list of frame numbers and A:B ranges (B exclusive).
+std::set<int> parseFrameList(const std::string& text, int count) {
+  std::set<int> frames;
+  if (text.empty()) return frames;
+  if (text == "all") {
+    for (int i = 0; i < std::max(count, 0); ++i) frames.insert(i);
+    return frames;
+  }
+  std::stringstream items(text);
+  std::string item;
+  while (std::getline(items, item, ',')) {
+    const auto [a, b] = parseFrameRange(item, count);
+    for (int i = a; i < b; ++i) frames.insert(i);
+  }
+  return frames;
+}
+
+std::string flagNames(unsigned flags) {
+  static const std::pair<unsigned, const char*> names[] = {
+      {kTrackNoVoxels, "no_voxels"},
+      {kTrackSegmentWithoutVoxels, "segment_without_voxels"},
+      {kTrackJointLimit, "joint_limit"},
+      {kTrackVelocityLimit, "velocity_limit"},
+      {kTrackSelfCollision, "self_collision"},
+      {kTrackNotConverged, "not_converged"},
+      {kTrackNonFiniteStep, "non_finite_step"},
+      {kTrackBadVoxelSize, "bad_voxel_size"}};
+  std::string out;
+  for (const auto& [bit, name] : names)
+    if (flags & bit) out += (out.empty() ? "" : ",") + std::string(name);
+  return out;
+}
+
+// Flags that say the pose of a frame may be wrong (limits and slow convergence are part
+// of normal tracking and are counted, not listed).
+constexpr unsigned kSuspectFlags = kTrackNoVoxels | kTrackSegmentWithoutVoxels |
+                                   kTrackNonFiniteStep | kTrackBadVoxelSize;
+
+nlohmann::json stageJson(const StageTimes& sum, std::size_t frames) {
+  const double n = frames ? double(frames) : 1.0;
+  return {{"read", sum.read_ms / n},          {"upload", sum.upload_ms / n},
+          {"background", sum.background_ms / n}, {"cleanup", sum.cleanup_ms / n},
+          {"carve", sum.carve_ms / n},        {"readback", sum.readback_ms / n},
+          {"tracking", sum.tracking_ms / n},  {"total", sum.total_ms / n}};
+}
+
+nlohmann::json reportJson(const PipelineResult& r, const std::string& source) {
+  nlohmann::json j;
+  j["hulltrack_run"] = 1;
+  j["source"] = source;
+  j["device"] = r.device;
+  j["voxel_size_m"] = r.voxel_size;
+  j["voxel_size"] = voxelSizeName(r.voxel_size);
+  j["grid"] = {r.grid.nx, r.grid.ny, r.grid.nz};
+  j["frames"] = {{"first", r.first_frame},
+                 {"end", r.end_frame},
+                 {"processed", r.frames.size()},
+                 {"tracked", std::count_if(r.frames.begin(), r.frames.end(),
+                                           [](const PipelineFrame& f) { return f.tracked; })}};
+  j["acquisition"] = {{"acquired", r.acquired()},
+                      {"frame", r.acquisition_frame},
+                      {"report", r.acquisitionReport()}};
+  if (r.acquired()) j["acquisition"]["stature_m"] = r.model->stature();
+  std::vector<int> voxels;
+  for (const PipelineFrame& f : r.frames) voxels.push_back(f.voxels);
+  j["voxels_per_frame"] = voxels;
+  const StageTimes sum = r.totals();
+  j["fps"] = {{"pipeline", r.pipelineFps()},
+              {"wall", r.wall_seconds > 0 ? double(r.frames.size()) / r.wall_seconds : 0.0}};
+  j["stage_ms_per_frame"] = stageJson(sum, r.frames.size());
+  nlohmann::json flagged = nlohmann::json::array();
+  std::map<std::string, int> flag_counts;
+  for (const PipelineFrame& f : r.frames) {
+    if (!f.tracked || f.acquisition) continue;
+    for (unsigned bit = 1; bit <= kTrackBadVoxelSize; bit <<= 1)
+      if (f.track.flags & bit) ++flag_counts[flagNames(bit)];
+    if (f.track.flags & kSuspectFlags)
+      flagged.push_back({{"frame", f.index}, {"flags", flagNames(f.track.flags)},
+                         {"residual_m", f.track.residual}});
+  }
+  j["flagged_frames"] = flagged;
+  j["flag_counts"] = flag_counts;
+  j["error"] = r.error;
+  return j;
+}
+
+// Evaluation against a truth; only tracked frames count as results, so frames before
+// the acquisition are "missing", not errors.
+Evaluation evaluate(const PipelineResult& r, const JointTrack& truth) {
+  JointTrack result = r.jointTrack();
+  std::erase_if(result.frames, [](const JointFrame& f) { return !f.joints[0]; });
+  return evaluateJoints(result, truth);
+}
+
+void writeOutputs(const PipelineResult& r, const RunArgs& a, const fs::path& dir,
+                  const std::string& source, const std::optional<Evaluation>& evaluation) {
+  const JointTrack track = r.jointTrack();
+  writeJointFile(track, dir / "joints.json");
+  writeJointFile(track, dir / "joints.csv");
+  if (r.acquired()) {
+    const double units = a.bvh_units == "cm" ? 100.0 : 1.0;
+    writeBvh(resultBvh(r, units), dir / "motion.bvh");
+  }
+  nlohmann::json report = reportJson(r, source);
+  if (evaluation) {
+    writeEvaluationJson(*evaluation, dir / "eval.json");
+    report["evaluation"] = {{"mean_m", evaluation->mean_m},
+                            {"frames", evaluation->frames},
+                            {"lost_frames", evaluation->lost_frames},
+                            {"missing_frames", evaluation->missing_frames}};
+  }
+  std::ofstream(dir / "report.json") << report.dump(2) << "\n";
+}
+
+void printSummary(const PipelineResult& r) {
+  const StageTimes sum = r.totals();
+  const double n = r.frames.empty() ? 1.0 : double(r.frames.size());
+  fmt::print("device: {}\nvoxels: {} ({} carvable cells)\n", r.device, voxelSizeName(r.voxel_size),
+             r.grid.count());
+  fmt::print(
+      "ms per frame: upload {:.2f}, background {:.2f}, cleanup {:.2f}, carve {:.2f}, readback "
+      "{:.2f}, tracking {:.2f}; total {:.2f} (frames in memory to pose out)\n",
+      sum.upload_ms / n, sum.background_ms / n, sum.cleanup_ms / n, sum.carve_ms / n,
+      sum.readback_ms / n, sum.tracking_ms / n, sum.total_ms / n);
+  fmt::print("throughput: {:.1f} frames/s end to end; {:.1f} frames/s with reading ({} frames in "
+             "{:.2f} s)\n",
+             r.pipelineFps(), r.wall_seconds > 0 ? n / r.wall_seconds : 0.0, r.frames.size(),
+             r.wall_seconds);
+}
+
+// "x,y,z" in world coordinates.
+Eigen::Vector3d parseDirection(const std::string& text) {
+  double v[3];
+  char tail;
+  if (std::sscanf(text.c_str(), "%lf,%lf,%lf%c", &v[0], &v[1], &v[2], &tail) != 3)
+    throw Error("--facing '" + text + "': expected x,y,z");
+  const Eigen::Vector3d d(v[0], v[1], v[2]);
+  if (!d.allFinite() || d.head<2>().norm() < 1e-6)
+    throw Error("--facing '" + text + "': needs a horizontal component");
+  return d;
+}
+
+int runCommand(const RunArgs& a) {
+  if (a.bvh_units != "m" && a.bvh_units != "cm")
+    throw Error("--bvh-units '" + a.bvh_units + "': expected m or cm");
+  const bool builtin = a.dataset.empty();
+  PipelineOptions options;
+  options.voxel_size = parseVoxelSize(a.voxel);
+  options.background_frames = a.background_frames;
+
+  // The frames: a dataset, or the built-in standard scene rendered in memory.
+  std::optional<Dataset> dataset;
+  std::unique_ptr<SyntheticScene> scene;
+  std::unique_ptr<PipelineSource> source;
+  std::optional<JointTrack> truth;
+  std::string source_name;
+  if (builtin) {
+    RenderOptions render;
+    render.noise_sigma = a.noise;
+    render.shadows = a.shadows;
+    Bvh bvh = a.motion.empty() ? standardMotion() : readBvh(a.motion);
+    turnMotion(bvh, kStandardSceneYaw);
+    SynthOptions synth = standardSceneOptions(bvh, a.quick, render);
+    const Rig rig = makeBenchRig(4);
+    if (a.background != "grey") {
+      if (a.background.find("{camera}") == std::string::npos)
+        throw Error("--background '" + a.background +
+                    "': expected grey or a frame source path with {camera}");
+      for (const Camera& cam : rig.cameras) {
+        std::string path = a.background;
+        path.replace(path.find("{camera}"), 8, cam.name);
+        synth.background_paths.push_back(path);
+      }
+    }
+    JointRoles roles = recogniseJointRoles(bvh);
+    scene = std::make_unique<SyntheticScene>(std::move(bvh), std::move(roles), rig, synth);
+    source = makeSceneSource(*scene);
+    truth = sceneTruth(*scene);
+    options.acquisition.facing = sceneFacing(*scene);
+    source_name = a.motion.empty() ? "built-in standard scene (bench rig, CMU 131_01 walking)"
+                                   : "standard scene with " + a.motion;
+    if (a.quick) source_name += ", quick";
+    fmt::print("{}: {} frames at {:g} fps\n{}\n", source_name, scene->frameCount(), scene->fps(),
+               kStandardMotionAttribution);
+  } else {
+    dataset = loadDataset(a.dataset);
+    if (dataset->volume_min) {
+      options.volume_min = *dataset->volume_min;
+      options.volume_max = *dataset->volume_max;
+    } else {
+      fmt::print("note: the dataset gives no volume; using the bench box [-1,1]x[-1,1]x[0,2] m\n");
+    }
+    source = makeDatasetSource(*dataset);
+    if (dataset->truth) truth = readJointFile(*dataset->truth);
+    source_name = a.dataset;
+  }
+  if (!a.facing.empty()) options.acquisition.facing = parseDirection(a.facing);
+  const int count = source->frameCount();
+  if (!a.frames.empty()) {
+    std::tie(options.first_frame, options.end_frame) = parseFrameRange(a.frames, count);
+  } else if (a.quick && !builtin) {
+    options.end_frame = count < 0 ? 30 : std::min(count, 30);
+  }
+
+  std::shared_ptr<GpuContext> gpu;
+  if (!a.cpu) gpu = GpuContext::create({a.device, false});
+  Pipeline pipeline(source->rig(), options, gpu);
+  fmt::print("device: {}\n", pipeline.sensor().deviceName());
+  pipeline.learnBackground(*source);
+
+  const bool write = !builtin || !a.out.empty();
+  const fs::path out = a.out.empty() ? fs::path("hulltrack_run") : fs::path(a.out);
+  const std::set<int> overlays = parseFrameList(a.overlays, count);
+  const std::set<int> ply = parseFrameList(a.ply, count);
+  if ((!overlays.empty() || !ply.empty()) && !write)
+    throw Error("--overlays and --ply need --out with the built-in scene");
+  if (write) fs::create_directories(out);
+  if (!overlays.empty()) fs::create_directories(out / "overlays");
+
+  ProgressBar progress(!a.quiet, "run");
+  PipelineCallbacks callbacks;
+  callbacks.progress = std::ref(progress);
+  const Rig& rig = source->rig();
+  VoxelList last_voxels;
+  int last_voxels_frame = -1;
+  std::vector<fs::path> written;
+  callbacks.frame = [&](const PipelineFrame& f, const SensorFrame& sensed) {
+    if (ply.count(f.index)) {
+      written.push_back(out / fmt::format("voxels_{:06d}.ply", f.index));
+      writePly(written.back(), sensed.voxels.positions);
+    }
+    if (overlays.count(f.index)) {
+      for (std::size_t c = 0; c < rig.size(); ++c) {
+        cv::Mat image;
+        if (f.tracked && pipeline.model()) {
+          image = drawModelOverlay(sensed.masks[c], rig.cameras[c], *pipeline.model(), f.pose);
+        } else {
+          cv::cvtColor(sensed.masks[c], image, cv::COLOR_GRAY2BGR);
+        }
+        written.push_back(out / "overlays" /
+                          fmt::format("{}_{:06d}.png", rig.cameras[c].name, f.index));
+        if (!cv::imwrite(written.back().string(), image))
+          throw Error(written.back().string() + ": cannot be written");
+      }
+    }
+    if (write) {
+      last_voxels = sensed.voxels;
+      last_voxels_frame = f.index;
+    }
+  };
+  const PipelineResult result = pipeline.run(*source, callbacks);
+  progress.finish();
+
+  std::optional<Evaluation> evaluation;
+  if (truth && result.acquired()) evaluation = evaluate(result, *truth);
+  if (write) {
+    writeOutputs(result, a, out, source_name, evaluation);
+    // The last frame's hull always: the voxel output a run without a body still has.
+    if (last_voxels_frame >= 0) writePly(out / "voxels.ply", last_voxels.positions);
+  }
+  printSummary(result);
+  fmt::print("{}\n", result.acquisitionReport());
+  if (evaluation) {
+    fmt::print("\n{}", formatEvaluationTable(*evaluation));
+    fmt::print("mean joint error {:.2f} cm over {} frames, {} lost (> {:.0f} cm)\n",
+               100 * evaluation->mean_m, evaluation->frames, evaluation->lost_frames,
+               100 * evaluation->lost_threshold_m);
+  }
+  if (write)
+    fmt::print("wrote joints.json, joints.csv{}, report.json{}{} and voxels.ply (frame {}) to {}\n",
+               result.acquired() ? ", motion.bvh" : "", evaluation ? ", eval.json" : "",
+               written.empty() ? "" : fmt::format(" and {} overlay/PLY files", written.size()),
+               last_voxels_frame, out.string());
+  if (!result.error.empty()) {
+    fmt::print(stderr, "error: stopped early at {}; the outputs hold the {} frames before it\n",
+               result.error, result.frames.size());
+    return kExitStoppedEarly;
+  }
+  if (!result.acquired()) {
+    fmt::print(stderr,
+               "no initialisation pose found: {}; the voxel outputs were written, no skeleton\n",
+               result.acquisitionReport());
+    return kExitNoInitialisationPose;
+  }
+  return 0;
+}
+
+}  // namespace
+
+void addRunCommand(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "run",
+      "Track a person end to end: silhouettes, visual hull, acquisition from the T-pose, "
+      "tracking. Without DATASET: the built-in standard scene, evaluated against its truth.\n"
+      "Writes into --out: joints.json and joints.csv (the format hulltrack eval reads), "
+      "motion.bvh, report.json, voxels.ply (last frame), voxels_N.ply (--ply), "
+      "overlays/CAM_N.png (--overlays), eval.json (when the dataset has a truth).\n"
+      "Exit codes: 0 tracked; 1 bad input; 2 no initialisation pose in the frames (voxel "
+      "outputs written, no skeleton); 3 stopped early (a camera dropped out; the frames "
+      "before are written).");
+  auto a = std::make_shared<RunArgs>();
+  cmd->add_option("dataset", a->dataset, "Dataset manifest (JSON); none = the built-in scene")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--voxel", a->voxel, "Voxel size: two-inch, one-inch, half-inch or metres")
+      ->capture_default_str();
+  cmd->add_option("--frames", a->frames, "Frames A:B to process (B exclusive; default all)");
+  cmd->add_option("--out", a->out,
+                  "Output directory (default hulltrack_run for a dataset; the built-in "
+                  "scene writes nothing without it)");
+  cmd->add_option("--device", a->device, "Vulkan device: name substring or index");
+  cmd->add_flag("--cpu", a->cpu, "Run the sensor's CPU twins instead of the GPU shaders");
+  cmd->add_flag("--quick", a->quick,
+                "Short run for tests and CI: 1.6 s of the built-in scene, or the first 30 "
+                "frames of a dataset");
+  cmd->add_option("--overlays", a->overlays,
+                  "Frames to draw the model over each camera's silhouette: N, A:B, lists, all");
+  cmd->add_option("--ply", a->ply, "Frames whose voxels to write as voxels_N.ply: N, A:B, lists");
+  cmd->add_option("--bvh-units", a->bvh_units, "Units of motion.bvh: m or cm")
+      ->capture_default_str();
+  cmd->add_option("--facing", a->facing,
+                  "x,y,z: the direction the person faces in the initialisation pose (default "
+                  "+x; the built-in scene knows its own)");
+  cmd->add_option("--background-frames", a->background_frames,
+                  "Empty-scene frames to learn the background from (0 = all)")
+      ->capture_default_str();
+  cmd->add_option("--motion", a->motion, "Built-in scene: a BVH in metres instead of the excerpt")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--noise", a->noise, "Built-in scene: sensor noise sigma, grey levels")
+      ->capture_default_str();
+  cmd->add_flag("--shadows", a->shadows, "Built-in scene: cast the body's shadow on the floor");
+  cmd->add_option("--background", a->background,
+                  "Built-in scene: grey, or a frame source path with {camera} (real empty-scene "
+                  "frames per camera)")
+      ->capture_default_str();
+  cmd->add_flag("--quiet", a->quiet, "No progress bar");
+  cmd->callback([a] {
+    const int code = runCommand(*a);
+    if (code != 0) throw CLI::RuntimeError(code);
+  });
+}
+
+}  // namespace hulltrack::cli

@@ -1,0 +1,318 @@
+// The end-to-end pipeline: sources, acquisition scan, tracking loop, results.
+#include "hulltrack/pipeline.hpp"
+
+#include <fmt/core.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "hulltrack/dataset_reader.hpp"
+#include "hulltrack/error.hpp"
+
+namespace hulltrack {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+class DatasetSource final : public PipelineSource {
+ public:
+  explicit DatasetSource(const Dataset& dataset) : dataset_(dataset), reader_(dataset_) {}
+  const Rig& rig() const override { return dataset_.rig; }
+  int frameCount() const override { return reader_.frameCount(); }
+  double fps() const override { return dataset_.fps; }
+  std::vector<cv::Mat> emptyScene(std::size_t camera, int max_frames) override {
+    return reader_.emptyScene(camera, max_frames);
+  }
+  bool read(int index, std::vector<cv::Mat>& frames) override {
+    return reader_.read(index, frames);
+  }
+
+ private:
+  Dataset dataset_;  // declared before reader_, which keeps a reference to it
+  DatasetReader reader_;
+};
+
+class SceneSource final : public PipelineSource {
+ public:
+  explicit SceneSource(const SyntheticScene& scene) : scene_(scene) {}
+  const Rig& rig() const override { return scene_.rig(); }
+  int frameCount() const override { return scene_.frameCount(); }
+  double fps() const override { return scene_.fps(); }
+  std::vector<cv::Mat> emptyScene(std::size_t camera, int max_frames) override {
+    const int available = scene_.emptySceneFrameCount();
+    const int n = max_frames <= 0 ? available : std::min(available, max_frames);
+    std::vector<cv::Mat> out, images;
+    for (int i = 0; i < n; ++i) {
+      scene_.renderEmptyScene(i, images);
+      out.push_back(images.at(camera).clone());
+    }
+    return out;
+  }
+  bool read(int index, std::vector<cv::Mat>& frames) override {
+    if (index < 0 || index >= scene_.frameCount()) return false;
+    scene_.render(index, frames);
+    return true;
+  }
+
+ private:
+  const SyntheticScene& scene_;
+};
+
+class MemorySource final : public PipelineSource {
+ public:
+  MemorySource(Rig rig, std::vector<std::vector<cv::Mat>> frames,
+               std::vector<std::vector<cv::Mat>> empty, double fps)
+      : rig_(std::move(rig)), frames_(std::move(frames)), empty_(std::move(empty)), fps_(fps) {}
+  const Rig& rig() const override { return rig_; }
+  int frameCount() const override { return int(frames_.size()); }
+  double fps() const override { return fps_; }
+  std::vector<cv::Mat> emptyScene(std::size_t camera, int max_frames) override {
+    const std::vector<cv::Mat>& all = empty_.at(camera);
+    const std::size_t n = max_frames <= 0 ? all.size() : std::min(all.size(), std::size_t(max_frames));
+    return {all.begin(), all.begin() + std::ptrdiff_t(n)};
+  }
+  bool read(int index, std::vector<cv::Mat>& frames) override {
+    if (index < 0 || index >= int(frames_.size())) return false;
+    if (frames_[index].size() != rig_.size())
+      throw Error(fmt::format("frame {}: {} images for {} cameras (camera dropped out)", index,
+                              frames_[index].size(), rig_.size()));
+    // Shallow copies: the images stay in the source's memory.
+    frames = frames_[index];
+    return true;
+  }
+
+ private:
+  Rig rig_;
+  std::vector<std::vector<cv::Mat>> frames_, empty_;
+  double fps_;
+};
+
+bool finite(const std::array<Eigen::Vector3d, kJointCount>& joints) {
+  for (const Eigen::Vector3d& j : joints)
+    if (!j.allFinite()) return false;
+  return true;
+}
+
+}  // namespace
+
+std::unique_ptr<PipelineSource> makeDatasetSource(const Dataset& dataset) {
+  return std::make_unique<DatasetSource>(dataset);
+}
+std::unique_ptr<PipelineSource> makeSceneSource(const SyntheticScene& scene) {
+  return std::make_unique<SceneSource>(scene);
+}
+std::unique_ptr<PipelineSource> makeMemorySource(Rig rig,
+                                                 std::vector<std::vector<cv::Mat>> frames,
+                                                 std::vector<std::vector<cv::Mat>> empty_scene,
+                                                 double fps) {
+  return std::make_unique<MemorySource>(std::move(rig), std::move(frames), std::move(empty_scene),
+                                        fps);
+}
+
+bool PipelineOptions::isValid(std::string* why) const {
+  auto fail = [&](const std::string& message) {
+    if (why) *why = message;
+    return false;
+  };
+  if (!(voxel_size > 0.001 && voxel_size < 1))
+    return fail(fmt::format("voxel size {} m is not in (0.001, 1)", voxel_size));
+  if (!volume_min.allFinite() || !volume_max.allFinite() ||
+      !(volume_min.array() < volume_max.array()).all())
+    return fail("the capture volume's min corner must lie below its max corner");
+  if (first_frame < 0) return fail("the first frame must not be negative");
+  if (acquisition_voxel_size < 0) return fail("the acquisition voxel size must not be negative");
+  if (end_frame >= 0 && end_frame <= first_frame)
+    return fail(fmt::format("frame range {}:{} is empty", first_frame, end_frame));
+  std::string inner;
+  if (!sensor.isValid(&inner)) return fail("sensor: " + inner);
+  if (!acquisition.isValid(&inner)) return fail("acquisition: " + inner);
+  if (!tracker.isValid(&inner)) return fail("tracker: " + inner);
+  return true;
+}
+
+StageTimes& StageTimes::operator+=(const StageTimes& o) {
+  read_ms += o.read_ms;
+  upload_ms += o.upload_ms;
+  background_ms += o.background_ms;
+  cleanup_ms += o.cleanup_ms;
+  carve_ms += o.carve_ms;
+  readback_ms += o.readback_ms;
+  tracking_ms += o.tracking_ms;
+  total_ms += o.total_ms;
+  return *this;
+}
+
+double PipelineResult::pipelineFps() const {
+  const double ms = totals().total_ms;
+  return ms > 0 ? 1000.0 * double(frames.size()) / ms : 0.0;
+}
+
+StageTimes PipelineResult::totals() const {
+  StageTimes sum;
+  for (const PipelineFrame& f : frames) sum += f.times;
+  return sum;
+}
+
+std::string PipelineResult::acquisitionReport() const {
+  if (acquired())
+    return fmt::format("acquired the body at frame {} (stature {:.2f} m)", acquisition_frame,
+                       model->stature());
+  const int last = frames.empty() ? first_frame : frames.back().index;
+  return fmt::format("no initialisation pose in frames {}..{}{}", first_frame, last,
+                     acquisition_refusal.empty() ? std::string()
+                                                 : " (last refusal: " + acquisition_refusal + ")");
+}
+
+JointTrack PipelineResult::jointTrack() const {
+  JointTrack track;
+  track.fps = fps;
+  for (const PipelineFrame& f : frames) {
+    JointFrame jf;
+    jf.index = f.index;
+    jf.time = f.time;
+    if (f.tracked)
+      for (int j = 0; j < kJointCount; ++j) jf.joints[j] = f.joints[j];
+    track.frames.push_back(std::move(jf));
+  }
+  return track;
+}
+
+struct Pipeline::Impl {
+  PipelineOptions options;
+  std::unique_ptr<Sensor> sensor;
+  std::unique_ptr<Sensor> acquisition_sensor;  // finer grid for acquireBody(), or null
+  double acquisition_voxel_size = 0;
+  VoxelGrid grid;
+  std::optional<BodyModel> model;  // of the run in progress or the last run
+};
+
+Pipeline::Pipeline(const Rig& rig, const PipelineOptions& options,
+                   std::shared_ptr<GpuContext> gpu)
+    : impl_(std::make_unique<Impl>()) {
+  std::string why;
+  if (!options.isValid(&why)) throw Error("pipeline: " + why);
+  impl_->options = options;
+  impl_->grid = VoxelGrid::fromBox(options.volume_min, options.volume_max, options.voxel_size);
+  impl_->sensor = std::make_unique<Sensor>(rig, impl_->grid, options.sensor, gpu);
+  impl_->acquisition_voxel_size = options.voxel_size;
+  if (options.acquisition_voxel_size > 0 && options.acquisition_voxel_size < options.voxel_size) {
+    impl_->acquisition_voxel_size = options.acquisition_voxel_size;
+    impl_->acquisition_sensor = std::make_unique<Sensor>(
+        rig, VoxelGrid::fromBox(options.volume_min, options.volume_max, impl_->acquisition_voxel_size),
+        options.sensor, gpu);
+  }
+}
+
+Pipeline::~Pipeline() = default;
+
+const Sensor& Pipeline::sensor() const { return *impl_->sensor; }
+const PipelineOptions& Pipeline::options() const { return impl_->options; }
+const BodyModel* Pipeline::model() const { return impl_->model ? &*impl_->model : nullptr; }
+
+void Pipeline::learnBackground(PipelineSource& source) {
+  if (source.rig().size() != impl_->sensor->rig().size())
+    throw Error(fmt::format("pipeline: the source has {} cameras, the rig {}", source.rig().size(),
+                            impl_->sensor->rig().size()));
+  for (std::size_t c = 0; c < source.rig().size(); ++c) {
+    const std::vector<cv::Mat> empty = source.emptyScene(c, impl_->options.background_frames);
+    impl_->sensor->learnBackground(c, empty);
+    if (impl_->acquisition_sensor) impl_->acquisition_sensor->learnBackground(c, empty);
+  }
+}
+
+PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& callbacks) {
+  const PipelineOptions& o = impl_->options;
+  PipelineResult result;
+  result.device = impl_->sensor->deviceName();
+  result.voxel_size = o.voxel_size;
+  result.grid = impl_->grid;
+  result.fps = source.fps() > 0 ? source.fps() : 30.0;
+  result.first_frame = o.first_frame;
+  const int count = source.frameCount();
+  result.end_frame = o.end_frame >= 0 ? (count >= 0 ? std::min(o.end_frame, count) : o.end_frame)
+                                      : count;
+  const int total = result.end_frame >= 0 ? result.end_frame - o.first_frame : -1;
+
+  std::unique_ptr<Tracker> tracker;
+  impl_->model.reset();
+  BodyData body;
+  std::vector<cv::Mat> images;
+  const auto loop_start = Clock::now();
+  for (int index = o.first_frame; result.end_frame < 0 || index < result.end_frame; ++index) {
+    PipelineFrame frame;
+    frame.index = index;
+    frame.time = index / result.fps;
+    const SensorFrame* sensed = nullptr;
+    try {
+      const auto read_start = Clock::now();
+      if (!source.read(index, images)) break;
+      frame.times.read_ms = msSince(read_start);
+      sensed = &impl_->sensor->process(images);
+    } catch (const std::exception& e) {
+      // A camera dropping out or a frame the sensor refuses: stop, keep what was computed.
+      result.error = fmt::format("frame {}: {}", index, e.what());
+      break;
+    }
+    const SensorTimings& st = sensed->timings;
+    frame.times.upload_ms = st.upload_ms;
+    frame.times.background_ms = st.background_ms;
+    frame.times.cleanup_ms = st.cleanup_ms;
+    frame.times.carve_ms = st.carve_ms;
+    frame.times.readback_ms = st.readback_ms;
+    frame.voxels = int(sensed->voxels.size());
+
+    const auto track_start = Clock::now();
+    if (!tracker) {
+      const VoxelList* acquisition_voxels = &sensed->voxels;
+      if (impl_->acquisition_sensor) {
+        try {
+          acquisition_voxels = &impl_->acquisition_sensor->process(images).voxels;
+        } catch (const std::exception& e) {
+          result.error = fmt::format("frame {}: {}", index, e.what());
+          break;
+        }
+      }
+      AcquisitionResult acquired = acquireBody(acquisition_voxels->positions,
+                                               impl_->acquisition_voxel_size, o.acquisition);
+      if (acquired) {
+        result.model = *acquired.model;
+        impl_->model = *acquired.model;
+        result.acquisition_frame = index;
+        tracker = std::make_unique<Tracker>(*result.model, acquired.pose, o.tracker);
+        frame.tracked = frame.acquisition = true;
+        frame.pose = acquired.pose;
+      } else {
+        result.acquisition_refusal = acquired.reason;
+      }
+    } else {
+      const Pose previous = tracker->pose();
+      frame.track = tracker->track(sensed->voxels.positions, o.voxel_size);
+      frame.pose = tracker->pose();
+      frame.tracked = true;
+      forwardKinematics(*result.model, frame.pose, body);
+      if (!finite(body.jointCentre)) {
+        // The tracker promises finite poses; should one slip through, the frame keeps
+        // the previous pose and says so rather than writing NaN joints.
+        frame.track.flags |= kTrackNonFiniteStep;
+        tracker->setPose(previous);
+        frame.pose = previous;
+      }
+    }
+    if (frame.tracked) {
+      forwardKinematics(*result.model, frame.pose, body);
+      frame.joints = body.jointCentre;
+    }
+    frame.times.tracking_ms = msSince(track_start);
+    frame.times.total_ms = st.total_ms + frame.times.tracking_ms;
+    result.frames.push_back(frame);
+    if (callbacks.frame) callbacks.frame(result.frames.back(), *sensed);
+    if (callbacks.progress) callbacks.progress(int(result.frames.size()), total);
+  }
+  result.wall_seconds = std::chrono::duration<double>(Clock::now() - loop_start).count();
+  return result;
+}
+
+}  // namespace hulltrack

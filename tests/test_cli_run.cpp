@@ -1,0 +1,138 @@
+// `hulltrack run` and `hulltrack bench` through the command line: the no-argument
+// default (quick), a synthetic dataset on disk with every output, and utrecht4, which
+// has no initialisation pose.
+#include <gtest/gtest.h>
+
+#include <fmt/core.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "hulltrack/evaluation.hpp"
+#include "hulltrack/pipeline.hpp"
+#include "hulltrack/ply.hpp"
+#include "test_support.hpp"
+
+namespace hulltrack {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(CliRun, QuickDefaultPrintsTheErrorTableAndThroughput) {
+  std::string log;
+  const int rc = test::runCli("run --quick --quiet", &log);
+  ASSERT_EQ(rc, 0) << log;
+  EXPECT_NE(log.find("built-in standard scene"), std::string::npos) << log;
+  EXPECT_NE(log.find("mocap.cs.cmu.edu"), std::string::npos) << log;
+  EXPECT_NE(log.find("acquired the body at frame 0"), std::string::npos) << log;
+  EXPECT_NE(log.find("Right Shoulder"), std::string::npos) << log;  // the Table-1 rows
+  EXPECT_NE(log.find("mean joint error"), std::string::npos) << log;
+  EXPECT_NE(log.find("0 lost"), std::string::npos) << log;
+  EXPECT_NE(log.find("frames/s end to end"), std::string::npos) << log;
+}
+
+TEST(CliRun, SyntheticDatasetWritesJointsBvhReportOverlaysAndPly) {
+  const fs::path dir = test::tempDir();
+  {
+    const std::unique_ptr<SyntheticScene> scene = makeStandardScene(true);
+    DatasetWriteOptions write;
+    write.volume_min = Eigen::Vector3d(-1, -1, 0);
+    write.volume_max = Eigen::Vector3d(1, 1, 2);
+    writeSyntheticDataset(*scene, dir / "data", write);
+  }
+  const fs::path out = dir / "out";
+  std::string log;
+  // A dataset does not say which way its person faces in the T-pose: --facing does, here
+  // the direction the scene reports for its walker.
+  const Eigen::Vector3d facing = sceneFacing(*makeStandardScene(true));
+  const int rc = test::runCli(
+      "run " + (dir / "data" / "manifest.json").string() + " --frames 0:15 --out " + out.string() +
+          " --overlays 0,12 --ply 12 --bvh-units cm --quiet --facing " +
+          fmt::format("{},{},{}", facing.x(), facing.y(), facing.z()),
+      &log);
+  ASSERT_EQ(rc, 0) << log;
+  for (const char* file : {"joints.json", "joints.csv", "motion.bvh", "report.json", "eval.json",
+                           "voxels.ply", "voxels_000012.ply", "overlays/cam1_000000.png",
+                           "overlays/cam4_000012.png"})
+    EXPECT_TRUE(fs::exists(out / file)) << file;
+  const auto report = nlohmann::json::parse(std::ifstream(out / "report.json"));
+  EXPECT_EQ(report["frames"]["processed"], 15);
+  EXPECT_EQ(report["frames"]["tracked"], 15);
+  EXPECT_EQ(report["voxels_per_frame"].size(), 15u);
+  EXPECT_EQ(report["voxel_size"], "two-inch");
+  EXPECT_FALSE(report["device"].get<std::string>().empty());
+  EXPECT_GT(report["fps"]["pipeline"].get<double>(), 0);
+  for (const char* stage : {"upload", "background", "cleanup", "carve", "readback", "tracking"})
+    EXPECT_TRUE(report["stage_ms_per_frame"].contains(stage)) << stage;
+  EXPECT_TRUE(report["flagged_frames"].is_array());
+  // The joint files are what `hulltrack eval` reads, and eval agrees with the report.
+  const JointTrack joints = readJointFile(out / "joints.csv");
+  EXPECT_EQ(joints.frames.size(), 15u);
+  std::string eval_log;
+  ASSERT_EQ(test::runCli("eval " + (out / "joints.json").string() + " " +
+                             (dir / "data").string() + " --out " + (dir / "eval").string(),
+                         &eval_log),
+            0)
+      << eval_log;
+  EXPECT_LT(report["evaluation"]["mean_m"].get<double>(), 0.04);
+  // Centimetres: the hips of the first frame stand about 0.9 m = 90 units up (BVH y).
+  const Bvh bvh = readBvh(out / "motion.bvh", 0.01);
+  EXPECT_EQ(bvh.frameCount(), 15);
+  EXPECT_NEAR(bvh.motion(0, 1) * 0.01, joints.frames[0].joints[int(Joint::Pelvis)]->z(), 1e-6);
+  EXPECT_EQ(readPly(out / "voxels_000012.ply").size(),
+            report["voxels_per_frame"][12].get<std::size_t>());
+}
+
+TEST(CliRun, Utrecht4EndsWithNoInitialisationPoseAndWritesTheVoxels) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  const fs::path out = test::tempDir();
+  std::string log;
+  const int rc = test::runCli(std::string("run ") + HULLTRACK_SOURCE_DIR +
+                                  "/tests/data/utrecht4.json --voxel two-inch --quiet --ply 200 "
+                                  "--out " + out.string(),
+                              &log);
+  EXPECT_EQ(rc, 2) << log;  // documented: no initialisation pose
+  EXPECT_NE(log.find("no initialisation pose in frames 0..427"), std::string::npos) << log;
+  const auto report = nlohmann::json::parse(std::ifstream(out / "report.json"));
+  EXPECT_EQ(report["frames"]["processed"], 428);
+  EXPECT_EQ(report["frames"]["tracked"], 0);
+  EXPECT_FALSE(report["acquisition"]["acquired"].get<bool>());
+  ASSERT_EQ(report["voxels_per_frame"].size(), 428u);
+  EXPECT_GT(report["voxels_per_frame"][200].get<int>(), 200);  // the seated person
+  EXPECT_EQ(readPly(out / "voxels_000200.ply").size(),
+            report["voxels_per_frame"][200].get<std::size_t>());
+  EXPECT_TRUE(fs::exists(out / "voxels.ply"));
+  EXPECT_FALSE(fs::exists(out / "motion.bvh"));  // no made-up skeleton
+  const JointTrack joints = readJointFile(out / "joints.json");
+  ASSERT_EQ(joints.frames.size(), 428u);
+  for (const JointFrame& f : joints.frames) EXPECT_FALSE(f.joints[0].has_value());
+}
+
+TEST(CliRun, BadArgumentsAreClearErrors) {
+  std::string log;
+  EXPECT_EQ(test::runCli("run --quick --bvh-units inches", &log), 1);
+  EXPECT_NE(log.find("--bvh-units"), std::string::npos) << log;
+  EXPECT_EQ(test::runCli("run --quick --voxel huge", &log), 1);
+  EXPECT_NE(log.find("voxel size"), std::string::npos) << log;
+}
+
+TEST(CliBench, QuickTwoInchTablesGpuAndCpuAndWritesJson) {
+  const fs::path dir = test::tempDir();
+  std::string log;
+  const int rc = test::runCli(
+      "bench --quick --quiet --voxels two-inch --json " + (dir / "bench.json").string(), &log);
+  ASSERT_EQ(rc, 0) << log;
+  EXPECT_NE(log.find("two-inch"), std::string::npos) << log;
+  const auto report = nlohmann::json::parse(std::ifstream(dir / "bench.json"));
+  ASSERT_EQ(report["results"].size(), 2u);  // GPU pipeline and CPU twins
+  EXPECT_EQ(report["results"][0]["pipeline"], "gpu");
+  EXPECT_EQ(report["results"][1]["pipeline"], "cpu");
+  for (const auto& row : report["results"]) {
+    EXPECT_TRUE(row["acquired"].get<bool>());
+    EXPECT_GT(row["fps"].get<double>(), 0);
+    EXPECT_GT(row["stage_ms_per_frame"]["tracking"].get<double>(), 0);
+  }
+}
+
+}  // namespace
+}  // namespace hulltrack

@@ -1,0 +1,191 @@
+// The pipeline end to end on the built-in standard scene (bench rig, the carried CMU
+// walking excerpt, perfect silhouettes): acquisition on the T-pose, tracking accuracy,
+// the BVH export read back with the project's own reader, and errors that stop a run
+// without losing what it computed.
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "hulltrack/error.hpp"
+#include "hulltrack/pipeline.hpp"
+#include "test_support.hpp"
+
+namespace hulltrack {
+namespace {
+
+// Measured with this test on the quick standard scene (2026-12-13, lavapipe and CPU
+// twins alike): see the printed table. The bounds are the issue's figures where the
+// tracker reaches them; kMeanBound is what it reaches today (the issue asks for 2.0 cm).
+constexpr double kMeanBound = 0.020;
+constexpr double kJointBound = 0.035;
+
+class PipelineQuickScene : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scene_ = makeStandardScene(/*quick=*/true).release();
+    PipelineOptions options;
+    options.voxel_size = kTwoInch;
+    options.acquisition.facing = sceneFacing(*scene_);
+    Pipeline pipeline(scene_->rig(), options, GpuContext::create({"", true}));
+    auto source = makeSceneSource(*scene_);
+    pipeline.learnBackground(*source);
+    result_ = new PipelineResult(pipeline.run(*source));
+  }
+  static void TearDownTestSuite() {
+    delete result_;
+    delete scene_;
+  }
+  static SyntheticScene* scene_;
+  static PipelineResult* result_;
+};
+SyntheticScene* PipelineQuickScene::scene_ = nullptr;
+PipelineResult* PipelineQuickScene::result_ = nullptr;
+
+TEST_F(PipelineQuickScene, AcquiresOnTheTPoseAndTracksEveryFrameWithinTheErrorBounds) {
+  const PipelineResult& r = *result_;
+  ASSERT_TRUE(r.error.empty()) << r.error;
+  ASSERT_TRUE(r.acquired()) << r.acquisitionReport();
+  EXPECT_EQ(r.acquisition_frame, 0);
+  ASSERT_EQ(int(r.frames.size()), scene_->frameCount());
+  for (const PipelineFrame& f : r.frames) {
+    EXPECT_TRUE(f.tracked) << "frame " << f.index;
+    EXPECT_GT(f.voxels, 300) << "frame " << f.index;
+    EXPECT_GT(f.times.total_ms, 0);
+  }
+  JointTrack result = r.jointTrack();
+  const Evaluation e = evaluateJoints(result, sceneTruth(*scene_));
+  std::cout << formatEvaluationTable(e) << "pipeline " << r.pipelineFps() << " frames/s on "
+            << r.device << "\n";
+  EXPECT_EQ(e.frames, scene_->frameCount());
+  EXPECT_EQ(e.lost_frames, 0);
+  EXPECT_LE(e.mean_m, kMeanBound);
+  for (int j = 0; j < kTableOneJointCount; ++j)
+    EXPECT_LE(e.joints[j].mean_m, kJointBound) << kJointNames[j];
+}
+
+// Tracked joints against the joints of the exported BVH, read back by readBvh() and
+// placed by recogniseJointRoles() and forwardKinematics() as any BVH motion would be.
+void expectBvhReproducesJoints(const PipelineResult& r, double units_per_metre) {
+  std::stringstream text;
+  writeBvh(resultBvh(r, units_per_metre), text);
+  const Bvh bvh = parseBvh(text, "motion.bvh", 1.0 / units_per_metre);
+  const JointRoles roles = recogniseJointRoles(bvh);
+  std::vector<const PipelineFrame*> tracked;
+  for (const PipelineFrame& f : r.frames)
+    if (f.tracked) tracked.push_back(&f);
+  ASSERT_EQ(bvh.frameCount(), int(tracked.size()));
+  EXPECT_NEAR(bvh.frame_time, 1.0 / r.fps, 1e-12);
+  EXPECT_EQ(bvh.joints[0].name, "Hips");
+  EXPECT_EQ(bvh.joints[0].channels.size(), 6u);
+  EXPECT_TRUE(tracked.front()->acquisition);  // the first BVH frame is the initialisation pose
+  double worst = 0;
+  for (int f = 0; f < bvh.frameCount(); ++f) {
+    std::vector<Eigen::Vector3d> p = forwardKinematics(bvh, framePose(bvh, f));
+    for (Eigen::Vector3d& x : p) x = bvhToWorld() * x;
+    const auto joints = roles.positions(p);
+    for (int j = 0; j < kJointCount; ++j)
+      worst = std::max(worst, (joints[j] - tracked[f]->joints[j]).norm());
+  }
+  // Shortest exact numbers in the file: what is lost is the Euler round trip only.
+  EXPECT_LT(worst, 1e-6) << "units per metre " << units_per_metre;
+}
+
+TEST_F(PipelineQuickScene, BvhExportReadBackReproducesTheTrackedJoints) {
+  ASSERT_TRUE(result_->acquired());
+  expectBvhReproducesJoints(*result_, 1.0);
+  expectBvhReproducesJoints(*result_, 100.0);
+}
+
+TEST_F(PipelineQuickScene, OverlayDrawsTheModelInsideTheSilhouette) {
+  ASSERT_TRUE(result_->acquired());
+  const Rig& rig = scene_->rig();
+  std::vector<cv::Mat> images, masks;
+  const PipelineFrame& f = result_->frames.back();
+  scene_->render(f.index, images, &masks);
+  const cv::Mat overlay = drawModelOverlay(masks[0], rig.cameras[0], *result_->model, f.pose);
+  ASSERT_EQ(overlay.size(), masks[0].size());
+  // Coloured (non-grey) pixels are the model; most of them fall on the silhouette.
+  cv::Mat channels[3];
+  cv::split(overlay, channels);
+  const cv::Mat coloured = (channels[0] != channels[1]) | (channels[1] != channels[2]);
+  const int model_pixels = cv::countNonZero(coloured);
+  EXPECT_GT(model_pixels, 2000);
+  EXPECT_GT(cv::countNonZero(coloured & masks[0]), 0.8 * model_pixels);
+}
+
+TEST(Pipeline, CameraDroppingOutStopsTheRunAndKeepsTheFramesBefore) {
+  const std::unique_ptr<SyntheticScene> scene = makeStandardScene(true);
+  const Rig& rig = scene->rig();
+  std::vector<std::vector<cv::Mat>> empty(rig.size()), frames;
+  std::vector<cv::Mat> images;
+  for (int i = 0; i < 4; ++i) {
+    scene->renderEmptyScene(i, images);
+    for (std::size_t c = 0; c < rig.size(); ++c) empty[c].push_back(images[c].clone());
+  }
+  for (int f = 0; f < 3; ++f) {
+    scene->render(f, images);
+    frames.push_back(images);
+    for (cv::Mat& m : frames.back()) m = m.clone();
+  }
+  frames.push_back(frames.back());
+  frames.back().pop_back();  // frame 3: the last camera delivered nothing
+  auto source = makeMemorySource(rig, std::move(frames), std::move(empty), 30);
+  PipelineOptions options;
+  options.acquisition.facing = sceneFacing(*scene);
+  Pipeline pipeline(rig, options, nullptr);
+  pipeline.learnBackground(*source);
+  const PipelineResult r = pipeline.run(*source);
+  EXPECT_NE(r.error.find("frame 3"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("dropped out"), std::string::npos) << r.error;
+  ASSERT_EQ(r.frames.size(), 3u);
+  EXPECT_TRUE(r.acquired());
+  EXPECT_TRUE(r.frames[2].tracked);
+}
+
+TEST(Pipeline, EmptyScenesEndWithNoInitialisationPose) {
+  const std::unique_ptr<SyntheticScene> scene = makeStandardScene(true);
+  const Rig& rig = scene->rig();
+  std::vector<std::vector<cv::Mat>> empty(rig.size()), frames;
+  std::vector<cv::Mat> images;
+  for (int i = 0; i < 8; ++i) {
+    scene->renderEmptyScene(i, images);
+    if (i < 4) {
+      for (std::size_t c = 0; c < rig.size(); ++c) empty[c].push_back(images[c].clone());
+    } else {
+      frames.push_back(images);
+      for (cv::Mat& m : frames.back()) m = m.clone();
+    }
+  }
+  auto source = makeMemorySource(rig, std::move(frames), std::move(empty), 30);
+  Pipeline pipeline(rig, {}, nullptr);
+  pipeline.learnBackground(*source);
+  const PipelineResult r = pipeline.run(*source);
+  EXPECT_TRUE(r.error.empty()) << r.error;
+  EXPECT_FALSE(r.acquired());
+  EXPECT_EQ(r.frames.size(), 4u);
+  EXPECT_NE(r.acquisitionReport().find("no initialisation pose in frames 0..3"), std::string::npos)
+      << r.acquisitionReport();
+  EXPECT_THROW(resultBvh(r), Error);
+  for (const JointFrame& f : r.jointTrack().frames) EXPECT_FALSE(f.joints[0].has_value());
+}
+
+TEST(Pipeline, InvalidOptionsAreRefusedUpFront) {
+  PipelineOptions options;
+  options.voxel_size = 0;
+  EXPECT_THROW(Pipeline(makeBenchRig(4), options, nullptr), Error);
+  options = {};
+  options.first_frame = 10;
+  options.end_frame = 5;
+  EXPECT_THROW(Pipeline(makeBenchRig(4), options, nullptr), Error);
+}
+
+TEST(Pipeline, StandardMotionIsTheCarriedCmuExcerpt) {
+  const Bvh bvh = standardMotion();
+  EXPECT_EQ(bvh.frameCount(), 240);
+  EXPECT_NEAR(bvh.frame_time, 1.0 / 60.0, 1e-4);
+  EXPECT_NO_THROW(recogniseJointRoles(bvh));
+  EXPECT_NE(std::string(kStandardMotionAttribution).find("mocap.cs.cmu.edu"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace hulltrack
