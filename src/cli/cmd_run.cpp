@@ -30,7 +30,7 @@ constexpr int kExitStoppedEarly = 3;
 
 struct RunArgs {
   std::string dataset, voxel = "two-inch", frames, out, device, overlays, ply, bvh_units = "m";
-  std::string facing, motion, background = "grey";
+  std::string facing, motion, background = "grey", solver = "lm";
   double noise = 0;
   int background_frames = 0;
   bool cpu = false, quick = false, quiet = false, shadows = false;
@@ -233,6 +233,11 @@ int runCommand(const RunArgs& a) {
     source_name = a.dataset;
   }
   if (!a.facing.empty()) options.acquisition.facing = parseDirection(a.facing);
+  if (a.solver == "force") {
+    options.tracker.solver = TrackerOptions::Solver::ForceDynamics;
+  } else if (a.solver != "lm") {
+    throw Error("--solver '" + a.solver + "': expected force or lm");
+  }
   const int count = source->frameCount();
   if (!a.frames.empty()) {
     std::tie(options.first_frame, options.end_frame) = parseFrameRange(a.frames, count);
@@ -369,6 +374,10 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--background", a->background,
                   "Built-in scene: grey, or a frame source path with {camera} (real empty-scene "
                   "frames per camera)")
+      ->capture_default_str();
+  cmd->add_option("--solver", a->solver,
+                  "Tracker solver: force (the paper's force dynamics) or lm (Levenberg-Marquardt "
+                  "on the same residuals)")
       ->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->callback([a] {
