@@ -42,8 +42,9 @@ const BenchScene& scene() {
       synth.renderEmptyScene(i, images);
       for (std::size_t c = 0; c < s.rig.size(); ++c) s.empty[c].push_back(images[c].clone());
     }
-    // A frame in the walk, past the initialisation pose and the blend.
-    synth.render(std::min(synth.frameCount() - 1, 90), s.frame);
+    // The middle of the walk: the motion is centred on the rig, so the person stands near
+    // the middle of the capture volume (the ends of the walk leave it).
+    synth.render(synth.frameCount() / 2, s.frame);
     return s;
   }();
   return s;
