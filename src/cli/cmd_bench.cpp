@@ -36,8 +36,12 @@ std::string paperFps(double voxel_size) {
 }
 
 void runBench(const BenchArgs& a) {
-  // Frames rendered up front so that the timed loop starts from frames in host memory.
-  const std::unique_ptr<SyntheticScene> scene = makeStandardScene(a.quick);
+  // Frames rendered up front so that the timed loop starts from frames in host memory. The
+  // short standard scene: its walker stays inside the bench box from the T-pose on (the
+  // full 4 s walk starts with an arm outside it, where nothing is acquired); the full
+  // bench replays it several times.
+  const std::unique_ptr<SyntheticScene> scene = makeStandardScene(/*quick=*/true);
+  const int passes = a.quick ? 1 : 4;
   const Rig& rig = scene->rig();
   std::vector<std::vector<cv::Mat>> frames(scene->frameCount()), empty(rig.size());
   {
@@ -75,17 +79,31 @@ void runBench(const BenchArgs& a) {
       ProgressBar progress(!a.quiet, fmt::format("{} {}", use_gpu ? "gpu" : "cpu",
                                                  voxelSizeName(size)));
       PipelineCallbacks callbacks;
-      callbacks.progress = std::ref(progress);
-      rows.push_back({use_gpu ? "gpu" : "cpu", size, pipeline.run(*source, callbacks)});
+      int done_before = 0;
+      const int frames_per_pass = source->frameCount();
+      callbacks.progress = [&](int done, int) {
+        progress(done_before + done, passes * frames_per_pass);
+      };
+      BenchRow row{use_gpu ? "gpu" : "cpu", size, {}};
+      for (int pass = 0; pass < passes; ++pass, done_before += frames_per_pass) {
+        PipelineResult r = pipeline.run(*source, callbacks);
+        if (!r.error.empty()) throw Error("bench: " + r.error);
+        // Timed as tracking only when there is a body to track.
+        if (!r.acquired()) throw Error("bench: " + r.acquisitionReport());
+        if (pass == 0) {
+          row.result = std::move(r);
+        } else {
+          row.result.frames.insert(row.result.frames.end(), r.frames.begin(), r.frames.end());
+        }
+      }
       progress.finish();
-      const PipelineResult& r = rows.back().result;
-      if (!r.error.empty()) throw Error("bench: " + r.error);
+      rows.push_back(std::move(row));
     }
   }
 
-  fmt::print("\nEnd to end, frames in host memory to pose out: {} cameras {}x{}, {} frames of "
-             "the standard scene\ndevice: {}\n\n",
-             rig.size(), rig.cameras[0].width, rig.cameras[0].height, scene->frameCount(),
+  fmt::print("\nEnd to end, frames in host memory to pose out: {} cameras {}x{}, {} x {} frames "
+             "of the short standard scene\ndevice: {}\n\n",
+             rig.size(), rig.cameras[0].width, rig.cameras[0].height, passes, scene->frameCount(),
              gpu->device().name);
   fmt::print("{:<10} {:<5} {:>8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>6}\n", "voxels",
              "path", "fps", "upload", "bgnd", "clean", "carve", "rdback", "track", "total",
@@ -95,7 +113,7 @@ void runBench(const BenchArgs& a) {
   report["device"] = gpu->device().name;
   report["cameras"] = rig.size();
   report["image_size"] = {rig.cameras[0].width, rig.cameras[0].height};
-  report["frames"] = scene->frameCount();
+  report["frames"] = passes * scene->frameCount();
   report["quick"] = a.quick;
   for (const BenchRow& row : rows) {
     const PipelineResult& r = row.result;
@@ -145,7 +163,7 @@ void addBenchCommand(CLI::App& app) {
       "End-to-end throughput (frames in host memory to pose out) on the standard bench rig "
       "at two-inch, one-inch and half-inch voxels: GPU pipeline and CPU twins, per stage");
   auto a = std::make_shared<BenchArgs>();
-  cmd->add_flag("--quick", a->quick, "The short standard scene (for CI)");
+  cmd->add_flag("--quick", a->quick, "One pass over the short standard scene instead of four (CI)");
   cmd->add_option("--json", a->json, "Also write the results as JSON to this file");
   cmd->add_option("--voxels", a->voxels, "Comma-separated voxel sizes to time")
       ->capture_default_str();

@@ -30,7 +30,7 @@ constexpr int kExitStoppedEarly = 3;
 
 struct RunArgs {
   std::string dataset, voxel = "two-inch", frames, out, device, overlays, ply, bvh_units = "m";
-  std::string facing, motion, background = "grey", solver = "lm";
+  std::string facing, motion, background = "grey", solver = "lm", box;
   double noise = 0;
   int background_frames = 0;
   bool cpu = false, quick = false, quiet = false, shadows = false;
@@ -215,6 +215,13 @@ int runCommand(const RunArgs& a) {
     source = makeSceneSource(*scene);
     truth = sceneTruth(*scene);
     options.acquisition.facing = sceneFacing(*scene);
+    if (!a.quick) {
+      // The 4 s walk runs 2.3 m along the diagonal, and the T-pose at its start reaches
+      // out of the 2 m bench box: the built-in scene carves a 3.2 m box (quick stays inside
+      // the bench box).
+      options.volume_min = Eigen::Vector3d(-1.6, -1.6, 0);
+      options.volume_max = Eigen::Vector3d(1.6, 1.6, 2);
+    }
     source_name = a.motion.empty() ? "built-in standard scene (bench rig, CMU 131_01 walking)"
                                    : "standard scene with " + a.motion;
     if (a.quick) source_name += ", quick";
@@ -232,6 +239,7 @@ int runCommand(const RunArgs& a) {
     if (dataset->truth) truth = readJointFile(*dataset->truth);
     source_name = a.dataset;
   }
+  if (!a.box.empty()) std::tie(options.volume_min, options.volume_max) = parseBox(a.box);
   if (!a.facing.empty()) options.acquisition.facing = parseDirection(a.facing);
   if (a.solver == "force") {
     options.tracker.solver = TrackerOptions::Solver::ForceDynamics;
@@ -379,6 +387,9 @@ void addRunCommand(CLI::App& app) {
                   "Tracker solver: force (the paper's force dynamics) or lm (Levenberg-Marquardt "
                   "on the same residuals)")
       ->capture_default_str();
+  cmd->add_option("--box", a->box,
+                  "Capture volume x0,y0,z0,x1,y1,z1 in metres (default: the dataset's, or the "
+                  "bench box [-1,1]x[-1,1]x[0,2])");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->callback([a] {
     const int code = runCommand(*a);
