@@ -1,9 +1,8 @@
 // `hulltrack run` and `hulltrack bench` through the command line: the no-argument
 // default (quick), a synthetic dataset on disk with every output, and utrecht4, which
 // has no initialisation pose.
-#include <gtest/gtest.h>
-
 #include <fmt/core.h>
+#include <gtest/gtest.h>
 
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -45,15 +44,15 @@ TEST(CliRun, SyntheticDatasetWritesJointsBvhReportOverlaysAndPly) {
   // A dataset does not say which way its person faces in the T-pose: --facing does, here
   // the direction the scene reports for its walker.
   const Eigen::Vector3d facing = sceneFacing(*makeStandardScene(true));
-  const int rc = test::runCli(
-      "run " + (dir / "data" / "manifest.json").string() + " --frames 0:15 --out " + out.string() +
-          " --overlays 0,12 --ply 12 --bvh-units cm --quiet --facing " +
-          fmt::format("{},{},{}", facing.x(), facing.y(), facing.z()),
-      &log);
+  const int rc =
+      test::runCli("run " + (dir / "data" / "manifest.json").string() + " --frames 0:15 --out " +
+                       out.string() + " --overlays 0,12 --ply 12 --bvh-units cm --quiet --facing " +
+                       fmt::format("{},{},{}", facing.x(), facing.y(), facing.z()),
+                   &log);
   ASSERT_EQ(rc, 0) << log;
-  for (const char* file : {"joints.json", "joints.csv", "motion.bvh", "report.json", "eval.json",
-                           "voxels.ply", "voxels_000012.ply", "overlays/cam1_000000.png",
-                           "overlays/cam4_000012.png"})
+  for (const char* file :
+       {"joints.json", "joints.csv", "motion.bvh", "report.json", "eval.json", "voxels.ply",
+        "voxels_000012.ply", "overlays/cam1_000000.png", "overlays/cam4_000012.png"})
     EXPECT_TRUE(fs::exists(out / file)) << file;
   const auto report = nlohmann::json::parse(std::ifstream(out / "report.json"));
   EXPECT_EQ(report["frames"]["processed"], 15);
@@ -69,11 +68,11 @@ TEST(CliRun, SyntheticDatasetWritesJointsBvhReportOverlaysAndPly) {
   const JointTrack joints = readJointFile(out / "joints.csv");
   EXPECT_EQ(joints.frames.size(), 15u);
   std::string eval_log;
-  ASSERT_EQ(test::runCli("eval " + (out / "joints.json").string() + " --truth " +
-                             (dir / "data").string() + " --no-plots --out " +
-                             (dir / "eval").string(),
-                         &eval_log),
-            0)
+  ASSERT_EQ(
+      test::runCli("eval " + (out / "joints.json").string() + " --truth " +
+                       (dir / "data").string() + " --no-plots --out " + (dir / "eval").string(),
+                   &eval_log),
+      0)
       << eval_log;
   EXPECT_LT(report["evaluation"]["mean_m"].get<double>(), 0.06);  // as PipelineQuickScene
   // Centimetres in the file (the hips about 90 units up, BVH y); read back with a scale
@@ -93,7 +92,8 @@ TEST(CliRun, Utrecht4EndsWithNoInitialisationPoseAndWritesTheVoxels) {
   std::string log;
   const int rc = test::runCli(std::string("run ") + HULLTRACK_SOURCE_DIR +
                                   "/tests/data/utrecht4.json --voxel two-inch --quiet --ply 200 "
-                                  "--out " + out.string(),
+                                  "--out " +
+                                  out.string(),
                               &log);
   EXPECT_EQ(rc, 2) << log;  // documented: no initialisation pose
   const auto report = nlohmann::json::parse(std::ifstream(out / "report.json"));

@@ -56,8 +56,7 @@ std::unique_ptr<PipelineSource> makeDatasetSource(const Dataset& dataset);
 // Renders `scene` frame by frame; `scene` must outlive the source.
 std::unique_ptr<PipelineSource> makeSceneSource(const SyntheticScene& scene);
 // Frames already in host memory: frames[f][camera], empty_scene[camera][k].
-std::unique_ptr<PipelineSource> makeMemorySource(Rig rig,
-                                                 std::vector<std::vector<cv::Mat>> frames,
+std::unique_ptr<PipelineSource> makeMemorySource(Rig rig, std::vector<std::vector<cv::Mat>> frames,
                                                  std::vector<std::vector<cv::Mat>> empty_scene,
                                                  double fps);
 
@@ -69,8 +68,8 @@ struct PipelineOptions {
   // Capture volume, world metres; the default is the bench box [-1,1] x [-1,1] x [0,2].
   Eigen::Vector3d volume_min = Eigen::Vector3d(-1, -1, 0);
   Eigen::Vector3d volume_max = Eigen::Vector3d(1, 1, 2);
-  int first_frame = 0;  // frames [first_frame, end_frame) are processed
-  int end_frame = -1;   // -1: to the end of the source
+  int first_frame = 0;        // frames [first_frame, end_frame) are processed
+  int end_frame = -1;         // -1: to the end of the source
   int background_frames = 0;  // empty-scene frames learnt per camera; 0 = all
   // Until the body is acquired, frames are also carved at min(this, voxel_size) for
   // acquireBody(): at two-inch voxels a forearm is a line of a dozen voxels, too few to
@@ -125,7 +124,7 @@ struct PipelineResult {
   double fps = 30;                     // the source's frame rate
   std::optional<BodyModel> model;
   int acquisition_frame = -1;
-  std::string acquisition_refusal;  // acquireBody's reason on the last frame refused
+  std::string acquisition_refusal;    // acquireBody's reason on the last frame refused
   std::vector<PipelineFrame> frames;  // every frame processed, increasing index
   // Why the run stopped before the end of the range ("" when it did not): a camera
   // dropping out, an unreadable frame. Frames before it are kept.

@@ -76,8 +76,8 @@ void runBench(const BenchArgs& a) {
       options.acquisition.facing = sceneFacing(*scene);
       Pipeline pipeline(rig, options, use_gpu ? gpu : nullptr);
       pipeline.learnBackground(*source);
-      ProgressBar progress(!a.quiet, fmt::format("{} {}", use_gpu ? "gpu" : "cpu",
-                                                 voxelSizeName(size)));
+      ProgressBar progress(!a.quiet,
+                           fmt::format("{} {}", use_gpu ? "gpu" : "cpu", voxelSizeName(size)));
       PipelineCallbacks callbacks;
       int done_before = 0;
       const int frames_per_pass = source->frameCount();
@@ -101,10 +101,11 @@ void runBench(const BenchArgs& a) {
     }
   }
 
-  fmt::print("\nEnd to end, frames in host memory to pose out: {} cameras {}x{}, {} x {} frames "
-             "of the short standard scene\ndevice: {}\n\n",
-             rig.size(), rig.cameras[0].width, rig.cameras[0].height, passes, scene->frameCount(),
-             gpu->device().name);
+  fmt::print(
+      "\nEnd to end, frames in host memory to pose out: {} cameras {}x{}, {} x {} frames "
+      "of the short standard scene\ndevice: {}\n\n",
+      rig.size(), rig.cameras[0].width, rig.cameras[0].height, passes, scene->frameCount(),
+      gpu->device().name);
   fmt::print("{:<10} {:<5} {:>8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>6}\n", "voxels",
              "path", "fps", "upload", "bgnd", "clean", "carve", "rdback", "track", "total",
              "voxels", "paper");
@@ -125,28 +126,28 @@ void runBench(const BenchArgs& a) {
         "{:<10} {:<5} {:>8.1f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} "
         "{:>8.0f} {:>6}\n",
         voxelSizeName(row.voxel_size), row.pipeline, r.pipelineFps(), s.upload_ms / n,
-        s.background_ms / n, s.cleanup_ms / n, s.carve_ms / n, s.readback_ms / n,
-        s.tracking_ms / n, s.total_ms / n, voxels / n, row.pipeline == "gpu" ? paperFps(row.voxel_size) : "");
-    report["results"].push_back(
-        {{"voxel_size", voxelSizeName(row.voxel_size)},
-         {"voxel_size_m", row.voxel_size},
-         {"pipeline", row.pipeline},
-         {"device", r.device},
-         {"frames", r.frames.size()},
-         {"acquired", r.acquired()},
-         {"fps", r.pipelineFps()},
-         {"voxels_per_frame", voxels / n},
-         {"stage_ms_per_frame",
-          {{"upload", s.upload_ms / n},
-           {"background", s.background_ms / n},
-           {"cleanup", s.cleanup_ms / n},
-           {"carve", s.carve_ms / n},
-           {"readback", s.readback_ms / n},
-           {"tracking", s.tracking_ms / n},
-           {"total", s.total_ms / n}}}});
+        s.background_ms / n, s.cleanup_ms / n, s.carve_ms / n, s.readback_ms / n, s.tracking_ms / n,
+        s.total_ms / n, voxels / n, row.pipeline == "gpu" ? paperFps(row.voxel_size) : "");
+    report["results"].push_back({{"voxel_size", voxelSizeName(row.voxel_size)},
+                                 {"voxel_size_m", row.voxel_size},
+                                 {"pipeline", row.pipeline},
+                                 {"device", r.device},
+                                 {"frames", r.frames.size()},
+                                 {"acquired", r.acquired()},
+                                 {"fps", r.pipelineFps()},
+                                 {"voxels_per_frame", voxels / n},
+                                 {"stage_ms_per_frame",
+                                  {{"upload", s.upload_ms / n},
+                                   {"background", s.background_ms / n},
+                                   {"cleanup", s.cleanup_ms / n},
+                                   {"carve", s.carve_ms / n},
+                                   {"readback", s.readback_ms / n},
+                                   {"tracking", s.tracking_ms / n},
+                                   {"total", s.total_ms / n}}}});
   }
-  fmt::print("(milliseconds per frame per stage; fps = frames / sum of per-frame totals; paper: "
-             "Luck et al. 2002, 4 cameras)\n");
+  fmt::print(
+      "(milliseconds per frame per stage; fps = frames / sum of per-frame totals; paper: "
+      "Luck et al. 2002, 4 cameras)\n");
   if (!a.json.empty()) {
     std::ofstream out(a.json);
     if (!out) throw Error(a.json + ": cannot be written");

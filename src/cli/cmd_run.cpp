@@ -5,8 +5,8 @@
 
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
@@ -71,15 +71,19 @@ std::string flagNames(unsigned flags) {
 
 // Flags that say the pose of a frame may be wrong (limits and slow convergence are part
 // of normal tracking and are counted, not listed).
-constexpr unsigned kSuspectFlags = kTrackNoVoxels | kTrackSegmentWithoutVoxels |
-                                   kTrackNonFiniteStep | kTrackBadVoxelSize;
+constexpr unsigned kSuspectFlags =
+    kTrackNoVoxels | kTrackSegmentWithoutVoxels | kTrackNonFiniteStep | kTrackBadVoxelSize;
 
 nlohmann::json stageJson(const StageTimes& sum, std::size_t frames) {
   const double n = frames ? double(frames) : 1.0;
-  return {{"read", sum.read_ms / n},          {"upload", sum.upload_ms / n},
-          {"background", sum.background_ms / n}, {"cleanup", sum.cleanup_ms / n},
-          {"carve", sum.carve_ms / n},        {"readback", sum.readback_ms / n},
-          {"tracking", sum.tracking_ms / n},  {"total", sum.total_ms / n}};
+  return {{"read", sum.read_ms / n},
+          {"upload", sum.upload_ms / n},
+          {"background", sum.background_ms / n},
+          {"cleanup", sum.cleanup_ms / n},
+          {"carve", sum.carve_ms / n},
+          {"readback", sum.readback_ms / n},
+          {"tracking", sum.tracking_ms / n},
+          {"total", sum.total_ms / n}};
 }
 
 nlohmann::json reportJson(const PipelineResult& r, const std::string& source) {
@@ -113,7 +117,8 @@ nlohmann::json reportJson(const PipelineResult& r, const std::string& source) {
     for (unsigned bit = 1; bit <= kTrackBadVoxelSize; bit <<= 1)
       if (f.track.flags & bit) ++flag_counts[flagNames(bit)];
     if (f.track.flags & kSuspectFlags)
-      flagged.push_back({{"frame", f.index}, {"flags", flagNames(f.track.flags)},
+      flagged.push_back({{"frame", f.index},
+                         {"flags", flagNames(f.track.flags)},
                          {"residual_m", f.track.residual}});
   }
   j["flagged_frames"] = flagged;
@@ -160,10 +165,11 @@ void printSummary(const PipelineResult& r) {
       "{:.2f}, tracking {:.2f}; total {:.2f} (frames in memory to pose out)\n",
       sum.upload_ms / n, sum.background_ms / n, sum.cleanup_ms / n, sum.carve_ms / n,
       sum.readback_ms / n, sum.tracking_ms / n, sum.total_ms / n);
-  fmt::print("throughput: {:.1f} frames/s end to end; {:.1f} frames/s with reading ({} frames in "
-             "{:.2f} s)\n",
-             r.pipelineFps(), r.wall_seconds > 0 ? n / r.wall_seconds : 0.0, r.frames.size(),
-             r.wall_seconds);
+  fmt::print(
+      "throughput: {:.1f} frames/s end to end; {:.1f} frames/s with reading ({} frames in "
+      "{:.2f} s)\n",
+      r.pipelineFps(), r.wall_seconds > 0 ? n / r.wall_seconds : 0.0, r.frames.size(),
+      r.wall_seconds);
 }
 
 // "x,y,z" in world coordinates.

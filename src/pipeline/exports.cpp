@@ -18,9 +18,9 @@ constexpr double kDegreesPerRadian = 180.0 / M_PI;
 // fixed joints that only mark a joint centre: wrists, ankles, the head's centre).
 struct ExportJoint {
   std::string name;
-  int parent;                // export joint index
-  int segment;               // model segment, or -1
-  Eigen::Vector3d offset;    // in the parent segment's frame (hulltrack axes), metres
+  int parent;              // export joint index
+  int segment;             // model segment, or -1
+  Eigen::Vector3d offset;  // in the parent segment's frame (hulltrack axes), metres
   bool end_site = false;
 };
 
@@ -123,8 +123,7 @@ Bvh trackedMotionBvh(const BodyModel& model, const std::vector<Pose>& poses, dou
       const BvhJoint& j = bvh.joints[i];
       if (e.end_site || e.segment < 0) continue;  // fixed joints keep zero channels
       const Eigen::Matrix3d parent_rotation =
-          e.parent < 0 ? Eigen::Matrix3d::Identity()
-                       : data.rotation[skeleton[e.parent].segment];
+          e.parent < 0 ? Eigen::Matrix3d::Identity() : data.rotation[skeleton[e.parent].segment];
       const Eigen::Matrix3d local = parent_rotation.transpose() * data.rotation[e.segment];
       const Eigen::Vector3d angles = kDegreesPerRadian * zxyAngles(to_bvh * local * to_world);
       int column = j.first_channel;

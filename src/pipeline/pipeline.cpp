@@ -71,7 +71,8 @@ class MemorySource final : public PipelineSource {
   double fps() const override { return fps_; }
   std::vector<cv::Mat> emptyScene(std::size_t camera, int max_frames) override {
     const std::vector<cv::Mat>& all = empty_.at(camera);
-    const std::size_t n = max_frames <= 0 ? all.size() : std::min(all.size(), std::size_t(max_frames));
+    const std::size_t n =
+        max_frames <= 0 ? all.size() : std::min(all.size(), std::size_t(max_frames));
     return {all.begin(), all.begin() + std::ptrdiff_t(n)};
   }
   bool read(int index, std::vector<cv::Mat>& frames) override {
@@ -104,8 +105,7 @@ std::unique_ptr<PipelineSource> makeDatasetSource(const Dataset& dataset) {
 std::unique_ptr<PipelineSource> makeSceneSource(const SyntheticScene& scene) {
   return std::make_unique<SceneSource>(scene);
 }
-std::unique_ptr<PipelineSource> makeMemorySource(Rig rig,
-                                                 std::vector<std::vector<cv::Mat>> frames,
+std::unique_ptr<PipelineSource> makeMemorySource(Rig rig, std::vector<std::vector<cv::Mat>> frames,
                                                  std::vector<std::vector<cv::Mat>> empty_scene,
                                                  double fps) {
   return std::make_unique<MemorySource>(std::move(rig), std::move(frames), std::move(empty_scene),
@@ -161,9 +161,9 @@ std::string PipelineResult::acquisitionReport() const {
     return fmt::format("acquired the body at frame {} (stature {:.2f} m)", acquisition_frame,
                        model->stature());
   const int last = frames.empty() ? first_frame : frames.back().index;
-  return fmt::format("no initialisation pose in frames {}..{}{}", first_frame, last,
-                     acquisition_refusal.empty() ? std::string()
-                                                 : " (last refusal: " + acquisition_refusal + ")");
+  return fmt::format(
+      "no initialisation pose in frames {}..{}{}", first_frame, last,
+      acquisition_refusal.empty() ? std::string() : " (last refusal: " + acquisition_refusal + ")");
 }
 
 JointTrack PipelineResult::jointTrack() const {
@@ -189,8 +189,7 @@ struct Pipeline::Impl {
   std::optional<BodyModel> model;  // of the run in progress or the last run
 };
 
-Pipeline::Pipeline(const Rig& rig, const PipelineOptions& options,
-                   std::shared_ptr<GpuContext> gpu)
+Pipeline::Pipeline(const Rig& rig, const PipelineOptions& options, std::shared_ptr<GpuContext> gpu)
     : impl_(std::make_unique<Impl>()) {
   std::string why;
   if (!options.isValid(&why)) throw Error("pipeline: " + why);
@@ -201,7 +200,8 @@ Pipeline::Pipeline(const Rig& rig, const PipelineOptions& options,
   if (options.acquisition_voxel_size > 0 && options.acquisition_voxel_size < options.voxel_size) {
     impl_->acquisition_voxel_size = options.acquisition_voxel_size;
     impl_->acquisition_sensor = std::make_unique<Sensor>(
-        rig, VoxelGrid::fromBox(options.volume_min, options.volume_max, impl_->acquisition_voxel_size),
+        rig,
+        VoxelGrid::fromBox(options.volume_min, options.volume_max, impl_->acquisition_voxel_size),
         options.sensor, gpu);
   }
 }
@@ -232,8 +232,8 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
   result.fps = source.fps() > 0 ? source.fps() : 30.0;
   result.first_frame = o.first_frame;
   const int count = source.frameCount();
-  result.end_frame = o.end_frame >= 0 ? (count >= 0 ? std::min(o.end_frame, count) : o.end_frame)
-                                      : count;
+  result.end_frame =
+      o.end_frame >= 0 ? (count >= 0 ? std::min(o.end_frame, count) : o.end_frame) : count;
   const int total = result.end_frame >= 0 ? result.end_frame - o.first_frame : -1;
 
   std::unique_ptr<Tracker> tracker;
@@ -275,8 +275,8 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
           break;
         }
       }
-      AcquisitionResult acquired = acquireBody(acquisition_voxels->positions,
-                                               impl_->acquisition_voxel_size, o.acquisition);
+      AcquisitionResult acquired =
+          acquireBody(acquisition_voxels->positions, impl_->acquisition_voxel_size, o.acquisition);
       if (acquired) {
         result.model = *acquired.model;
         impl_->model = *acquired.model;
