@@ -18,9 +18,9 @@
 // outputs of every frame but no skeleton.
 #include <Eigen/Core>
 #include <array>
-#include <cmath>
 #include <functional>
 #include <memory>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <vector>
@@ -223,7 +223,7 @@ void turnMotion(Bvh& motion, double yaw);
 // camera of the bench rig (cameras at 45 + k 90 degrees): then a camera looks between the
 // legs of the initialisation pose, which the visual hull otherwise fills in, and the walk
 // runs along the capture volume's diagonal.
-inline constexpr double kStandardSceneYaw = M_PI / 4;
+inline constexpr double kStandardSceneYaw = std::numbers::pi / 4;
 // The standard scene: the bench rig and the standard motion (or `motion` when given),
 // turned by kStandardSceneYaw, with standardSceneOptions().
 std::unique_ptr<SyntheticScene> makeStandardScene(bool quick, const RenderOptions& render = {},
