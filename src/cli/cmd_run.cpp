@@ -158,8 +158,8 @@ void writeOutputs(const PipelineResult& r, const RunArgs& a, const fs::path& dir
 void printSummary(const PipelineResult& r) {
   const StageTimes sum = r.totals();
   const double n = r.frames.empty() ? 1.0 : double(r.frames.size());
-  fmt::print("device: {}\nvoxels: {} ({} carvable cells)\n", r.device, voxelSizeName(r.voxel_size),
-             r.grid.count());
+  // The device was named when the run started.
+  fmt::print("voxels: {} ({} carvable cells)\n", voxelSizeName(r.voxel_size), r.grid.count());
   fmt::print(
       "ms per frame: upload {:.2f}, background {:.2f}, cleanup {:.2f}, carve {:.2f}, readback "
       "{:.2f}, tracking {:.2f}; total {:.2f} (frames in memory to pose out)\n",
