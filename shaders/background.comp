@@ -7,7 +7,7 @@
 // One invocation classifies 4 consecutive pixels: it reads their 12 bytes of BGR8 as 3
 // words and writes their 4 mask bytes as one word, so no two invocations touch the same
 // word and no 8-bit storage extension is needed.
-layout(local_size_x = 64) in;
+layout(local_size_x = 256) in;
 
 // All cameras' frames, BGR8 packed, rows contiguous; this camera from word frame_word.
 layout(std430, binding = 0) readonly buffer Frames { uint frame_words[]; };

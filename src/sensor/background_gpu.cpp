@@ -15,7 +15,7 @@ struct Params {
   uint32_t detect_shadows, shadow_lo_q10, shadow_hi_q10, shadow_chroma_q10, rate_q12;
 };
 
-constexpr uint32_t kGroupSize = 64;  // local_size_x: invocations of 4 pixels each
+constexpr uint32_t kGroupSize = 256;  // local_size_x: invocations of 4 pixels each
 constexpr std::size_t kMeanWords = 2, kWhiteningWords = 3;
 
 std::size_t roundUp4(std::size_t n) { return (n + 3) & ~std::size_t(3); }
