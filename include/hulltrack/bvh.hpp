@@ -82,6 +82,10 @@ std::vector<Eigen::Vector3d> forwardKinematics(const Bvh& bvh, const BvhPose& po
 // The rotation from BVH axes (Y up) to hulltrack's world (Z up): (x, -z, y).
 Eigen::Matrix3d bvhToWorld();
 
+// The descendant of `joint` farthest from it in the pose whose joint positions are `rest`
+// (from forwardKinematics): the end of its chain, e.g. a hand's or foot's End Site.
+int farthestDescendant(const Bvh& bvh, const std::vector<Eigen::Vector3d>& rest, int joint);
+
 // Which BVH joint(s) play each of hulltrack's joint roles. A role's position is the
 // midpoint of its two joints (first == second for all roles but "head", whose position is
 // the centre of the head: the midpoint of the Head joint and the end of the head chain).

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "hulltrack/bvh.hpp"
+#include "hulltrack/evaluation.hpp"
 #include "hulltrack/joints.hpp"
 #include "hulltrack/rig.hpp"
 
@@ -162,6 +163,10 @@ struct FrameTruth {
   std::array<Eigen::Vector3d, kJointCount> joints;  // joints.hpp order, world metres
   std::vector<Eigen::Vector3d> bvh_joints;          // every BVH joint, world metres
 };
+
+// The 15 joint centres of a frame's truth as a joint-file frame (no extra joints), the
+// form hulltrack eval compares against.
+JointFrame truthJointFrame(const FrameTruth& truth);
 
 // A rendered sequence in memory: per frame the camera images and the truth. Thread-safe
 // for concurrent truth(); render() uses the renderer's own threads.

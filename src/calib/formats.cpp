@@ -11,6 +11,7 @@
 #include <opencv2/core/eigen.hpp>
 
 #include "calib/internal.hpp"
+#include "core/file_error.hpp"
 #include "hulltrack/calibration.hpp"
 #include "hulltrack/error.hpp"
 
@@ -21,24 +22,19 @@
 namespace hulltrack {
 namespace {
 
-[[noreturn]] void fail(const std::filesystem::path& file, const std::string& camera,
-                       const std::string& field, const std::string& why) {
-  std::string msg = file.string() + ": ";
-  if (!camera.empty()) msg += "camera '" + camera + "': ";
-  if (!field.empty()) msg += "field '" + field + "': ";
-  throw Error(msg + why);
-}
+using detail::throwFileError;
 
 cv::FileStorage openStorage(const std::filesystem::path& path, int mode) {
   if (mode == cv::FileStorage::READ && !std::filesystem::exists(path))
-    fail(path, "", "", "file does not exist");
+    throwFileError(path, "", "", "file does not exist");
   cv::FileStorage fs;
   try {
     fs.open(path.string(), mode);
   } catch (const cv::Exception& e) {
-    fail(path, "", "", std::string("cannot be opened as OpenCV FileStorage: ") + e.what());
+    throwFileError(path, "", "",
+                   std::string("cannot be opened as OpenCV FileStorage: ") + e.what());
   }
-  if (!fs.isOpened()) fail(path, "", "", "cannot be opened as OpenCV FileStorage");
+  if (!fs.isOpened()) throwFileError(path, "", "", "cannot be opened as OpenCV FileStorage");
   return fs;
 }
 
@@ -47,24 +43,26 @@ cv::Mat readMatrix(const cv::FileStorage& fs, const std::string& key,
                    const std::filesystem::path& file, const std::string& camera,
                    std::initializer_list<int> expected_counts) {
   const cv::FileNode node = fs[key];
-  if (node.empty() || node.isNone()) fail(file, camera, key, "missing");
+  if (node.empty() || node.isNone()) throwFileError(file, camera, key, "missing");
   cv::Mat m;
   try {
     node >> m;
   } catch (const cv::Exception& e) {
-    fail(file, camera, key, std::string("not a matrix (") + e.what() + ")");
+    throwFileError(file, camera, key, std::string("not a matrix (") + e.what() + ")");
   }
-  if (m.empty()) fail(file, camera, key, "not a matrix");
+  if (m.empty()) throwFileError(file, camera, key, "not a matrix");
   m.convertTo(m, CV_64F);
   if (std::find(expected_counts.begin(), expected_counts.end(), int(m.total())) ==
       expected_counts.end()) {
     std::string counts;
     for (int c : expected_counts) counts += (counts.empty() ? "" : " or ") + std::to_string(c);
-    fail(file, camera, key, fmt::format("must have {} entries, has {}", counts, m.total()));
+    throwFileError(file, camera, key,
+                   fmt::format("must have {} entries, has {}", counts, m.total()));
   }
   m = m.reshape(1, 1).clone();
   for (int i = 0; i < int(m.total()); ++i)
-    if (!std::isfinite(m.at<double>(i))) fail(file, camera, key, "has a non-finite entry");
+    if (!std::isfinite(m.at<double>(i)))
+      throwFileError(file, camera, key, "has a non-finite entry");
   return m;
 }
 
@@ -72,9 +70,9 @@ int readPositiveInt(const cv::FileStorage& fs, const std::string& key,
                     const std::filesystem::path& file, const std::string& camera) {
   const cv::FileNode node = fs[key];
   if (node.empty() || !(node.isInt() || node.isReal()))
-    fail(file, camera, key, "missing or not a number");
+    throwFileError(file, camera, key, "missing or not a number");
   const double v = static_cast<double>(node);
-  if (v <= 0 || v != std::round(v)) fail(file, camera, key, "must be a positive integer");
+  if (v <= 0 || v != std::round(v)) throwFileError(file, camera, key, "must be a positive integer");
   return static_cast<int>(v);
 }
 
@@ -92,19 +90,19 @@ void validateOrFail(const Camera& cam, const std::filesystem::path& file) {
   try {
     cam.validate();
   } catch (const Error& e) {
-    fail(file, "", "", e.what());
+    throwFileError(file, "", "", e.what());
   }
 }
 
 std::vector<std::string> readNames(const cv::FileStorage& fs, const std::filesystem::path& file) {
   const cv::FileNode names = fs["names"];
-  if (names.empty() || !names.isSeq()) fail(file, "", "names", "missing or not a list");
+  if (names.empty() || !names.isSeq()) throwFileError(file, "", "names", "missing or not a list");
   std::vector<std::string> out;
   for (const cv::FileNode& n : names) {
-    if (!n.isString()) fail(file, "", "names", "holds a non-string entry");
+    if (!n.isString()) throwFileError(file, "", "names", "holds a non-string entry");
     out.push_back(std::string(n));
   }
-  if (out.empty()) fail(file, "", "names", "is empty");
+  if (out.empty()) throwFileError(file, "", "names", "is empty");
   return out;
 }
 
@@ -115,14 +113,14 @@ double tomlNumber(const toml::node* node, const std::filesystem::path& file,
   if (node) {
     if (auto d = node->value<double>()) return *d;  // integers convert too
   }
-  fail(file, camera, field, "missing or not a number");
+  throwFileError(file, camera, field, "missing or not a number");
 }
 
 std::vector<double> tomlNumbers(const toml::node* node, const std::filesystem::path& file,
                                 const std::string& camera, const std::string& field,
                                 std::initializer_list<std::size_t> counts) {
   const toml::array* arr = node ? node->as_array() : nullptr;
-  if (!arr) fail(file, camera, field, "missing or not an array");
+  if (!arr) throwFileError(file, camera, field, "missing or not an array");
   std::vector<double> out;
   for (const toml::node& element : *arr) {
     if (const toml::array* row = element.as_array()) {  // matrices are arrays of rows
@@ -132,9 +130,9 @@ std::vector<double> tomlNumbers(const toml::node* node, const std::filesystem::p
     }
   }
   if (std::find(counts.begin(), counts.end(), out.size()) == counts.end())
-    fail(file, camera, field, fmt::format("has {} numbers", out.size()));
+    throwFileError(file, camera, field, fmt::format("has {} numbers", out.size()));
   for (double v : out)
-    if (!std::isfinite(v)) fail(file, camera, field, "has a non-finite entry");
+    if (!std::isfinite(v)) throwFileError(file, camera, field, "has a non-finite entry");
   return out;
 }
 
@@ -209,7 +207,7 @@ Rig loadEasyMocap(const std::filesystem::path& intri_yml, const std::filesystem:
   try {
     rig.validate();
   } catch (const Error& e) {
-    fail(intri_yml, "", "", e.what());
+    throwFileError(intri_yml, "", "", e.what());
   }
   return rig;
 }
@@ -239,13 +237,14 @@ void saveEasyMocap(const Rig& rig, const std::filesystem::path& intri_yml,
 }
 
 Rig loadCalibrationToml(const std::filesystem::path& path, double translation_to_metres) {
-  if (!std::filesystem::exists(path)) fail(path, "", "", "file does not exist");
+  if (!std::filesystem::exists(path)) throwFileError(path, "", "", "file does not exist");
   toml::table doc;
   try {
     doc = toml::parse_file(path.string());
   } catch (const toml::parse_error& e) {
-    fail(path, "", "",
-         fmt::format("not valid TOML (line {}): {}", e.source().begin.line, e.description()));
+    throwFileError(
+        path, "", "",
+        fmt::format("not valid TOML (line {}): {}", e.source().begin.line, e.description()));
   }
   // Camera tables in file order (toml++ keeps keys sorted, the file's order is the rig's).
   std::vector<std::pair<std::string, const toml::table*>> sections;
@@ -258,7 +257,8 @@ Rig loadCalibrationToml(const std::filesystem::path& path, double translation_to
   std::stable_sort(sections.begin(), sections.end(), [](const auto& a, const auto& b) {
     return a.second->source().begin.line < b.second->source().begin.line;
   });
-  if (sections.empty()) fail(path, "", "", "holds no camera table (a table with 'matrix')");
+  if (sections.empty())
+    throwFileError(path, "", "", "holds no camera table (a table with 'matrix')");
   Rig rig;
   for (const auto& [key, table] : sections) {
     Camera cam;
@@ -278,14 +278,14 @@ Rig loadCalibrationToml(const std::filesystem::path& path, double translation_to
         tomlNumbers(table->get("translation"), path, cam.name, "translation", {3});
     cam.t = Eigen::Vector3d(t[0], t[1], t[2]) * translation_to_metres;
     if (const toml::node* fisheye = table->get("fisheye"); fisheye && fisheye->value_or(false))
-      fail(path, cam.name, "fisheye", "fisheye cameras are not supported");
+      throwFileError(path, cam.name, "fisheye", "fisheye cameras are not supported");
     validateOrFail(cam, path);
     rig.cameras.push_back(std::move(cam));
   }
   try {
     rig.validate();
   } catch (const Error& e) {
-    fail(path, "", "", e.what());
+    throwFileError(path, "", "", e.what());
   }
   return rig;
 }
@@ -318,10 +318,10 @@ void saveCalibrationToml(const Rig& rig, const std::filesystem::path& path,
     text += os.str() + "\n\n";
   }
   std::ofstream out(path);
-  if (!out) fail(path, "", "", "cannot be opened for writing");
+  if (!out) throwFileError(path, "", "", "cannot be opened for writing");
   out << text;
   out << "[metadata]\nadjusted = false\nerror = 0.0\n";
-  if (!out) fail(path, "", "", "write failed");
+  if (!out) throwFileError(path, "", "", "write failed");
 }
 
 // ---------------------------------------------------------------------------------------
@@ -345,9 +345,9 @@ CalibrationFormat resolve(const std::filesystem::path& path, CalibrationFormat f
   const cv::FileStorage fs = openStorage(path, cv::FileStorage::READ);
   if (!fs["cameras"].empty()) return CalibrationFormat::kRig;
   if (!fs["camera_matrix"].empty()) return CalibrationFormat::kOpenCvCamera;
-  fail(path, "", "",
-       "not a calibration file this tool knows (no 'cameras' list of a rig file, no "
-       "'camera_matrix' of an OpenCV camera file); say the format explicitly");
+  throwFileError(path, "", "",
+                 "not a calibration file this tool knows (no 'cameras' list of a rig file, no "
+                 "'camera_matrix' of an OpenCV camera file); say the format explicitly");
 }
 
 }  // namespace

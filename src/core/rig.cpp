@@ -1,48 +1,45 @@
 #include "hulltrack/rig.hpp"
 
+#include <fmt/core.h>
+
 #include <Eigen/Geometry>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <set>
 
-#include <fmt/core.h>
-
+#include "core/file_error.hpp"
 #include "hulltrack/error.hpp"
 
 namespace hulltrack {
 namespace {
 
-[[noreturn]] void fail(const std::filesystem::path& file, const std::string& camera,
-                       const std::string& field, const std::string& why) {
-  std::string msg = file.string() + ": ";
-  if (!camera.empty()) msg += "camera '" + camera + "': ";
-  if (!field.empty()) msg += "field '" + field + "': ";
-  throw Error(msg + why);
-}
+using detail::throwFileError;
 
 cv::Mat readMatrix(const cv::FileNode& node, const std::filesystem::path& file,
                    const std::string& camera, const std::string& field) {
-  if (node.empty() || node.isNone()) fail(file, camera, field, "missing");
+  if (node.empty() || node.isNone()) throwFileError(file, camera, field, "missing");
   cv::Mat m;
   try {
     node >> m;
   } catch (const cv::Exception& e) {
-    fail(file, camera, field, std::string("not a matrix (") + e.what() + ")");
+    throwFileError(file, camera, field, std::string("not a matrix (") + e.what() + ")");
   }
-  if (m.empty()) fail(file, camera, field, "not a matrix");
+  if (m.empty()) throwFileError(file, camera, field, "not a matrix");
   m.convertTo(m, CV_64F);
   for (int i = 0; i < m.rows; ++i)
     for (int j = 0; j < m.cols; ++j)
-      if (!std::isfinite(m.at<double>(i, j))) fail(file, camera, field, "has a non-finite entry");
+      if (!std::isfinite(m.at<double>(i, j)))
+        throwFileError(file, camera, field, "has a non-finite entry");
   return m;
 }
 
 int readPositiveInt(const cv::FileNode& node, const std::filesystem::path& file,
                     const std::string& camera, const std::string& field) {
-  if (node.empty() || !node.isInt()) fail(file, camera, field, "missing or not an integer");
+  if (node.empty() || !node.isInt())
+    throwFileError(file, camera, field, "missing or not an integer");
   const int v = static_cast<int>(node);
-  if (v <= 0) fail(file, camera, field, "must be positive, got " + std::to_string(v));
+  if (v <= 0) throwFileError(file, camera, field, "must be positive, got " + std::to_string(v));
   return v;
 }
 
@@ -51,42 +48,43 @@ int readPositiveInt(const cv::FileNode& node, const std::filesystem::path& file,
 void fillCamera(Camera& cam, const cv::Mat& K, const cv::Mat& dist, const cv::Mat& rot,
                 const cv::Mat& trans, double to_metres, const std::filesystem::path& file,
                 const std::array<std::string, 4>& fields) {
-  if (K.rows != 3 || K.cols != 3) fail(file, cam.name, fields[0], "must be 3x3");
+  if (K.rows != 3 || K.cols != 3) throwFileError(file, cam.name, fields[0], "must be 3x3");
   cam.fx = K.at<double>(0, 0);
   cam.fy = K.at<double>(1, 1);
   cam.cx = K.at<double>(0, 2);
   cam.cy = K.at<double>(1, 2);
   if (dist.total() != 5 && dist.total() != 4)
-    fail(file, cam.name, fields[1],
-         "must have 4 or 5 coefficients (k1 k2 p1 p2 [k3]), got " + std::to_string(dist.total()));
+    throwFileError(
+        file, cam.name, fields[1],
+        "must have 4 or 5 coefficients (k1 k2 p1 p2 [k3]), got " + std::to_string(dist.total()));
   cam.distortion = {};
   for (std::size_t i = 0; i < dist.total(); ++i) cam.distortion[i] = dist.at<double>(int(i));
   cv::Mat R = rot;
   if (rot.total() == 3) {
     cv::Rodrigues(rot.reshape(1, 3), R);
   } else if (rot.rows != 3 || rot.cols != 3) {
-    fail(file, cam.name, fields[2], "must be 3x3 or a 3x1 Rodrigues vector");
+    throwFileError(file, cam.name, fields[2], "must be 3x3 or a 3x1 Rodrigues vector");
   }
   cv::cv2eigen(R, cam.R);
-  if (trans.total() != 3) fail(file, cam.name, fields[3], "must have 3 entries");
+  if (trans.total() != 3) throwFileError(file, cam.name, fields[3], "must have 3 entries");
   cv::Mat t = trans.reshape(1, 3);
   cam.t = Eigen::Vector3d(t.at<double>(0), t.at<double>(1), t.at<double>(2)) * to_metres;
   try {
     cam.validate();
   } catch (const Error& e) {
-    fail(file, "", "", e.what());
+    throwFileError(file, "", "", e.what());
   }
 }
 
 cv::FileStorage openForRead(const std::filesystem::path& path) {
-  if (!std::filesystem::exists(path)) fail(path, "", "", "file does not exist");
+  if (!std::filesystem::exists(path)) throwFileError(path, "", "", "file does not exist");
   cv::FileStorage fs;
   try {
     fs.open(path.string(), cv::FileStorage::READ);
   } catch (const cv::Exception& e) {
-    fail(path, "", "", std::string("does not parse as OpenCV FileStorage: ") + e.what());
+    throwFileError(path, "", "", std::string("does not parse as OpenCV FileStorage: ") + e.what());
   }
-  if (!fs.isOpened()) fail(path, "", "", "cannot be opened as OpenCV FileStorage");
+  if (!fs.isOpened()) throwFileError(path, "", "", "cannot be opened as OpenCV FileStorage");
   return fs;
 }
 
@@ -118,18 +116,19 @@ Rig loadRig(const std::filesystem::path& path) {
     } else if (u == "millimetres" || u == "millimeters" || u == "mm") {
       to_metres = 1e-3;
     } else {
-      fail(path, "", "units", "must be \"metres\" or \"millimetres\", got \"" + u + "\"");
+      throwFileError(path, "", "units", "must be \"metres\" or \"millimetres\", got \"" + u + "\"");
     }
   }
   const cv::FileNode list = fs["cameras"];
-  if (list.empty() || !list.isSeq()) fail(path, "", "cameras", "missing or not a sequence");
+  if (list.empty() || !list.isSeq())
+    throwFileError(path, "", "cameras", "missing or not a sequence");
   Rig rig;
   int index = 0;
   for (const cv::FileNode& node : list) {
     Camera cam;
     const cv::FileNode name = node["name"];
     cam.name = name.isString() ? std::string(name) : fmt::format("#{}", index);
-    if (!name.isString()) fail(path, cam.name, "name", "missing or not a string");
+    if (!name.isString()) throwFileError(path, cam.name, "name", "missing or not a string");
     cam.width = readPositiveInt(node["image_width"], path, cam.name, "image_width");
     cam.height = readPositiveInt(node["image_height"], path, cam.name, "image_height");
     // Read in file order so that the first bad field is the one reported.
@@ -146,7 +145,7 @@ Rig loadRig(const std::filesystem::path& path) {
   try {
     rig.validate();
   } catch (const Error& e) {
-    fail(path, "", "", e.what());
+    throwFileError(path, "", "", e.what());
   }
   return rig;
 }
@@ -157,11 +156,13 @@ void saveRig(const Rig& rig, const std::filesystem::path& path) {
   try {
     fs.open(path.string(), cv::FileStorage::WRITE);
   } catch (const cv::Exception& e) {
-    fail(path, "", "", std::string("cannot be written: ") + e.what());
+    throwFileError(path, "", "", std::string("cannot be written: ") + e.what());
   }
-  if (!fs.isOpened()) fail(path, "", "", "cannot be opened for writing");
-  fs << "units" << "metres";
-  fs << "cameras" << "[";
+  if (!fs.isOpened()) throwFileError(path, "", "", "cannot be opened for writing");
+  fs << "units"
+     << "metres";
+  fs << "cameras"
+     << "[";
   for (const Camera& c : rig.cameras) {
     cv::Mat K = (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
     cv::Mat dist(1, 5, CV_64F);
@@ -169,7 +170,8 @@ void saveRig(const Rig& rig, const std::filesystem::path& path) {
     cv::Mat R, t;
     cv::eigen2cv(c.R, R);
     cv::eigen2cv(c.t, t);
-    fs << "{" << "name" << c.name << "image_width" << c.width << "image_height" << c.height
+    fs << "{"
+       << "name" << c.name << "image_width" << c.width << "image_height" << c.height
        << "camera_matrix" << K << "distortion_coefficients" << dist << "rotation" << R
        << "translation" << t << "}";
   }

@@ -76,13 +76,7 @@ JointTrack sceneTruth(const SyntheticScene& scene) {
   JointTrack track;
   track.fps = scene.fps();
   for (int f = 0; f < scene.frameCount(); ++f) {
-    const FrameTruth t = scene.truth(f);
-    JointFrame jf;
-    jf.index = t.index;
-    jf.time = t.time;
-    jf.phase = t.phase;
-    for (int j = 0; j < kJointCount; ++j) jf.joints[j] = t.joints[j];
-    track.frames.push_back(std::move(jf));
+    track.frames.push_back(truthJointFrame(scene.truth(f)));
   }
   return track;
 }

@@ -23,18 +23,6 @@ constexpr double kThighRadius = 0.075;
 constexpr double kShinRadius = 0.055;
 constexpr double kFootRadius = 0.04;
 
-int farthestDescendant(const Bvh& bvh, const std::vector<Eigen::Vector3d>& rest, int joint) {
-  int best = joint;
-  double best_distance = 0;
-  for (std::size_t i = joint + 1; i < bvh.joints.size(); ++i) {
-    int a = static_cast<int>(i);
-    while (a > joint) a = bvh.joints[a].parent;
-    if (a != joint) continue;
-    const double d = (rest[i] - rest[joint]).norm();
-    if (d > best_distance) best_distance = d, best = static_cast<int>(i);
-  }
-  return best;
-}
 
 }  // namespace
 

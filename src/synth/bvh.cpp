@@ -223,20 +223,6 @@ int findCanonical(const Bvh& bvh, const std::string& wanted) {
   return -1;
 }
 
-// The descendant of `joint` farthest from it in the rest pose (the end of its chain).
-int farthestDescendant(const Bvh& bvh, int joint) {
-  const std::vector<Eigen::Vector3d> rest = forwardKinematics(bvh, restPose(bvh));
-  int best = joint;
-  double best_distance = 0;
-  for (std::size_t i = joint + 1; i < bvh.joints.size(); ++i) {
-    int a = static_cast<int>(i);
-    while (a > joint) a = bvh.joints[a].parent;
-    if (a != joint) continue;
-    const double d = (rest[i] - rest[joint]).norm();
-    if (d > best_distance) best_distance = d, best = static_cast<int>(i);
-  }
-  return best;
-}
 
 // Role recognition by name; unmatched roles stay -1.
 void recogniseByName(const Bvh& bvh, JointRoles& roles) {
@@ -279,7 +265,7 @@ void recogniseByName(const Bvh& bvh, JointRoles& roles) {
   auto& head = roles.joints[static_cast<int>(Joint::Head)];
   if (head[0] < 0) {
     const int h = findCanonical(bvh, "head");
-    if (h >= 0) head = {h, farthestDescendant(bvh, h)};
+    if (h >= 0) head = {h, farthestDescendant(bvh, forwardKinematics(bvh, restPose(bvh)), h)};
   }
 }
 
@@ -294,6 +280,19 @@ void requireAllRoles(const JointRoles& roles, const std::string& what) {
 }
 
 }  // namespace
+
+int farthestDescendant(const Bvh& bvh, const std::vector<Eigen::Vector3d>& rest, int joint) {
+  int best = joint;
+  double best_distance = 0;
+  for (std::size_t i = joint + 1; i < bvh.joints.size(); ++i) {
+    int a = static_cast<int>(i);
+    while (a > joint) a = bvh.joints[a].parent;
+    if (a != joint) continue;
+    const double d = (rest[i] - rest[joint]).norm();
+    if (d > best_distance) best_distance = d, best = static_cast<int>(i);
+  }
+  return best;
+}
 
 int Bvh::indexOf(const std::string& name) const {
   for (std::size_t i = 0; i < joints.size(); ++i)

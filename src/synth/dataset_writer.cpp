@@ -11,6 +11,15 @@
 
 namespace hulltrack {
 
+JointFrame truthJointFrame(const FrameTruth& t) {
+  JointFrame jf;
+  jf.index = t.index;
+  jf.time = t.time;
+  jf.phase = t.phase;
+  for (int j = 0; j < kJointCount; ++j) jf.joints[j] = t.joints[j];
+  return jf;
+}
+
 void writeSyntheticDataset(const SyntheticScene& scene, const std::filesystem::path& directory,
                            const DatasetWriteOptions& options,
                            const std::function<void(int, int)>& progress) {
@@ -53,11 +62,7 @@ void writeSyntheticDataset(const SyntheticScene& scene, const std::filesystem::p
     scene.render(f, images);
     writeAll(images, "", f);
     const FrameTruth t = scene.truth(f);
-    JointFrame jf;
-    jf.index = t.index;
-    jf.time = t.time;
-    jf.phase = t.phase;
-    for (int j = 0; j < kJointCount; ++j) jf.joints[j] = t.joints[j];
+    JointFrame jf = truthJointFrame(t);
     jf.extra_joints = t.bvh_joints;
     truth.frames.push_back(std::move(jf));
     if (progress) progress(empty_frames + f + 1, total);
