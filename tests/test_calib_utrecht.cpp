@@ -7,10 +7,16 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
+#include <opencv2/calib3d.hpp>
 
+#include "hulltrack/background.hpp"
 #include "hulltrack/calibration.hpp"
+#include "hulltrack/dataset.hpp"
+#include "hulltrack/dataset_reader.hpp"
 #include "hulltrack/error.hpp"
 #include "hulltrack/frame_source.hpp"
+#include "hulltrack/hull.hpp"
 #include "hulltrack/rig.hpp"
 #include "test_support.hpp"
 
@@ -36,15 +42,78 @@ cv::Mat boardImage(const std::string& camera) {
   return meanFrame(*source, 10);
 }
 
-TEST(CalibUtrecht, ExtrinsicsReprojectUnderOnePixelInEveryCamera) {
-  HULLTRACK_SKIP_WITHOUT_DATA();
+// The rig `hulltrack calibrate extrinsics` recovers: config.xml's intrinsics, every pose
+// from the floor board (cam1 and cam4 from their given outlines).
+ExtrinsicsResult recoverRig(const Rig& config) {
   const BoardSpec board = BoardSpec::parse("chess:8x6:0.115");
-  const Rig config = configRig();
   std::vector<ExtrinsicsView> views;
   for (const Camera& c : config.cameras) views.push_back({c.name, boardImage(c.name), {}});
   views[0].outline = kCam1Outline;
   views[3].outline = kCam4Outline;
-  const ExtrinsicsResult result = calibrateExtrinsics(board, config, views);
+  return calibrateExtrinsics(board, config, views);
+}
+
+// One rig's hull on fixed masks: per camera the hull's projection (each voxel's cube
+// footprint) and the image of the carvable volume.
+struct Carved {
+  std::vector<cv::Mat> projected, footprint;
+  std::size_t voxels = 0;
+  double top_z = 0;  // the hull's highest voxel centre (the most negative z: Z points down)
+};
+
+Carved carve(const Rig& rig, const VoxelGrid& grid, const std::vector<cv::Mat>& masks) {
+  const VoxelLut lut(rig, grid);
+  VoxelList hull;
+  carveHull(lut, masks, hull);
+  Carved out;
+  out.voxels = hull.size();
+  for (const Eigen::Vector3f& p : hull.positions) out.top_z = std::min(out.top_z, double(p.z()));
+  for (const Camera& cam : rig.cameras) {
+    out.projected.push_back(projectHull(hull, grid.voxel_size, cam));
+    out.footprint.push_back(volumeFootprint(lut, cam));
+  }
+  return out;
+}
+
+// Silhouette/hull IoU per camera, three ways: inside the image of the rig's own volume
+// (what `hulltrack hull` reports as "iou"), inside the part of the image both rigs'
+// volumes cover (the very same silhouette pixels for both), and over the whole image
+// ("iou_full_image").
+enum Figure { kOwnVolume, kCommonVolume, kWholeImage, kFigures };
+const char* const kFigureNames[kFigures] = {"own volume", "common volume", "whole image"};
+
+double figure(Figure which, const Carved& carved, const Carved& other,
+              const std::vector<cv::Mat>& masks, std::size_t c) {
+  switch (which) {
+    case kOwnVolume:
+      return maskIoU(carved.projected[c], masks[c] & carved.footprint[c]);
+    case kCommonVolume: {
+      const cv::Mat common = carved.footprint[c] & other.footprint[c];
+      return maskIoU(carved.projected[c] & common, masks[c] & common);
+    }
+    default:
+      return maskIoU(carved.projected[c], masks[c]);
+  }
+}
+
+// Mean and standard error of the mean.
+struct Estimate {
+  double mean = 0, error = 0;
+};
+Estimate estimate(const std::vector<double>& samples) {
+  double sum = 0, sum_sq = 0;
+  for (double s : samples) sum += s, sum_sq += s * s;
+  const double n = double(samples.size());
+  Estimate e;
+  e.mean = sum / n;
+  e.error = std::sqrt(std::max(0.0, sum_sq / n - e.mean * e.mean) / (n - 1));
+  return e;
+}
+
+TEST(CalibUtrecht, ExtrinsicsReprojectUnderOnePixelInEveryCamera) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  const Rig config = configRig();
+  const ExtrinsicsResult result = recoverRig(config);
   ASSERT_EQ(result.cameras.size(), 4u);
   EXPECT_EQ(result.cameras[1].method, "detected");
   EXPECT_EQ(result.cameras[2].method, "detected");
@@ -118,6 +187,179 @@ TEST(CalibUtrecht, BadOutlineIsRefused) {
   const BoardOutline mirrored{kCam1Outline[1], kCam1Outline[0], kCam1Outline[3], kCam1Outline[2]};
   EXPECT_THROW(refineBoardFromOutline(board, config.cameras[0], boardImage("cam1"), mirrored),
                Error);
+}
+
+// Why config.xml's cameras sit 1.7-2.1 m above the floor and the recovered ones 1.35-1.45 m:
+// config.xml's world is not the 115 mm board's. The board's detected corners, traced back through
+// config.xml's cameras onto its floor plane, lie on a grid of about 145 mm x 159 mm, not
+// 115 mm x 115 mm, in all four cameras alike: config.xml's world is stretched 1.26 times
+// along X and 1.38 times along Y, and its cameras stand correspondingly farther out and
+// higher. The board itself has square cells: a pose fitted with cells 10% longer along Y
+// than X reprojects worse in every camera.
+TEST(CalibUtrecht, ConfigXmlWorldIsStretched) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  const BoardSpec board = BoardSpec::parse("chess:8x6:0.115");
+  const Rig config = configRig();
+  const Rig recovered = recoverRig(config).rig;
+  std::vector<BoardDetection> seen;
+  for (const Camera& cam : config.cameras) {
+    const cv::Mat image = boardImage(cam.name);
+    seen.push_back(cam.name == "cam1"   ? refineBoardFromOutline(board, cam, image, kCam1Outline)
+                   : cam.name == "cam4" ? refineBoardFromOutline(board, cam, image, kCam4Outline)
+                                        : orientLikePrior(board, cam, detectBoard(board, image)));
+    ASSERT_EQ(seen.back().pixels.size(), 48u) << cam.name;
+  }
+  for (std::size_t c = 0; c < config.size(); ++c) {
+    SCOPED_TRACE(config.cameras[c].name);
+    // Least squares: config-world (x, y) = [gx gy 1] * X, grid coordinates in squares.
+    Eigen::MatrixXd A(board.cornerCount(), 3), B(board.cornerCount(), 2);
+    for (int id = 0; id < board.cornerCount(); ++id) {
+      const cv::Point3d p = board.corner(id);
+      const Eigen::Vector2d pixel(seen[c].pixels[id].x, seen[c].pixels[id].y);
+      const Eigen::Vector3d centre = config.cameras[c].centre();
+      const Eigen::Vector3d ray = config.cameras[c].rayDirection(pixel);
+      const Eigen::Vector3d on_floor = centre - centre.z() / ray.z() * ray;
+      A.row(id) << p.x / board.square_m, p.y / board.square_m, 1;
+      B.row(id) << on_floor.x(), on_floor.y();
+    }
+    const Eigen::MatrixXd X = A.colPivHouseholderQr().solve(B);
+    const double along_x = X.col(0).head<2>().norm(), along_y = X.col(1).head<2>().norm();
+    std::printf("%s: config.xml puts the 115 mm squares at %.1f mm x %.1f mm\n",
+                config.cameras[c].name.c_str(), along_x * 1e3, along_y * 1e3);
+    EXPECT_NEAR(along_x / board.square_m, 1.26, 0.05);
+    EXPECT_NEAR(along_y / board.square_m, 1.38, 0.05);
+
+    // Reprojection RMS of a pose fitted to the detected corners with board cells
+    // y_over_x times as long along Y as along X.
+    const Camera& cam = config.cameras[c];
+    const auto rmsWithCells = [&](double y_over_x) {
+      std::vector<cv::Point3d> object;
+      std::vector<cv::Point2d> image;
+      for (int id = 0; id < board.cornerCount(); ++id) {
+        const cv::Point3d p = board.corner(id);
+        object.emplace_back(p.x, p.y * y_over_x, 0);
+        image.emplace_back(seen[c].pixels[id]);
+      }
+      const cv::Mat K = (cv::Mat_<double>(3, 3) << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+      const cv::Mat dist(1, 5, CV_64F, const_cast<double*>(cam.distortion.data()));
+      cv::Mat rvec, tvec;
+      cv::solvePnP(object, image, K, dist, rvec, tvec, false, cv::SOLVEPNP_IPPE);
+      cv::solvePnPRefineLM(object, image, K, dist, rvec, tvec);
+      std::vector<cv::Point2d> projected;
+      cv::projectPoints(object, rvec, tvec, K, dist, projected);
+      return cv::norm(projected, image, cv::NORM_L2) / std::sqrt(double(object.size()));
+    };
+    EXPECT_LT(rmsWithCells(1.0), rmsWithCells(1.1));
+    EXPECT_LT(rmsWithCells(1.0), rmsWithCells(1.0 / 1.1));
+  }
+}
+
+// The real-data bar: the recovered rig carves the seated person at least as well
+// as config.xml's rig, on the same masks (frame 0, background subtraction and cleanup as
+// the sensor runs them, on the whole image; the masks do not depend on the rig).
+//
+// The two rigs do not share a scale: config.xml's world is stretched about 1.3 times
+// (ConfigXmlWorldIsStretched), so the manifest's box and one-inch voxels in config.xml's
+// numbers are a smaller piece of the room, cut finer, than the same numbers in the
+// recovered, metric world. Both worlds have their origin at the board's first inner
+// corner and axes along it (orientations agree to 3 degrees), so the recovered rig gets
+// the manifest's grid scaled about that origin by the ratio of the two rigs' sizes (the
+// scale of the similarity taking config.xml's camera centres onto the recovered ones,
+// Umeyama): the same region of the room, cut as finely.
+//
+// Where a grid's voxel boundaries fall moves a camera's IoU by up to 0.008, so each figure
+// is the mean over the eight grid offsets {0, 1/2}^3 of a voxel, and "at least as well"
+// means, per camera, no lower than twice the standard error of the difference of those
+// means (0.001-0.003), and higher in the mean over the cameras.
+TEST(CalibUtrecht, RecoveredRigCarvesAtLeastAsWellAsConfigXml) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  const Dataset dataset =
+      loadDataset(std::filesystem::path(HULLTRACK_SOURCE_DIR) / "tests/data/utrecht4.json");
+  const Rig& config = dataset.rig;
+  const Rig recovered = recoverRig(config).rig;
+  const VoxelGrid config_grid =
+      VoxelGrid::fromBox(*dataset.volume_min, *dataset.volume_max, kOneInch);
+
+  std::vector<cv::Mat> masks;
+  {
+    DatasetReader reader(dataset);
+    std::vector<cv::Mat> frames;
+    ASSERT_TRUE(reader.read(0, frames));
+    for (std::size_t c = 0; c < config.size(); ++c) {
+      BackgroundModel model;
+      model.learn(reader.emptyScene(c, 0));
+      cv::Mat mask;
+      model.classify(frames[c], mask);
+      cleanupSilhouette(mask);
+      masks.push_back(mask);
+    }
+  }
+
+  Eigen::Matrix3Xd from(3, config.size()), to(3, config.size());
+  for (std::size_t c = 0; c < config.size(); ++c) {
+    from.col(c) = config.cameras[c].centre();
+    to.col(c) = recovered.cameras[c].centre();
+  }
+  const double scale = Eigen::umeyama(from, to, true).block<3, 3>(0, 0).col(0).norm();
+  EXPECT_NEAR(scale, 0.78, 0.03);
+  const VoxelGrid recovered_grid = VoxelGrid::fromBox(
+      scale * *dataset.volume_min, scale * *dataset.volume_max, scale * kOneInch);
+
+  // samples[rig][figure][camera]: one value per grid offset; rig 0 = config.xml,
+  // 1 = recovered, 2 = recovered on the manifest's numbers taken literally (a box 1.28
+  // times larger and voxels 1.28 times coarser than config.xml's, in the room; printed only).
+  constexpr int kPhases = 8;
+  const std::size_t n = config.size();
+  std::vector<std::vector<std::vector<std::vector<double>>>> samples(
+      3,
+      std::vector<std::vector<std::vector<double>>>(kFigures, std::vector<std::vector<double>>(n)));
+  double top_z[2] = {0, 0};
+  for (int k = 0; k < kPhases; ++k) {
+    const Eigen::Vector3d offset(k & 1, (k >> 1) & 1, (k >> 2) & 1);
+    VoxelGrid theirs_grid = config_grid, ours_grid = recovered_grid;
+    theirs_grid.origin += 0.5 * theirs_grid.voxel_size * offset;
+    ours_grid.origin += 0.5 * ours_grid.voxel_size * offset;
+    const Carved theirs = carve(config, theirs_grid, masks);
+    const Carved ours = carve(recovered, ours_grid, masks);
+    const Carved literal = carve(recovered, theirs_grid, masks);
+    top_z[0] += theirs.top_z / kPhases;
+    top_z[1] += ours.top_z / kPhases;
+    for (int f = 0; f < kFigures; ++f)
+      for (std::size_t c = 0; c < n; ++c) {
+        samples[0][f][c].push_back(figure(Figure(f), theirs, ours, masks, c));
+        samples[1][f][c].push_back(figure(Figure(f), ours, theirs, masks, c));
+        samples[2][f][c].push_back(figure(Figure(f), literal, theirs, masks, c));
+      }
+  }
+  std::printf("scale config.xml -> recovered %.3f; recovered grid %dx%dx%d of %.4f m\n", scale,
+              recovered_grid.nx, recovered_grid.ny, recovered_grid.nz, recovered_grid.voxel_size);
+  for (int f = 0; f < kFigures; ++f) {
+    double sum_theirs = 0, sum_ours = 0;
+    for (std::size_t c = 0; c < n; ++c) {
+      SCOPED_TRACE(config.cameras[c].name + ", " + kFigureNames[f]);
+      const Estimate theirs = estimate(samples[0][f][c]), ours = estimate(samples[1][f][c]);
+      const double error = std::hypot(theirs.error, ours.error);
+      std::printf("%s IoU, %s: config.xml %.3f, recovered %.3f (+-%.4f)",
+                  config.cameras[c].name.c_str(), kFigureNames[f], theirs.mean, ours.mean, error);
+      if (f != kCommonVolume)
+        std::printf(" (manifest grid taken literally: %.3f)", estimate(samples[2][f][c]).mean);
+      std::printf("\n");
+      // Per camera on the same silhouette pixels (the common volume, the whole image). Each
+      // rig's own volume covers slightly different pixels (in cam2 config.xml's 5% more), so
+      // there only the mean over the cameras is held to the bar.
+      if (f != kOwnVolume) EXPECT_GE(ours.mean, theirs.mean - 2 * error);
+      sum_theirs += theirs.mean;
+      sum_ours += ours.mean;
+    }
+    std::printf("mean IoU, %s: config.xml %.3f, recovered %.3f\n", kFigureNames[f], sum_theirs / n,
+                sum_ours / n);
+    EXPECT_GT(sum_ours, sum_theirs) << kFigureNames[f];
+  }
+  // The seated person (horse mask included) reaches 1.4 m above the floor in the metric
+  // world; config.xml's stretched world makes it 1.8 m.
+  std::printf("top of the hull: config.xml %.2f m, recovered %.2f m above the floor\n", -top_z[0],
+              -top_z[1]);
+  EXPECT_NEAR(-top_z[1], 1.4, 0.1);
 }
 
 }  // namespace
