@@ -38,7 +38,8 @@ BodyModel measuredBody() {
   for (Segment seg : {Segment::RightUpperArm, Segment::LeftUpperArm}) {
     SegmentDescription& d = s[int(seg)];
     const double side = d.placement.y() < 0 ? -1 : 1;
-    d.placement.y() = side * (torso.shape.coreHalfExtent.y() + torso.shape.radius + d.shape.radius);
+    d.placement.y() =
+        side * (torso.shape.coreHalfExtent.y() + torso.shape.radius + 0.5 * d.shape.radius);
   }
   return BodyModel(s);
 }

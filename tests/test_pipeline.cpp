@@ -14,13 +14,13 @@ namespace hulltrack {
 namespace {
 
 // What the pipeline reaches today on the quick standard scene at two-inch voxels, perfect
-// silhouettes, Levenberg-Marquardt tracker (measured 2026-12-13: mean 5.35 cm, worst joint
-// mean 9.6 cm (left hand), no lost frame), with a little headroom. The issue asks for
-// 2.0 cm and 3.5 cm per joint; the gap is mostly systematic (the acquired model's
-// shoulders and pelvis sit 5-11 cm from the CMU skeleton's joints with about 1 cm of
-// spread over frames), see the printed table.
-constexpr double kMeanBound = 0.060;
-constexpr double kJointBound = 0.110;
+// silhouettes, Levenberg-Marquardt tracker (measured 2026-12-13 after acquisition placed
+// the joints where they are measured: mean 4.13 cm, worst joint mean 5.9 cm (left elbow),
+// no lost frame), with a little headroom. The issue asks for 2.0 cm and 3.5 cm per joint;
+// the quick clip blends out of the T-pose in 0.3 s, and the arms' fast swing down is
+// where the tracker still falls behind (see the printed table).
+constexpr double kMeanBound = 0.045;
+constexpr double kJointBound = 0.065;
 
 class PipelineQuickScene : public ::testing::Test {
  protected:

@@ -122,6 +122,34 @@ double bandArea(const Points& points, const Eigen::Vector3d& from, const Eigen::
   return count * vs * vs * vs / std::max(t1 - t0, 1e-9);
 }
 
+// Radius of a limb from its voxels in the axial band [t0, t1]: twice the square root of
+// the smaller second moment of the cross-section (a disc of radius r has r^2 / 4 about
+// every diameter), with Sheppard's correction. The smaller one because a hull only adds
+// volume: where the cameras see a limb nearly end-on (the arms of the initialisation
+// pose, pointing at the side cameras of a four-camera ring) its hull is a wide lozenge
+// in one direction across the limb, while the other stays close to the limb's width.
+double bandRadius(const Points& points, const Eigen::Vector3d& from, const Eigen::Vector3d& dir,
+                  double t0, double t1, double vs) {
+  const Eigen::Vector3d u = dir.unitOrthogonal(), v = dir.cross(u);
+  double w = 0;
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d second = Eigen::Matrix2d::Zero();
+  for (const auto& p : points) {
+    const Eigen::Vector3d d = p - from;
+    const double f = overlapFraction(d.dot(dir), vs, t0, t1);
+    if (f <= 0) continue;
+    const Eigen::Vector2d q(d.dot(u), d.dot(v));
+    w += f;
+    mean += f * q;
+    second += f * q * q.transpose();
+  }
+  if (w <= 0) return 0;
+  mean /= w;
+  const Eigen::Matrix2d cov = second / w - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  return 2 * std::sqrt(std::max(eig.eigenvalues()(0) - vs * vs / 12, 1e-8));
+}
+
 // Distal end of a capsule limb along dir from `from`: the voxel volume beyond t_ref
 // equals a cylinder of area A up to the end minus the cap, plus the cap's half sphere.
 double distalEnd(const Points& points, const Eigen::Vector3d& from, const Eigen::Vector3d& dir,
@@ -182,108 +210,138 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     std::snprintf(m, sizeof m, "height %.2f m is not a person standing erect", stature);
     return refuse(m);
   }
+  // Body frame: arm span along y (to the person's left), x forward (the facing hint
+  // settles front from back), z up, origin on the floor. A first frame comes from the
+  // whole body's horizontal principal axes; but the hull's phantom wedges, which follow
+  // the cameras' directions rather than the person, turn those by several degrees (and
+  // the torso band's axes, a polygon cut by the four cameras' silhouette cones, even
+  // more). The arms are the long, straight part of the pose whose directions the hull
+  // keeps (their axes, not their positions: seen nearly end-on by a camera an arm's hull
+  // is a sheared prism whose centroid shifts sideways by centimetres), so the second
+  // pass turns the frame to the mean of the two arms' outward directions.
   Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
   for (const auto& p : body) cov += (p.head<2>() - mean_xy) * (p.head<2>() - mean_xy).transpose();
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig2(cov);
   Eigen::Vector2d forward2 = eig2.eigenvectors().col(0);  // minor axis
   if (forward2.dot(options.facing.head<2>()) < 0) forward2 = -forward2;
-  const Eigen::Vector3d fx(forward2.x(), forward2.y(), 0);
   const Eigen::Vector3d fz = Eigen::Vector3d::UnitZ();
-  const Eigen::Vector3d fy = fz.cross(fx);
   Eigen::Matrix3d world_from_body;
-  world_from_body << fx, fy, fz;
   const Eigen::Vector3d body_origin(mean_xy.x(), mean_xy.y(), floor_z);
-  Points local(body.size());
-  for (size_t i = 0; i < body.size(); ++i)
-    local[i] = world_from_body.transpose() * (body[i] - body_origin);
+  Points local(body.size()), band;
   const double h = stature;
-
   // Torso: the band between hips and armpits holds only the torso in this pose. Its
   // horizontal section is a stadium (the model's rounded slab): from its two second
   // moments solve for the half depth r and the flat half width w.
   const double band_lo = 0.57 * h, band_hi = 0.70 * h;
-  Points band;
-  for (const auto& p : local)
-    if (p.z() >= band_lo && p.z() < band_hi) band.push_back(p);
-  if (band.size() < 20) return refuse("no torso between hips and shoulders");
   Eigen::Vector2d torso_xy = Eigen::Vector2d::Zero();
-  for (const auto& p : band) torso_xy += p.head<2>();
-  torso_xy /= double(band.size());
-  double var_x = 0, y_extent = 0;
-  for (const auto& p : band) {
-    var_x += std::pow(p.x() - torso_xy.x(), 2);
-    y_extent = std::max(y_extent, std::abs(p.y() - torso_xy.y()));
-  }
-  // Both second moments, with Sheppard's correction for the grid. Moments rather than
-  // the area, because a carving that loses some voxels shrinks the area but not these.
-  double var_y = 0;
-  for (const auto& p : band) var_y += std::pow(p.y() - torso_xy.y(), 2);
-  var_x = var_x / band.size() - vs * vs / 12;
-  var_y = var_y / band.size() - vs * vs / 12;
-  // Stadium of flat half-width w and radius r: rectangle 2w x 2r plus two half discs.
-  auto stadiumVar = [](double w, double r, double* vx, double* vy) {
-    const double area = 4 * w * r + M_PI * r * r;
-    *vx = (4.0 / 3.0 * w * r * r * r + M_PI * r * r * r * r / 4) / area;
-    *vy = (4.0 / 3.0 * w * w * w * r + M_PI * r * r * w * w + 8.0 / 3.0 * w * r * r * r +
-           M_PI * r * r * r * r / 4) /
-          area;
-  };
-  double torso_r = std::sqrt(std::max(3 * var_x, 1e-6)), flat_w = 0;
-  for (int outer = 0; outer < 20; ++outer) {
-    double lo = 0, hi = 1.0, vx = 0, vy = 0;
-    for (int it = 0; it < 50; ++it) {  // var_y grows with w
-      const double mid = 0.5 * (lo + hi);
-      stadiumVar(mid, torso_r, &vx, &vy);
-      (vy < var_y ? lo : hi) = mid;
-    }
-    flat_w = 0.5 * (lo + hi);
-    lo = 0.01;
-    hi = 0.5;
-    for (int it = 0; it < 50; ++it) {  // var_x grows with r
-      const double mid = 0.5 * (lo + hi);
-      stadiumVar(flat_w, mid, &vx, &vy);
-      (vx < var_x ? lo : hi) = mid;
-    }
-    torso_r = 0.5 * (lo + hi);
-  }
-  const double torso_w = flat_w + torso_r;
-  if (y_extent > 0.35 * h) return refuse("arms are not extended to the sides (torso too wide)");
-
-  // Grow out from the torso: beyond its sides at chest height are the arms, below the
-  // crotch the legs, above the shoulders the head.
+  double torso_r = 0, torso_w = 0;
   Points arm[2], leg[2], head;
-  for (const auto& p : local) {
-    const double dy = p.y() - torso_xy.y();
-    const int side = dy < 0 ? 0 : 1;  // 0 = right (-y)
-    if (p.z() > 0.6 * h && std::abs(dy) > torso_w + vs)
-      arm[side].push_back(p);
-    else if (p.z() < 0.45 * h)
-      leg[side].push_back(p);
-  }
   const char* side_name[2] = {"right", "left"};
   Axis arm_axis[2], leg_axis[2];
-  for (int s = 0; s < 2; ++s) {
-    if (arm[s].size() < 30)
-      return refuse(std::string("arms are not extended to the sides (no ") + side_name[s] +
-                    " arm)");
-    arm_axis[s] = principalAxis(arm[s]);
-    Eigen::Vector3d& d = arm_axis[s].direction;
-    if (d.y() * (s == 0 ? -1 : 1) < 0) d = -d;  // outwards
-    if (std::asin(std::min(1.0, std::abs(d.z()))) > options.maxArmElevation ||
-        std::abs(d.y()) < std::cos(0.7))
-      return refuse(std::string("arms are not extended to the sides (") + side_name[s] +
-                    " arm points elsewhere)");
-    if (leg[s].size() < 30) return refuse("legs are not apart");
-    leg_axis[s] = principalAxis(leg[s]);
-    if (leg_axis[s].direction.z() > 0) leg_axis[s].direction = -leg_axis[s].direction;
-    if (std::acos(std::min(1.0, -leg_axis[s].direction.z())) > options.maxLegTilt)
-      return refuse(std::string("legs are not apart (") + side_name[s] + " leg is not upright)");
+  for (int pass = 0; pass < 2; ++pass) {
+    const Eigen::Vector3d fx(forward2.x(), forward2.y(), 0);
+    world_from_body << fx, fz.cross(fx), fz;
+    for (size_t i = 0; i < body.size(); ++i)
+      local[i] = world_from_body.transpose() * (body[i] - body_origin);
+    band.clear();
+    for (const auto& p : local)
+      if (p.z() >= band_lo && p.z() < band_hi) band.push_back(p);
+    if (band.size() < 20) return refuse("no torso between hips and shoulders");
+    torso_xy.setZero();
+    for (const auto& p : band) torso_xy += p.head<2>();
+    torso_xy /= double(band.size());
+    double var_x = 0, y_extent = 0;
+    for (const auto& p : band) {
+      var_x += std::pow(p.x() - torso_xy.x(), 2);
+      y_extent = std::max(y_extent, std::abs(p.y() - torso_xy.y()));
+    }
+    // Both second moments, with Sheppard's correction for the grid. Moments rather than
+    // the area, because a carving that loses some voxels shrinks the area but not these.
+    double var_y = 0;
+    for (const auto& p : band) var_y += std::pow(p.y() - torso_xy.y(), 2);
+    var_x = var_x / band.size() - vs * vs / 12;
+    var_y = var_y / band.size() - vs * vs / 12;
+    // Stadium of flat half-width w and radius r: rectangle 2w x 2r plus two half discs.
+    auto stadiumVar = [](double w, double r, double* vx, double* vy) {
+      const double area = 4 * w * r + M_PI * r * r;
+      *vx = (4.0 / 3.0 * w * r * r * r + M_PI * r * r * r * r / 4) / area;
+      *vy = (4.0 / 3.0 * w * w * w * r + M_PI * r * r * w * w + 8.0 / 3.0 * w * r * r * r +
+             M_PI * r * r * r * r / 4) /
+            area;
+    };
+    double flat_w = 0;
+    torso_r = std::sqrt(std::max(3 * var_x, 1e-6));
+    for (int outer = 0; outer < 20; ++outer) {
+      double lo = 0, hi = 1.0, vx = 0, vy = 0;
+      for (int it = 0; it < 50; ++it) {  // var_y grows with w
+        const double mid = 0.5 * (lo + hi);
+        stadiumVar(mid, torso_r, &vx, &vy);
+        (vy < var_y ? lo : hi) = mid;
+      }
+      flat_w = 0.5 * (lo + hi);
+      lo = 0.01;
+      hi = 0.5;
+      for (int it = 0; it < 50; ++it) {  // var_x grows with r
+        const double mid = 0.5 * (lo + hi);
+        stadiumVar(flat_w, mid, &vx, &vy);
+        (vx < var_x ? lo : hi) = mid;
+      }
+      torso_r = 0.5 * (lo + hi);
+    }
+    torso_w = flat_w + torso_r;
+    if (y_extent > 0.35 * h) return refuse("arms are not extended to the sides (torso too wide)");
+
+    // Grow out from the torso: beyond its sides at chest height are the arms, below the
+    // crotch the legs, above the shoulders the head.
+    for (int s = 0; s < 2; ++s) {
+      arm[s].clear();
+      leg[s].clear();
+    }
+    for (const auto& p : local) {
+      const double dy = p.y() - torso_xy.y();
+      const int side = dy < 0 ? 0 : 1;  // 0 = right (-y)
+      if (p.z() > 0.6 * h && std::abs(dy) > torso_w + vs)
+        arm[side].push_back(p);
+      else if (p.z() < 0.45 * h)
+        leg[side].push_back(p);
+    }
+    for (int s = 0; s < 2; ++s) {
+      if (arm[s].size() < 30)
+        return refuse(std::string("arms are not extended to the sides (no ") + side_name[s] +
+                      " arm)");
+      arm_axis[s] = principalAxis(arm[s]);
+      Eigen::Vector3d& d = arm_axis[s].direction;
+      if (d.y() * (s == 0 ? -1 : 1) < 0) d = -d;  // outwards
+      if (std::asin(std::min(1.0, std::abs(d.z()))) > options.maxArmElevation ||
+          std::abs(d.y()) < std::cos(0.7))
+        return refuse(std::string("arms are not extended to the sides (") + side_name[s] +
+                      " arm points elsewhere)");
+      if (leg[s].size() < 30) return refuse("legs are not apart");
+      leg_axis[s] = principalAxis(leg[s]);
+      if (leg_axis[s].direction.z() > 0) leg_axis[s].direction = -leg_axis[s].direction;
+      if (std::acos(std::min(1.0, -leg_axis[s].direction.z())) > options.maxLegTilt)
+        return refuse(std::string("legs are not apart (") + side_name[s] + " leg is not upright)");
+    }
+    if (pass == 1) break;
+    // Lateral = the horizontal part of the mean outward arm direction.
+    Eigen::Vector2d lateral = (arm_axis[1].direction - arm_axis[0].direction).head<2>();
+    if (!(lateral.norm() > 0.5) || lateral.y() < std::cos(0.35) * lateral.norm()) break;
+    lateral.normalize();  // in the first body frame; forward = lateral turned by -90 deg
+    const Eigen::Vector2d forward_local(lateral.y(), -lateral.x());
+    forward2 = (forward_local.x() * forward2 +
+                forward_local.y() * Eigen::Vector2d(-forward2.y(), forward2.x()))
+                   .normalized();
   }
   // Legs apart: the column between them is empty from the shins to the thighs.
   int between = 0;
   for (const auto& p : local)
     if (p.z() > 0.1 * h && p.z() < 0.4 * h && std::abs(p.y() - torso_xy.y()) < 0.5 * vs) ++between;
   if (between > 0) return refuse("legs are not apart");
+  // ... and the legs spread: feet wider apart than the hips (parallel legs a few
+  // centimetres apart show no crotch to the cameras).
+  const double splay = std::asin(std::clamp(leg_axis[1].direction.y(), -1.0, 1.0)) -
+                       std::asin(std::clamp(leg_axis[0].direction.y(), -1.0, 1.0));
+  if (splay < 0.1) return refuse("legs are not apart (feet no wider than the hips)");
 
   // Columns of the torso, keyed by (x, y) cell: lowest and highest voxel.
   struct Column {
@@ -315,7 +373,10 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     const double dy = std::abs(c.y - torso_xy.y());
     const double round = rounding(c);
     if (std::isnan(round)) continue;
-    if (dy < 0.75 * vs && c.low < 0.6 * h) bottoms.push_back(c.low - 0.5 * vs + round);
+    // Only near the torso's middle, where the rounding is flat: at its front and back
+    // the rounding height changes by centimetres per voxel and the median turns noisy.
+    if (dy < 0.75 * vs && c.low < 0.6 * h && std::abs(c.x - torso_xy.x()) < 0.6 * torso_r)
+      bottoms.push_back(c.low - 0.5 * vs + round);
     if (dy > 0.65 * torso_w && dy < torso_w - vs && c.high > 0.6 * h)
       tops.push_back(c.high + 0.5 * vs - round);
   }
@@ -325,9 +386,13 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   const double torso_top = medianOf(tops) + torso_r;
 
   std::array<SegmentDescription, kSegmentCount> seg = defaultBodyModel(h).segments();
-  // Arms: shoulder where the arm's axis is one upper-arm radius beyond the torso side;
-  // wrist from the forearm's volume; the elbow splits the straight arm by proportion.
-  double upper_len = 0, fore_len = 0, r_upper = 0, r_fore = 0, shoulder_z = 0;
+  // Arms: the shoulder (glenohumeral) joint centre is the centre of the humeral head,
+  // which sits in the glenoid at the chest wall: on the arm's axis, about one humeral
+  // head radius (half the upper arm's radius) beyond the torso's side. Wrist from the
+  // forearm's volume; the elbow splits the straight arm by proportion. Each shoulder is
+  // placed at its own arm's axis sideways; height and depth are the mean of both arms',
+  // whose positions the hull shifts in opposite directions (see the body frame above).
+  double upper_len = 0, fore_len = 0, r_upper = 0, r_fore = 0;
   Eigen::Vector3d shoulder_point[2], arm_dir[2];
   for (int s = 0; s < 2; ++s) {
     const Axis& a = arm_axis[s];
@@ -336,7 +401,7 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     Eigen::Vector3d shoulder = a.centroid;
     double length = 0, ra = 0, rf = 0;
     for (int pass = 0; pass < 3; ++pass) {
-      const double target_y = torso_xy.y() + sign * (torso_w + r_ua);
+      const double target_y = torso_xy.y() + sign * (torso_w + 0.5 * r_ua);
       const double t = (target_y - a.centroid.y()) / a.direction.y();
       shoulder = a.centroid + t * a.direction;
       double t_far = 0;
@@ -344,22 +409,19 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
       const double fore_area =
           bandArea(arm[s], shoulder, a.direction, 0.65 * t_far, 0.85 * t_far, vs);
       length = distalEnd(arm[s], shoulder, a.direction, 0.85 * t_far, fore_area, vs);
-      const double upper_area =
-          bandArea(arm[s], shoulder, a.direction, 0.3 * length, 0.5 * length, vs);
-      ra = std::sqrt(upper_area / M_PI);
-      rf = std::sqrt(fore_area / M_PI);
+      ra = bandRadius(arm[s], shoulder, a.direction, 0.3 * length, 0.5 * length, vs);
+      rf = bandRadius(arm[s], shoulder, a.direction, 0.65 * t_far, 0.85 * t_far, vs);
       r_ua = ra;
     }
     upper_len += 0.5 * kUpperArmFraction * length;
     fore_len += 0.5 * (1 - kUpperArmFraction) * length;
     r_upper += 0.5 * ra;
     r_fore += 0.5 * rf;
-    shoulder_z += 0.5 * (shoulder.z() - pelvis_z);
     shoulder_point[s] = shoulder;
     arm_dir[s] = a.direction;
   }
   // Legs: hip on the leg's axis at pelvis height, ankle from the shin's volume.
-  double thigh_len = 0, shin_len = 0, r_thigh = 0, r_shin = 0, hip_y = 0;
+  double thigh_len = 0, shin_len = 0, r_thigh = 0, r_shin = 0;
   Eigen::Vector3d hip_point[2];
   for (int s = 0; s < 2; ++s) {
     const Axis& a = leg_axis[s];
@@ -369,12 +431,11 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     for (const auto& p : leg[s]) t_far = std::max(t_far, (p - hip).dot(a.direction));
     const double shin_area = bandArea(leg[s], hip, a.direction, 0.65 * t_far, 0.85 * t_far, vs);
     const double length = distalEnd(leg[s], hip, a.direction, 0.85 * t_far, shin_area, vs);
-    const double thigh_area = bandArea(leg[s], hip, a.direction, 0.25 * length, 0.42 * length, vs);
+
     thigh_len += 0.5 * kThighFraction * length;
     shin_len += 0.5 * (1 - kThighFraction) * length;
-    r_thigh += 0.5 * std::sqrt(thigh_area / M_PI);
-    r_shin += 0.5 * std::sqrt(shin_area / M_PI);
-    hip_y += 0.5 * std::abs(hip.y() - torso_xy.y());
+    r_thigh += 0.5 * bandRadius(leg[s], hip, a.direction, 0.25 * length, 0.42 * length, vs);
+    r_shin += 0.5 * bandRadius(leg[s], hip, a.direction, 0.65 * t_far, 0.85 * t_far, vs);
     hip_point[s] = hip;
   }
   // Head: the voxels above the shoulders; its radius from its widest layers' area.
@@ -399,17 +460,29 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     if (!(len > plausible_lo && len < plausible_hi))
       return refuse("limb lengths are implausible for an initialisation pose");
 
-  // Fill the model: limits and topology from the default, geometry measured.
+  // Fill the model: limits and topology from the default, geometry measured. The torso
+  // frame has its origin midway between the two measured hip centres; hips, shoulders,
+  // neck and the torso's shape sit where they were measured relative to it (a person's
+  // shoulders are rarely right above the hips, nor the chest centred on them).
   const double core_height = torso_top - torso_r - pelvis_z;
   if (!(core_height > 0.1 * h)) return refuse("torso is implausibly short");
+  const Eigen::Vector3d pelvis_local = 0.5 * (hip_point[0] + hip_point[1]);
   SegmentDescription& torso = seg[int(Segment::Torso)];
-  torso.shape.coreCentre = {0, 0, core_height / 2};
+  torso.shape.coreCentre = {torso_xy.x() - pelvis_local.x(), torso_xy.y() - pelvis_local.y(),
+                            core_height / 2};
   torso.shape.coreHalfExtent = {0, std::max(torso_w - torso_r, 0.0), core_height / 2};
   torso.shape.radius = torso_r;
+  // Neck: the head and neck turn about the cervicothoracic junction (C7/T1), at the
+  // height of the shoulder joints; the head's core is measured from there.
+  Eigen::Vector2d head_xy = Eigen::Vector2d::Zero();
+  for (const auto& p : head) head_xy += p.head<2>();
+  head_xy /= double(head.size());
+  const double neck_z = 0.5 * (shoulder_point[0].z() + shoulder_point[1].z());
   SegmentDescription& hd = seg[int(Segment::Head)];
-  hd.placement = {0, 0, core_height + torso_r};
-  const double head_core_top = head_top - r_head - torso_top;
-  const double head_core_bottom = std::min(0.5 * r_head, head_core_top);
+  hd.placement = {head_xy.x() - pelvis_local.x(), head_xy.y() - pelvis_local.y(),
+                  neck_z - pelvis_local.z()};
+  const double head_core_top = head_top - r_head - neck_z;
+  const double head_core_bottom = std::min(torso_top - neck_z + 0.5 * r_head, head_core_top);
   hd.shape.coreCentre = {0, 0, 0.5 * (head_core_top + head_core_bottom)};
   hd.shape.coreHalfExtent = {0, 0, 0.5 * (head_core_top - head_core_bottom)};
   hd.shape.radius = r_head;
@@ -421,18 +494,22 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     d.shape.radius = radius;
   };
   for (int s = 0; s < 2; ++s) {
-    const double sign = s == 0 ? -1 : 1;
     const Segment ua = s == 0 ? Segment::RightUpperArm : Segment::LeftUpperArm;
     const Segment fa = s == 0 ? Segment::RightForearm : Segment::LeftForearm;
     const Segment th = s == 0 ? Segment::RightThigh : Segment::LeftThigh;
     const Segment sh = s == 0 ? Segment::RightShin : Segment::LeftShin;
     limb(ua, upper_len, r_upper);
+    // Left and right joints share depth (and the shoulders height): see above.
+    Eigen::Vector3d shoulder = shoulder_point[s], hip = hip_point[s];
+    shoulder.x() = 0.5 * (shoulder_point[0].x() + shoulder_point[1].x());
+    shoulder.z() = 0.5 * (shoulder_point[0].z() + shoulder_point[1].z());
+    hip.x() = pelvis_local.x();
     limb(fa, fore_len, r_fore);
     limb(th, thigh_len, r_thigh);
     limb(sh, shin_len, r_shin);
-    seg[int(ua)].placement = {0, sign * (torso_w + r_upper), shoulder_z};
+    seg[int(ua)].placement = shoulder - pelvis_local;
     seg[int(fa)].placement = {0, 0, -upper_len};
-    seg[int(th)].placement = {0, sign * hip_y, 0};
+    seg[int(th)].placement = hip - pelvis_local;
     seg[int(sh)].placement = {0, 0, -thigh_len};
   }
   AcquisitionResult result;
@@ -444,7 +521,6 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
 
   // Initial pose: torso at the pelvis in the body frame; limbs along their axes.
   Pose& pose = result.pose;
-  const Eigen::Vector3d pelvis_local(torso_xy.x(), torso_xy.y(), pelvis_z);
   pose.torsoPosition = body_origin + world_from_body * pelvis_local;
   pose.torsoRotation = Eigen::Quaterniond(world_from_body);
   pose.jointRotation[int(Segment::RightUpperArm)] = swingTo(arm_dir[0]);

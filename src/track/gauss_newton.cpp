@@ -17,7 +17,11 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
   PoseTangent gradient = PoseTangent::Zero();
   for (int s = 0; s < kSegmentCount; ++s) {
     // The floor: minimum_mass voxels spread over the shape resist a twist about the
-    // shape's centre like a point cloud of that inertia would.
+    // shape's centre like a point cloud of that inertia would. It resists the segment's
+    // motion relative to its parent (its own joint's DOF), not its motion in the world:
+    // a world-space floor on a forearm without voxels holds the forearm still while the
+    // upper arm swings, and the elbow folds up frame after frame; relative to the parent
+    // the forearm keeps its elbow angle and goes where the upper arm takes it.
     const SegmentShape& shape = model.segment(s).shape;
     Eigen::Matrix<double, 6, 6> floor = Eigen::Matrix<double, 6, 6>::Zero();
     const Eigen::Vector3d c = shape.coreCentre;
@@ -33,7 +37,11 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
     SegmentJacobian local;
     local.topRows<3>() = data.rotation[s].transpose() * jacobians[s].topRows<3>();
     local.bottomRows<3>() = data.rotation[s].transpose() * jacobians[s].bottomRows<3>();
-    hessian.noalias() += local.transpose() * (sums[s].hessian + floor) * local;
+    SegmentJacobian own = SegmentJacobian::Zero();
+    const SegmentDescription& d = model.segment(s);
+    own.middleCols(d.dofOffset, d.dofCount) = local.middleCols(d.dofOffset, d.dofCount);
+    hessian.noalias() += local.transpose() * sums[s].hessian * local;
+    hessian.noalias() += own.transpose() * floor * own;
     gradient.noalias() += local.transpose() * sums[s].gradient;
   }
   const double scale = hessian.trace() / kPoseDof;
