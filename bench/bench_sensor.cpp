@@ -1,6 +1,6 @@
 // The sensor on the standard bench rig (DESIGN.md): 4 cameras, 640x480, the [-1,1]^2 x
-// [0,2] m box, a person rendered from real motion capture (CMU 131_01) over a uniform
-// background with sensor noise. Per 4-camera frame: upload, background subtraction,
+// [0,2] m box, the person of the standard scene (real motion capture, CMU 131_01, placed
+// in the volume as `hulltrack run` places it) over a uniform background with sensor noise. Per 4-camera frame: upload, background subtraction,
 // cleanup, carving + compaction, readback and the whole sensor, on the Vulkan device
 // (lavapipe on CI) and on the CPU twins in the same run, plus OpenCV's MOG2 on the same
 // four frames as the peer a user would otherwise pick.
@@ -9,11 +9,10 @@
 // the benchmark's own time is the whole sensor.
 #include <benchmark/benchmark.h>
 
-#include <filesystem>
 #include <map>
 #include <opencv2/video/background_segm.hpp>
 
-#include "hulltrack/bvh.hpp"
+#include "hulltrack/pipeline.hpp"
 #include "hulltrack/sensor.hpp"
 #include "hulltrack/synth.hpp"
 
@@ -29,22 +28,18 @@ struct BenchScene {
 const BenchScene& scene() {
   static const BenchScene s = [] {
     BenchScene s;
-    const auto bvh_path =
-        std::filesystem::path(HULLTRACK_DATA_DIR) / "mocap" / "cmu_131_01_metres.bvh";
-    Bvh bvh = readBvh(bvh_path);
-    JointRoles roles = recogniseJointRoles(bvh);
-    SynthOptions options;
-    options.render.noise_sigma = 2.0;
-    SyntheticScene synth(std::move(bvh), std::move(roles), s.rig, options);
+    RenderOptions render;
+    render.noise_sigma = 2.0;
+    const auto synth = makeStandardScene(false, render);
+    s.rig = synth->rig();
     s.empty.resize(s.rig.size());
     std::vector<cv::Mat> images;
     for (int i = 0; i < 20; ++i) {
-      synth.renderEmptyScene(i, images);
+      synth->renderEmptyScene(i, images);
       for (std::size_t c = 0; c < s.rig.size(); ++c) s.empty[c].push_back(images[c].clone());
     }
-    // The middle of the walk: the motion is centred on the rig, so the person stands near
-    // the middle of the capture volume (the ends of the walk leave it).
-    synth.render(synth.frameCount() / 2, s.frame);
+    // The middle of the walk, where the person crosses the middle of the capture volume.
+    synth->render(synth->frameCount() / 2, s.frame);
     return s;
   }();
   return s;

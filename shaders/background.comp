@@ -6,7 +6,9 @@
 //
 // One invocation classifies 4 consecutive pixels: it reads their 12 bytes of BGR8 as 3
 // words and writes their 4 mask bytes as one word, so no two invocations touch the same
-// word and no 8-bit storage extension is needed.
+// word and no 8-bit storage extension is needed. Invocation i takes the i-th group of 4
+// pixels of the camera's list: all groups, or only those a voxel can see (the sensor's
+// region), so that pixels outside the capture volume's image cost nothing.
 layout(local_size_x = 256) in;
 
 // All cameras' frames, BGR8 packed, rows contiguous; this camera from word frame_word.
@@ -21,6 +23,9 @@ layout(std430, binding = 2) buffer Means { uvec4 means[]; };
 // so each invocation reads and writes its model with 16-byte loads and stores (lavapipe
 // turns every load of a lane into its own memory access; fewer, wider ones are faster).
 layout(std430, binding = 3) readonly buffer Whitening { uvec4 whitening[]; };
+// All cameras' lists of the groups of 4 pixels to classify (group g = pixels 4g..4g+3 of
+// the camera), increasing; this camera's from entry group_first.
+layout(std430, binding = 4) readonly buffer Groups { uint groups[]; };
 
 layout(push_constant) uniform Params {
   uint pixel_count;   // this camera's width * height
@@ -32,6 +37,8 @@ layout(push_constant) uniform Params {
   uint shadow_hi_q10;
   uint shadow_chroma_q10;
   uint rate_q12;
+  uint group_count;   // entries of this camera's group list
+  uint group_first;   // its first entry in groups
 };
 
 int lowHalf(uint w) { return int(w << 16) >> 16; }  // sign-extended int16
@@ -74,9 +81,9 @@ uint classifyPixel(ivec3 colour, inout uint m_lo, inout uint m_hi, uint w0, uint
 }
 
 void main() {
-  const uint group = gl_GlobalInvocationID.x;
+  if (gl_GlobalInvocationID.x >= group_count) return;
+  const uint group = groups[group_first + gl_GlobalInvocationID.x];
   const uint first = group * 4u;
-  if (first >= pixel_count) return;
   const uint n = min(4u, pixel_count - first);
   // The 3n bytes of these pixels are bytes 12 group .. 12 group + 3n - 1 of the frame:
   // words 3 group + k for 4k < 3n (never past the camera's frame).

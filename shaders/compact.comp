@@ -1,6 +1,7 @@
 #version 450
-// Visual-hull carving, pass 3 of 3: writes each occupied voxel's grid index and world
-// centre at its scanned offset, so the list is compact and in increasing grid order.
+// Visual-hull carving, pass 4 of 4: writes each occupied voxel's grid index and world
+// centre at its scanned offset, so the list is compact and in increasing grid order. Only
+// the runs the cull pass kept can hold an occupied voxel; one invocation per kept run.
 layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer Occupancy { uint occupancy[]; };
@@ -8,6 +9,8 @@ layout(std430, binding = 1) readonly buffer Offsets { uint offsets[]; };
 layout(std430, binding = 2) readonly buffer Candidates { uint candidates[]; };  // grid indices
 layout(std430, binding = 3) writeonly buffer OutIndices { uint out_indices[]; };
 layout(std430, binding = 4) writeonly buffer OutPositions { float out_positions[]; };  // xyz
+// kept[0] = number of runs the cull pass kept, kept[1 + i] = their words.
+layout(std430, binding = 5) readonly buffer Kept { uint kept[]; };
 
 layout(push_constant) uniform Params {
   uint word_count;
@@ -20,8 +23,8 @@ layout(push_constant) uniform Params {
 };
 
 void main() {
-  const uint w = gl_GlobalInvocationID.x;
-  if (w >= word_count) return;
+  if (gl_GlobalInvocationID.x >= kept[0]) return;
+  const uint w = kept[1u + gl_GlobalInvocationID.x];
   uint bits = occupancy[w];
   uint at = offsets[w];
   while (bits != 0u) {

@@ -3,6 +3,7 @@
 // different sizes, odd pixel counts, shadows, moving objects) and on real video.
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -77,6 +78,62 @@ TEST(BackgroundGpu, MasksAndModelsEqualTheCpuTwin) {
   // Both classes occur plentifully, so the comparison compared something.
   EXPECT_GT(foreground, 1000u);
   EXPECT_GT(background, 10000u);
+  EXPECT_EQ(ctx->validationMessages(), 0u);
+}
+
+// The sensor's regions: only the pixels of a region (whole groups of 4 in row-major
+// order) are classified, by both twins alike; outside it the masks are 0 and the models
+// keep what they learnt.
+TEST(BackgroundGpu, RegionLimitsBothTwinsToTheSamePixels) {
+  auto ctx = GpuContext::create({"", true});
+  const std::vector<cv::Size> sizes = {{64, 48}, {37, 23}};
+  BackgroundOptions options;
+  options.learning_rate = 0.05;
+  detail::GpuBackgroundStage gpu(*ctx, sizes, options);
+  std::vector<BackgroundModel> cpu(sizes.size(), BackgroundModel(options));
+  std::vector<cv::Mat> regions, learnt_means;
+  cv::RNG rng(7);
+  for (std::size_t c = 0; c < sizes.size(); ++c) {
+    std::vector<cv::Mat> empty;
+    for (int k = 0; k < 10; ++k) empty.push_back(scene(sizes[c], -1, rng));
+    gpu.learn(c, empty);
+    cpu[c].learn(empty);
+    learnt_means.push_back(cpu[c].means().clone());
+    cv::Mat region(sizes[c], CV_8U, cv::Scalar(0));
+    cv::circle(region, {sizes[c].width / 2, sizes[c].height / 2}, sizes[c].height / 3,
+               cv::Scalar(255), cv::FILLED);
+    for (std::size_t g = 0; g < region.total(); g += 4) {  // widen to whole groups
+      const std::size_t end = std::min(g + 4, region.total());
+      if (std::any_of(region.data + g, region.data + end, [](uint8_t v) { return v; }))
+        std::fill(region.data + g, region.data + end, uint8_t(255));
+    }
+    gpu.setRegion(c, region);
+    regions.push_back(region);
+  }
+  std::size_t foreground = 0;
+  for (int frame = 0; frame < 6; ++frame) {
+    std::vector<cv::Mat> frames;
+    for (const cv::Size& s : sizes) frames.push_back(scene(s, frame, rng));
+    const std::vector<cv::Mat> gpu_masks = gpu.classify(frames);
+    for (std::size_t c = 0; c < sizes.size(); ++c) {
+      cv::Mat cpu_mask;
+      cpu[c].classify(frames[c], cpu_mask, regions[c]);
+      ASSERT_EQ(cv::countNonZero(gpu_masks[c] != cpu_mask), 0) << "camera " << c;
+      ASSERT_EQ(cv::countNonZero(cpu_mask & ~regions[c]), 0) << "foreground outside the region";
+      foreground += cv::countNonZero(cpu_mask);
+    }
+  }
+  EXPECT_GT(foreground, 100u);
+  for (std::size_t c = 0; c < sizes.size(); ++c) {
+    EXPECT_EQ(cv::countNonZero(gpu.means(c).reshape(1) != cpu[c].means().reshape(1)), 0);
+    // Outside the region the model is as learnt; inside, the adaptive update moved it.
+    cv::Mat outside;
+    cv::cvtColor(~regions[c], outside, cv::COLOR_GRAY2BGR);
+    const cv::Mat changed = cv::Mat(cpu[c].means() != learnt_means[c]);
+    EXPECT_EQ(cv::countNonZero(cv::Mat(changed & outside).reshape(1)), 0);
+    EXPECT_GT(cv::countNonZero(changed.reshape(1)), 0);
+  }
+  EXPECT_THROW(gpu.setRegion(0, regions[0]), Error);  // after record()
   EXPECT_EQ(ctx->validationMessages(), 0u);
 }
 

@@ -115,6 +115,41 @@ TEST(Carve, GpuListEqualsCpuTwin) {
   EXPECT_EQ(ctx->validationMessages(), 0u);
 }
 
+// The carve pass skips runs of voxels that some camera sees only in mask tiles without
+// foreground. With clean silhouettes (no salt) most runs are skipped; the list must stay
+// the CPU twin's on cameras of odd sizes (partial tiles), on one so large that tiles
+// grow to 16 pixels, and on one that sees only part of the volume (runs it cannot skip).
+TEST(Carve, SkippingEmptyTilesKeepsTheCpuTwinsList) {
+  Rig rig = makeBenchRig(4);
+  rig.cameras[1].width = 637;  // a crop: 637 x 479, not whole tiles
+  rig.cameras[1].height = 479;
+  Camera& large = rig.cameras[2];  // 2560 x 1920: more than 256 tiles of 8 pixels a side
+  large.fx *= 4, large.fy *= 4, large.cx *= 4, large.cy *= 4;
+  large.width *= 4, large.height *= 4;
+  rig.cameras[3].width = 380;  // sees part of the volume only
+  auto ctx = GpuContext::create({"", true});
+  std::mt19937 rng(11);
+  const VoxelLut lut(rig, VoxelGrid::benchVolume(kOneInch), 3);
+  detail::GpuCarveStage gpu(*ctx, lut);
+  for (int frame = 0; frame < 3; ++frame) {
+    auto masks = sphereMasks(rig, rng);
+    for (std::size_t c = 0; c < rig.size(); ++c) {  // only the spheres, and a few specks
+      cv::Mat clean(masks[c].size(), CV_8U, cv::Scalar(0));
+      cv::Mat discs;
+      cv::morphologyEx(masks[c], discs, cv::MORPH_OPEN, cv::Mat::ones(3, 3, CV_8U));
+      discs.copyTo(clean);
+      for (int k = 0; k < 20; ++k) clean.at<uint8_t>(rng() % clean.rows, rng() % clean.cols) = 255;
+      masks[c] = clean;
+    }
+    VoxelList cpu_list, gpu_list;
+    carveHull(lut, masks, cpu_list);
+    gpu.carve(masks, gpu_list);
+    ASSERT_GT(cpu_list.size(), 1000u);
+    ASSERT_EQ(gpu_list.indices, cpu_list.indices) << "frame " << frame;
+  }
+  EXPECT_EQ(ctx->validationMessages(), 0u);
+}
+
 TEST(Carve, EmptyMasksGiveAnEmptyList) {
   const Rig rig = makeBenchRig(4);
   auto ctx = GpuContext::create({"", true});

@@ -54,9 +54,11 @@ TEST(Sensor, GpuPipelineEqualsCpuTwinsFrameByFrame) {
     const auto e = emptyScene(rig, rng);
     for (std::size_t c = 0; c < rig.size(); ++c) learning[c].push_back(e[c]);
   }
-  for (bool cleanup : {true, false}) {
+  for (int variant = 0; variant < 3; ++variant) {
     SensorOptions options;
+    const bool cleanup = variant != 1;
     options.cleanup_enabled = cleanup;
+    options.restrict_to_volume = variant != 2;
     auto ctx = GpuContext::create({"", true});
     Sensor gpu(rig, VoxelGrid::benchVolume(kTwoInch), options, ctx);
     Sensor cpu(rig, VoxelGrid::benchVolume(kTwoInch), options, nullptr);
@@ -75,13 +77,61 @@ TEST(Sensor, GpuPipelineEqualsCpuTwinsFrameByFrame) {
       const SensorFrame& c = cpu.process(frames);
       for (std::size_t k = 0; k < rig.size(); ++k)
         ASSERT_EQ(cv::countNonZero(g.masks[k] != c.masks[k]), 0)
-            << "camera " << k << " frame " << frame << " cleanup " << cleanup;
+            << "camera " << k << " frame " << frame << " variant " << variant;
       ASSERT_GT(c.voxels.size(), 200u);
       ASSERT_EQ(g.voxels.indices, c.voxels.indices) << "frame " << frame;
       EXPECT_GT(g.timings.total_ms, 0.0);
     }
     EXPECT_EQ(ctx->validationMessages(), 0u);
   }
+}
+
+// Restricting the work to the image of the capture volume changes nothing a voxel can
+// see: the same hull, the same masks inside the regions, nothing outside them; and the
+// regions are a fraction of the images on the bench rig.
+TEST(Sensor, VolumeRegionsKeepTheHullAndSkipTheRest) {
+  const Rig rig = makeBenchRig(4);
+  std::mt19937 rng(3);
+  std::vector<std::vector<cv::Mat>> learning(rig.size());
+  for (int k = 0; k < 4; ++k) {
+    const auto e = emptyScene(rig, rng);
+    for (std::size_t c = 0; c < rig.size(); ++c) learning[c].push_back(e[c]);
+  }
+  SensorOptions whole_options;
+  whole_options.restrict_to_volume = false;
+  Sensor restricted(rig, VoxelGrid::benchVolume(kTwoInch), {}, nullptr);
+  Sensor whole(rig, VoxelGrid::benchVolume(kTwoInch), whole_options, nullptr);
+  ASSERT_EQ(restricted.regions().size(), rig.size());
+  EXPECT_TRUE(whole.regions().empty());
+  const VoxelLut& lut = restricted.lut();
+  for (std::size_t c = 0; c < rig.size(); ++c) {
+    const cv::Mat& region = restricted.regions()[c];
+    const double share = double(cv::countNonZero(region)) / double(region.total());
+    EXPECT_GT(share, 0.2);
+    EXPECT_LT(share, 0.6) << "camera " << c;
+    const std::size_t k = lut.candidates().size();
+    for (std::size_t j = 0; j < k; ++j) {
+      const uint32_t p = lut.pixels()[c * k + j];
+      if (p != VoxelLut::kNotSeen) ASSERT_NE(region.data[p], 0) << "a LUT pixel outside";
+    }
+    restricted.learnBackground(c, learning[c]);
+    whole.learnBackground(c, learning[c]);
+  }
+  // Balls in the volume, and one outside it (x = 1.6 m) that only the whole images see.
+  const auto frames = sceneWithBalls(rig, emptyScene(rig, rng),
+                                     {{0.2, 0, 1.4, 0.15}, {0, 0.1, 0.8, 0.25}, {1.6, 0, 1.0, 0.2}});
+  const SensorFrame& r = restricted.process(frames);
+  const SensorFrame& w = whole.process(frames);
+  EXPECT_GT(r.voxels.size(), 100u);
+  EXPECT_EQ(r.voxels.indices, w.voxels.indices);
+  std::size_t cut = 0;
+  for (std::size_t c = 0; c < rig.size(); ++c) {
+    const cv::Mat& region = restricted.regions()[c];
+    EXPECT_EQ(cv::countNonZero(r.masks[c] & ~region), 0);
+    EXPECT_EQ(cv::countNonZero((r.masks[c] != w.masks[c]) & region), 0) << "camera " << c;
+    cut += std::size_t(cv::countNonZero(w.masks[c] & ~region));
+  }
+  EXPECT_GT(cut, 100u);  // the outside ball was seen whole and skipped restricted
 }
 
 TEST(Sensor, BadFramesAreClearErrors) {

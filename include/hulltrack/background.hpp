@@ -104,9 +104,11 @@ class BackgroundModel {
   void learn(const std::vector<cv::Mat>& empty_frames);
 
   // Classifies `bgr` (CV_8UC3, the learnt size) into `mask` (CV_8U, 255 = foreground,
-  // 0 = background) and applies the adaptive update. Throws hulltrack::Error before
-  // learn() or for a frame of the wrong size or type.
-  void classify(const cv::Mat& bgr, cv::Mat& mask);
+  // 0 = background) and applies the adaptive update. With a `region` (CV_8U, the learnt
+  // size) only its non-zero pixels are classified and updated; the others are 0 in the
+  // mask and keep their model (the sensor skips pixels no voxel can see). Throws
+  // hulltrack::Error before learn() or for a frame or region of the wrong size or type.
+  void classify(const cv::Mat& bgr, cv::Mat& mask, const cv::Mat& region = cv::Mat());
 
   bool learned() const { return !means_.empty(); }
   cv::Size size() const { return means_.size(); }
@@ -137,8 +139,11 @@ BackgroundFixedPoint toFixedPoint(const BackgroundOptions& options);
 // specks smaller than min_blob_area, by connected regions rather than morphological
 // opening/closing, which would round off fingers and shift the outline (the paper's
 // contour routine). `mask` is CV_8U, 0 or 255, modified in place. Specks are removed
-// first, so a speck inside a small hole does not keep the hole open. Throws
-// hulltrack::Error for invalid options or a mask that is not CV_8U.
-void cleanupSilhouette(cv::Mat& mask, const CleanupOptions& options = {});
+// first, so a speck inside a small hole does not keep the hole open. With a `region`
+// (CV_8U, the mask's size) holes are filled only at its non-zero pixels, so a mask that
+// is 0 outside the region stays so. Throws hulltrack::Error for invalid options, a mask
+// that is not CV_8U or a region of another size or type.
+void cleanupSilhouette(cv::Mat& mask, const CleanupOptions& options = {},
+                       const cv::Mat& region = cv::Mat());
 
 }  // namespace hulltrack

@@ -24,6 +24,12 @@ struct SensorOptions {
   BackgroundOptions background;
   CleanupOptions cleanup;
   bool cleanup_enabled = true;  // false: carve straight from the raw masks
+  // Classify and clean only the pixels a voxel can be seen at: the image of the capture
+  // volume in each camera (volumeFootprint) plus every pixel of the voxel LUT. The rest
+  // of each mask stays 0 and costs nothing, which on the bench rig halves the work of
+  // the background and cleanup stages without changing the hull. false: whole images
+  // (hulltrack silhouettes and hull, which show and score the whole masks).
+  bool restrict_to_volume = true;
   // Voxels seen by fewer cameras are left out of the hull; 0 = every camera of the rig.
   int min_cameras = 0;
 
@@ -69,6 +75,9 @@ class Sensor {
   std::string deviceName() const;  // "cpu" for the CPU twins
   const VoxelLut& lut() const;
   const Rig& rig() const;
+  // Per camera the pixels classified (CV_8U, non-zero = classified; whole groups of 4
+  // pixels in row-major order), or empty when restrict_to_volume is off.
+  const std::vector<cv::Mat>& regions() const;
 
   struct Impl;
 

@@ -40,6 +40,7 @@ void runHull(const HullArgs& a) {
   const VoxelGrid grid = VoxelGrid::fromBox(lo, hi, size);
   SensorOptions options;
   options.min_cameras = a.min_cameras;
+  options.restrict_to_volume = false;  // the masks are written and scored whole
   std::shared_ptr<GpuContext> gpu;
   if (!a.cpu) gpu = GpuContext::create({a.device, false});
   Sensor sensor(dataset.rig, grid, options, gpu);

@@ -152,7 +152,7 @@ void BackgroundModel::learn(const std::vector<cv::Mat>& frames) {
   whitening_ = whitening;
 }
 
-void BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& mask) {
+void BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& mask, const cv::Mat& region) {
   if (!learned()) throw Error("background classify: the model has not learnt a background yet");
   if (bgr.type() != CV_8UC3)
     throw Error("background classify: frame is not 8-bit 3-channel BGR (OpenCV type " +
@@ -160,6 +160,9 @@ void BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& mask) {
   if (bgr.size() != means_.size())
     throw Error("background classify: frame is " + sizeText(bgr.size()) +
                 " but the background was learnt at " + sizeText(means_.size()));
+  if (!region.empty() && (region.type() != CV_8UC1 || region.size() != means_.size()))
+    throw Error("background classify: the region is not an 8-bit mask of " +
+                sizeText(means_.size()));
   mask.create(bgr.size(), CV_8U);
 
   const BackgroundFixedPoint fp = toFixedPoint(options_);
@@ -169,7 +172,12 @@ void BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& mask) {
     uint16_t* m = means_.ptr<uint16_t>(y);
     const int16_t* w = whitening_.ptr<int16_t>(y);
     uint8_t* out = mask.ptr<uint8_t>(y);
+    const uint8_t* inside = region.empty() ? nullptr : region.ptr<uint8_t>(y);
     for (int x = 0; x < bgr.cols; ++x, in += 3, m += 3, w += 6) {
+      if (inside && !inside[x]) {
+        out[x] = 0;
+        continue;
+      }
       int32_t d[3], q[3];
       for (int c = 0; c < 3; ++c) {
         d[c] = int32_t(in[c]) * 256 - int32_t(m[c]);

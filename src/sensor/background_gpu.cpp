@@ -13,6 +13,7 @@ namespace {
 struct Params {
   uint32_t pixel_count, frame_word, mask_word, model_group;
   uint32_t detect_shadows, shadow_lo_q10, shadow_hi_q10, shadow_chroma_q10, rate_q12;
+  uint32_t group_count, group_first;
 };
 
 constexpr uint32_t kGroupSize = 256;  // local_size_x: invocations of 4 pixels each
@@ -71,7 +72,8 @@ GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size
       learned_(sizes_.size(), false),
       means_(context, total_model_pixels_ * kMeanWords * 4, gpu::MemoryUse::DeviceOnly),
       whitening_(context, total_model_pixels_ * kWhiteningWords * 4, gpu::MemoryUse::DeviceOnly),
-      kernel_(context, background_spv, 4, sizeof(Params)) {
+      groups_(context, total_model_pixels_ / 4 * sizeof(uint32_t), gpu::MemoryUse::DeviceOnly),
+      kernel_(context, background_spv, 5, sizeof(Params)) {
   std::size_t pixels = 0;
   for (const cv::Size& s : sizes_) {
     const std::size_t area = std::size_t(s.area());
@@ -83,6 +85,36 @@ GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size
     mask_bytes_ += roundUp4(area);
     pixels += roundUp4(area);
   }
+  // Every group of every camera until setRegion() says otherwise.
+  std::vector<uint32_t> all(total_model_pixels_ / 4);
+  for (std::size_t c = 0; c < sizes_.size(); ++c) {
+    const std::size_t groups = roundUp4(std::size_t(sizes_[c].area())) / 4;
+    for (std::size_t g = 0; g < groups; ++g) all[model_pixels_[c] / 4 + g] = uint32_t(g);
+    group_counts_.push_back(uint32_t(groups));
+  }
+  upload(context_, all.data(), all.size() * sizeof(uint32_t), groups_, 0);
+}
+
+void GpuBackgroundStage::setRegion(std::size_t camera, const cv::Mat& region) {
+  if (camera >= sizes_.size())
+    throw Error("GpuBackgroundStage::setRegion: " + cameraText(camera) + " of " +
+                std::to_string(sizes_.size()));
+  if (recorded_) throw Error("GpuBackgroundStage::setRegion: called after record()");
+  if (region.type() != CV_8UC1 || region.size() != sizes_[camera])
+    throw Error("GpuBackgroundStage::setRegion: " + cameraText(camera) +
+                "'s region is not an 8-bit mask of " + sizeText(sizes_[camera]));
+  const cv::Mat flat = region.isContinuous() ? region : region.clone();
+  const std::size_t area = std::size_t(sizes_[camera].area());
+  std::vector<uint32_t> list;
+  for (std::size_t g = 0; g * 4 < area; ++g) {
+    bool any = false;
+    for (std::size_t p = g * 4; p < std::min(g * 4 + 4, area) && !any; ++p) any = flat.data[p] != 0;
+    if (any) list.push_back(uint32_t(g));
+  }
+  if (!list.empty())
+    upload(context_, list.data(), list.size() * sizeof(uint32_t), groups_,
+           model_pixels_[camera] / 4 * sizeof(uint32_t));
+  group_counts_[camera] = uint32_t(list.size());
 }
 
 void GpuBackgroundStage::learn(std::size_t camera, const std::vector<cv::Mat>& frames) {
@@ -125,7 +157,8 @@ const gpu::Bindings& GpuBackgroundStage::bindingsFor(const gpu::Buffer& frames,
   auto& slot = bindings_[{frames.handle(), masks.handle()}];
   if (!slot)
     slot = std::make_unique<gpu::Bindings>(
-        kernel_, std::vector<const gpu::Buffer*>{&frames, &masks, &means_, &whitening_});
+        kernel_,
+        std::vector<const gpu::Buffer*>{&frames, &masks, &means_, &whitening_, &groups_});
   return *slot;
 }
 
@@ -155,12 +188,15 @@ void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, g
                         fp.shadow_lo_q10,
                         fp.shadow_hi_q10,
                         fp.shadow_chroma_q10,
-                        fp.rate_q12};
-    const uint32_t invocations = (pixels + 3) / 4;
+                        fp.rate_q12,
+                        group_counts_[c],
+                        uint32_t(model_pixels_[c] / 4)};
+    if (group_counts_[c] == 0) continue;  // a region no voxel is seen in
     seq.dispatch(kernel_, bindings, &params, sizeof params,
-                 (invocations + kGroupSize - 1) / kGroupSize);
+                 (group_counts_[c] + kGroupSize - 1) / kGroupSize);
   }
   seq.barrier();
+  recorded_ = true;
 }
 
 std::vector<cv::Mat> GpuBackgroundStage::classify(const std::vector<cv::Mat>& frames) {
@@ -179,6 +215,9 @@ std::vector<cv::Mat> GpuBackgroundStage::classify(const std::vector<cv::Mat>& fr
   if (!own_sequence_) {
     own_frames_ = std::make_unique<gpu::Buffer>(context_, frame_bytes_, gpu::MemoryUse::Upload);
     own_masks_ = std::make_unique<gpu::Buffer>(context_, mask_bytes_, gpu::MemoryUse::Readback);
+    // Pixels outside a region are never written: they read as background.
+    std::memset(own_masks_->mapped(), 0, mask_bytes_);
+    own_masks_->flushHostWrites();
     auto seq = std::make_unique<gpu::Sequence>(context_);
     seq->begin();
     record(*seq, *own_frames_, *own_masks_);

@@ -28,6 +28,14 @@ class GpuBackgroundStage {
   // frame size that is not the camera's.
   void learn(std::size_t camera, const std::vector<cv::Mat>& empty_frames);
 
+  // Limits camera `camera`'s classification to the groups of 4 pixels (in row-major
+  // pixel order, 4g..4g+3) that hold a non-zero pixel of `region` (CV_8U, the camera's
+  // size); the others stay as they are in the masks and models. Every pixel of a chosen
+  // group is classified, so BackgroundModel::classify agrees with it when given a region
+  // made of whole groups. Without a call, every pixel. Must precede record(): throws
+  // afterwards, or for a region of the wrong size or type.
+  void setRegion(std::size_t camera, const cv::Mat& region);
+
   // Records into `seq` one dispatch per camera: reads `frames` (camera i's BGR8 pixels,
   // 3 bytes each, rows contiguous with no padding, from byte frameOffset(i)) and writes
   // `masks` (camera i's, 1 byte per pixel, 0 or 255, from byte maskOffset(i)), updating
@@ -68,6 +76,11 @@ class GpuBackgroundStage {
   // Models of all cameras, camera c from pixel model_pixels_[c] (a multiple of 4).
   gpu::Buffer means_;      // 2 words per pixel
   gpu::Buffer whitening_;  // 3 words per pixel
+  // Per camera the groups of 4 pixels to classify, camera c's from entry model_pixels_[c]
+  // / 4 (room for all of them); group_counts_[c] entries used.
+  gpu::Buffer groups_;
+  std::vector<uint32_t> group_counts_;
+  bool recorded_ = false;
   gpu::Kernel kernel_;
   // One descriptor set per (frames, masks) pair seen by record(); kept for the stage's
   // life because recorded sequences refer to them.

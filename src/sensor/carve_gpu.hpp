@@ -1,7 +1,8 @@
 #pragma once
-// The GPU carving stage: the voxel LUT lives on the device; each frame records
-// carve -> scan -> compact over a mask buffer, and the compacted list (grid indices and
-// world centres, in grid order) lands in host-visible memory. The CPU twin is
+// The GPU carving stage: the voxel LUT lives on the device; each frame the host
+// summarises the masks into foreground tiles (summariseMasks), then the recorded
+// cull -> carve -> scan -> compact runs over the mask buffer, and the compacted list (grid
+// indices and world centres, in grid order) lands in host-visible memory. The CPU twin is
 // carveHull() in hull.hpp; both give the same list on the same masks.
 #include <memory>
 #include <vector>
@@ -21,8 +22,13 @@ class GpuCarveStage {
   // rows contiguous) starts at byte mask_offsets[c] of `masks`. Offsets must be multiples
   // of 4. Call again when the mask buffer changes.
   void bindMasks(const gpu::Buffer& masks, const std::vector<std::size_t>& mask_offsets);
-  // Records carve, scan and compact, with barriers, into `seq`.
+  // Records cull, carve, scan and compact, with barriers, into `seq`.
   void record(gpu::Sequence& seq) const;
+  // Before each run of the recorded work, with the masks it will carve (host views of
+  // the same pixels, CV_8U of each camera's size): which 8x8-pixel tiles hold any
+  // foreground, as a summed-area table the carve pass uses to skip runs of voxels that
+  // some camera sees only in empty tiles. A few microseconds per camera.
+  void summariseMasks(const std::vector<cv::Mat>& masks);
   // After the recorded work has run: the occupied voxels.
   std::size_t occupiedCount() const;
   void read(VoxelList& out) const;
@@ -36,10 +42,14 @@ class GpuCarveStage {
   const VoxelGrid grid_;
   const uint32_t candidate_count_, camera_count_, word_count_;
   std::vector<cv::Size> sizes_;
-  std::unique_ptr<gpu::Buffer> lut_, candidates_, mask_offsets_;
-  gpu::Buffer occupancy_, counts_, offsets_, total_, out_indices_, out_positions_;
-  gpu::Kernel carve_, scan_, compact_;
-  std::unique_ptr<gpu::Bindings> carve_bindings_;
+  // Tiles of 2^tile_shift_ pixels a side; camera c's table of (tiles_x_[c] + 1) x
+  // (tiles_y_[c] + 1) sums starts at entry sum_first_[c] of sums_.
+  uint32_t tile_shift_;
+  std::vector<uint32_t> tiles_x_, tiles_y_, sum_first_;
+  std::unique_ptr<gpu::Buffer> lut_, candidates_, rects_, cameras_;
+  gpu::Buffer sums_, kept_, occupancy_, counts_, offsets_, total_, out_indices_, out_positions_;
+  gpu::Kernel cull_, carve_, scan_, compact_;
+  std::unique_ptr<gpu::Bindings> cull_bindings_, carve_bindings_;
   gpu::Bindings scan_bindings_, compact_bindings_;
   // For carve(): an upload buffer of the masks and a sequence recorded on first use.
   std::unique_ptr<gpu::Buffer> own_masks_;

@@ -29,14 +29,16 @@ std::vector<int> labelAreas(const cv::Mat& binary, int connectivity, cv::Mat& la
   return area;
 }
 
-// Sets every pixel of `mask` whose label is marked in `flip` to `new_value`.
+// Sets every pixel of `mask` whose label is marked in `flip` to `new_value`; with a
+// non-empty `allowed` (same size as `mask`) only where it is non-zero.
 void applyFlips(cv::Mat& mask, const cv::Mat& labels, const std::vector<uint8_t>& flip,
-                uint8_t new_value) {
+                uint8_t new_value, const cv::Mat& allowed) {
   for (int y = 0; y < mask.rows; ++y) {
     uint8_t* m = mask.ptr<uint8_t>(y);
     const int32_t* l = labels.ptr<int32_t>(y);
+    const uint8_t* a = allowed.empty() ? nullptr : allowed.ptr<uint8_t>(y);
     for (int x = 0; x < mask.cols; ++x)
-      if (flip[std::size_t(l[x])]) m[x] = new_value;
+      if (flip[std::size_t(l[x])] && (!a || a[x])) m[x] = new_value;
   }
 }
 
@@ -56,33 +58,42 @@ bool CleanupOptions::isValid(std::string* why) const {
   return true;
 }
 
-void cleanupSilhouette(cv::Mat& mask, const CleanupOptions& options) {
+void cleanupSilhouette(cv::Mat& mask, const CleanupOptions& options, const cv::Mat& region) {
   std::string why;
   if (!options.isValid(&why)) throw Error(why);
   if (mask.empty()) throw Error("cleanupSilhouette: the mask is empty");
   if (mask.type() != CV_8UC1)
     throw Error("cleanupSilhouette: the mask is not 8-bit single-channel (OpenCV type " +
                 std::to_string(mask.type()) + ")");
+  if (!region.empty() && (region.type() != CV_8UC1 || region.size() != mask.size()))
+    throw Error("cleanupSilhouette: the region is not an 8-bit mask of the mask's size");
 
+  // Both passes label only the foreground's bounding box: every speck lies inside it, and
+  // so does every hole. A background region that reaches the box's edge either reaches
+  // the image border there or continues outside the box, where everything is background,
+  // so it is no hole. (Labelling costs per pixel; the box is a fraction of the image.)
+  cv::Rect box = cv::boundingRect(mask);
+  if (box.empty()) return;
   cv::Mat labels;
   std::vector<uint8_t> flip;
   // Specks: 8-connected foreground regions, so a diagonal chain of pixels (a thin arm
   // seen at an angle) counts as one region and survives.
   if (options.min_blob_area > 0) {
-    const std::vector<int> area = labelAreas(mask, 8, labels);
+    cv::Mat roi = mask(box);
+    const std::vector<int> area = labelAreas(roi, 8, labels);
     flip.assign(area.size(), 0);
     bool any = false;
     for (std::size_t i = 1; i < area.size(); ++i)  // label 0 is the background
       if (area[i] < options.min_blob_area) flip[i] = any = true;
-    if (any) applyFlips(mask, labels, flip, 0);
+    if (any) {
+      applyFlips(roi, labels, flip, 0, cv::Mat());
+      box = cv::boundingRect(mask);  // the specks may have spanned it
+      if (box.empty()) return;
+    }
   }
   // Holes: 4-connected background regions (the dual of 8-connected foreground, so a hole
-  // is only a hole when the silhouette closes around it) that do not touch the border.
-  // Only the foreground's bounding box is searched: a hole lies inside it, and a
-  // background region that reaches the box's edge either reaches the image border there
-  // or continues outside the box, where everything is background, so it is no hole.
+  // is only a hole when the silhouette closes around it) that do not touch the box's edge.
   if (options.max_hole_area > 0) {
-    const cv::Rect box = cv::boundingRect(mask);
     if (box.width < 3 || box.height < 3) return;  // too small to enclose anything
     cv::Mat roi = mask(box);
     const cv::Mat background = roi == 0;
@@ -98,7 +109,8 @@ void cleanupSilhouette(cv::Mat& mask, const CleanupOptions& options) {
       flip[std::size_t(labels.at<int32_t>(y, 0))] =
           flip[std::size_t(labels.at<int32_t>(y, box.width - 1))] = 0;
     flip[0] = 0;
-    if (std::find(flip.begin(), flip.end(), 1) != flip.end()) applyFlips(roi, labels, flip, 255);
+    if (std::find(flip.begin(), flip.end(), 1) != flip.end())
+      applyFlips(roi, labels, flip, 255, region.empty() ? cv::Mat() : region(box));
   }
 }
 

@@ -1,5 +1,6 @@
 #include "hulltrack/sensor.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 
@@ -18,6 +19,26 @@ double msSince(Clock::time_point& t) {
   const double ms = std::chrono::duration<double, std::milli>(now - t).count();
   t = now;
   return ms;
+}
+
+// The pixels of camera `c` whose silhouette a voxel can need: the image of the capture
+// volume and every LUT pixel (a voxel centre rounds to a pixel that the footprint's
+// rounded polygons may miss by one), widened to whole groups of 4 pixels in row-major
+// order, the unit of the GPU background stage, so that both twins classify the same
+// pixels.
+cv::Mat sensorRegion(const VoxelLut& lut, const Camera& camera, std::size_t c) {
+  cv::Mat region = volumeFootprint(lut, camera);
+  const std::size_t k = lut.candidates().size();
+  const uint32_t* pixels = lut.pixels().data() + c * k;
+  for (std::size_t j = 0; j < k; ++j)
+    if (pixels[j] != VoxelLut::kNotSeen) region.data[pixels[j]] = 255;
+  const std::size_t area = region.total();
+  for (std::size_t g = 0; g < area; g += 4) {
+    const std::size_t end = std::min(g + 4, area);
+    if (std::any_of(region.data + g, region.data + end, [](uint8_t v) { return v != 0; }))
+      std::fill(region.data + g, region.data + end, uint8_t(255));
+  }
+  return region;
 }
 
 }  // namespace
@@ -41,7 +62,13 @@ bool SensorOptions::isValid(std::string* why) const {
 
 struct Sensor::Impl {
   Impl(const Rig& r, const VoxelGrid& grid, const SensorOptions& o, std::shared_ptr<GpuContext> g)
-      : rig(r), options(o), lut(r, grid, o.min_cameras), gpu(std::move(g)), learnt(r.size(), false) {}
+      : rig(r), options(o), lut(r, grid, o.min_cameras), gpu(std::move(g)), learnt(r.size(), false) {
+    if (options.restrict_to_volume)
+      for (std::size_t c = 0; c < rig.size(); ++c)
+        regions.push_back(sensorRegion(lut, rig.cameras[c], c));
+  }
+  // Camera c's region, or an empty Mat (every pixel) when the option is off.
+  const cv::Mat& region(std::size_t c) const { return regions.empty() ? no_region : regions[c]; }
   virtual ~Impl() = default;
   virtual void learn(std::size_t camera, const std::vector<cv::Mat>& frames) = 0;
   virtual void process(const std::vector<cv::Mat>& frames) = 0;
@@ -68,6 +95,8 @@ struct Sensor::Impl {
   VoxelLut lut;
   std::shared_ptr<GpuContext> gpu;
   std::vector<bool> learnt;
+  std::vector<cv::Mat> regions;  // per camera; empty when restrict_to_volume is off
+  cv::Mat no_region;
   SensorFrame frame;
 };
 
@@ -86,10 +115,12 @@ struct CpuSensor final : Sensor::Impl {
     SensorTimings& times = frame.timings;
     times.upload_ms = 0;  // nothing to move: the twins read the host images
     frame.masks.resize(rig.size());
-    for (std::size_t c = 0; c < rig.size(); ++c) models[c].classify(frames[c], frame.masks[c]);
+    for (std::size_t c = 0; c < rig.size(); ++c)
+      models[c].classify(frames[c], frame.masks[c], region(c));
     times.background_ms = msSince(t);
     if (options.cleanup_enabled)
-      for (cv::Mat& m : frame.masks) cleanupSilhouette(m, options.cleanup);
+      for (std::size_t c = 0; c < rig.size(); ++c)
+        cleanupSilhouette(frame.masks[c], options.cleanup, region(c));
     times.cleanup_ms = msSince(t);
     carveHull(lut, frame.masks, frame.voxels);
     times.carve_ms = msSince(t);
@@ -99,8 +130,8 @@ struct CpuSensor final : Sensor::Impl {
   std::vector<BackgroundModel> models;
 };
 
-// The Vulkan path. Two recorded sequences when cleanup runs on the host between the
-// background and the carving; one when it is off.
+// The Vulkan path: two recorded sequences, upload + background, then carving; between
+// them the host cleans the masks (when enabled) and summarises them for the carving.
 struct GpuSensor final : Sensor::Impl {
   GpuSensor(const Rig& r, const VoxelGrid& g, const SensorOptions& o,
             std::shared_ptr<GpuContext> ctx)
@@ -119,6 +150,11 @@ struct GpuSensor final : Sensor::Impl {
     std::vector<std::size_t> offsets;
     for (std::size_t c = 0; c < r.size(); ++c) offsets.push_back(background.maskOffset(c));
     carve.bindMasks(masks, offsets);
+    // Pixels outside the regions are never written by the background stage: they must
+    // start as background.
+    std::memset(masks.mapped(), 0, masks.size());
+    masks.flushHostWrites();
+    for (std::size_t c = 0; c < regions.size(); ++c) background.setRegion(c, regions[c]);
   }
 
   // Recorded once, on the first frame: the background stage records only once every
@@ -126,18 +162,12 @@ struct GpuSensor final : Sensor::Impl {
   void recordSequences() {
     const gpu::Buffer& frames = device_frames ? *device_frames : upload;
     first.begin();
-    first.timestamp("start");
     if (device_frames) {
       first.copy(upload, *device_frames, upload.size());
       first.barrier();
     }
     background.record(first, frames, masks);
     first.barrier();
-    first.timestamp("background");
-    if (!options.cleanup_enabled) {
-      carve.record(first);
-      first.timestamp("carve");
-    }
     first.end();
     second.begin();
     carve.record(second);
@@ -178,24 +208,16 @@ struct GpuSensor final : Sensor::Impl {
     for (std::size_t c = 0; c < rig.size(); ++c)
       frame.masks[c] = cv::Mat(rig.cameras[c].height, rig.cameras[c].width, CV_8U,
                                masks.as<uint8_t>() + background.maskOffset(c));
+    times.background_ms = msSince(t);
     if (options.cleanup_enabled) {
-      times.background_ms = msSince(t);
-      for (cv::Mat& m : frame.masks) cleanupSilhouette(m, options.cleanup);
+      for (std::size_t c = 0; c < rig.size(); ++c)
+        cleanupSilhouette(frame.masks[c], options.cleanup, region(c));
       masks.flushHostWrites();
-      times.cleanup_ms = msSince(t);
-      second.run();
-      times.carve_ms = msSince(t);
-    } else {
-      // One submission for both stages: split its wall time by the GPU's timestamps.
-      const double both = msSince(t);
-      const auto gpu_times = first.timings();
-      double bg = 0, cv = 0;
-      for (const auto& g : gpu_times) (g.label == "carve" ? cv : bg) += g.ms;
-      const double share = bg + cv > 0 ? bg / (bg + cv) : 1.0;
-      times.background_ms = both * share;
-      times.cleanup_ms = 0;
-      times.carve_ms = both - times.background_ms;
     }
+    times.cleanup_ms = msSince(t);
+    carve.summariseMasks(frame.masks);
+    second.run();
+    times.carve_ms = msSince(t);
     carve.read(frame.voxels);
     times.readback_ms = msSince(t);
     times.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -249,5 +271,6 @@ std::string Sensor::deviceName() const {
 }
 const VoxelLut& Sensor::lut() const { return impl_->lut; }
 const Rig& Sensor::rig() const { return impl_->rig; }
+const std::vector<cv::Mat>& Sensor::regions() const { return impl_->regions; }
 
 }  // namespace hulltrack
