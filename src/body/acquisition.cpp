@@ -38,6 +38,10 @@ namespace {
 // 0.186 H, forearm 0.146 H; thigh 0.245 H, shank 0.246 H), as in defaultBodyModel().
 constexpr double kUpperArmFraction = 0.186 / (0.186 + 0.146);
 constexpr double kThighFraction = 0.245 / (0.245 + 0.246);
+// Heights above the floor, fractions of stature (Winter): the ankle joint centre (the
+// malleoli) 0.039 H; the top of the foot below 0.1 H.
+constexpr double kAnkleHeight = 0.039;
+constexpr double kFootTop = 0.1;
 
 using Points = std::vector<Eigen::Vector3d>;
 
@@ -292,7 +296,8 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     if (y_extent > 0.35 * h) return refuse("arms are not extended to the sides (torso too wide)");
 
     // Grow out from the torso: beyond its sides at chest height are the arms, below the
-    // crotch the legs, above the shoulders the head.
+    // crotch the legs, above the shoulders the head. The feet, which point forwards and
+    // are no part of the model's shins, are left out of the legs (below 0.1 H).
     for (int s = 0; s < 2; ++s) {
       arm[s].clear();
       leg[s].clear();
@@ -302,7 +307,7 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
       const int side = dy < 0 ? 0 : 1;  // 0 = right (-y)
       if (p.z() > 0.6 * h && std::abs(dy) > torso_w + vs)
         arm[side].push_back(p);
-      else if (p.z() < 0.45 * h)
+      else if (p.z() < 0.45 * h && p.z() > kFootTop * h)
         leg[side].push_back(p);
     }
     for (int s = 0; s < 2; ++s) {
@@ -420,17 +425,16 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     shoulder_point[s] = shoulder;
     arm_dir[s] = a.direction;
   }
-  // Legs: hip on the leg's axis at pelvis height, ankle from the shin's volume.
+  // Legs: hip on the leg's axis at pelvis height; the ankle joint centre where the axis is
+  // at the malleoli's height above the floor.
   double thigh_len = 0, shin_len = 0, r_thigh = 0, r_shin = 0;
   Eigen::Vector3d hip_point[2];
   for (int s = 0; s < 2; ++s) {
     const Axis& a = leg_axis[s];
     const double t = (pelvis_z - a.centroid.z()) / a.direction.z();
     const Eigen::Vector3d hip = a.centroid + t * a.direction;
-    double t_far = 0;
-    for (const auto& p : leg[s]) t_far = std::max(t_far, (p - hip).dot(a.direction));
-    const double shin_area = bandArea(leg[s], hip, a.direction, 0.65 * t_far, 0.85 * t_far, vs);
-    const double length = distalEnd(leg[s], hip, a.direction, 0.85 * t_far, shin_area, vs);
+    const double length = (kAnkleHeight * h - pelvis_z) / a.direction.z();
+    const double t_far = length;
 
     thigh_len += 0.5 * kThighFraction * length;
     shin_len += 0.5 * (1 - kThighFraction) * length;
