@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cstdio>
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -21,7 +22,8 @@ namespace {
 
 using test::BoardPlacement;
 
-constexpr double kNoisePx = 0.05;
+// Corner noise of one frame: 0.1 px, independent from frame to frame (sensor noise).
+constexpr double kNoisePx = 0.1;
 
 // Board corners through `camera` (its own pose ignored: the board is placed in the camera
 // frame) with Gaussian pixel noise; empty when a corner leaves the image.
@@ -47,13 +49,17 @@ double rotationAngleDegrees(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) 
   return Eigen::AngleAxisd(a * b.transpose()).angle() * 180 / M_PI;
 }
 
-// The proof of issue 6: intrinsics from many hand-held board views per camera, then every
-// camera's pose from one board on the floor, seen by all four bench cameras; the
-// recovered rig against the true one. Corner noise 0.05 px (sharp sub-pixel corners; for
-// the static floor board, the mean of several frames). The 2 mm bound is tight for a
-// single board 4 m away: at 0.1 px the centres come out 2-4 mm off, half of it from the
-// floor view itself (1-3 mm even with the true intrinsics) and half from the focal length
-// (0.05% of f is 2 mm of depth at 4 m).
+// The proof of issue 6: intrinsics from a few hundred frames of a hand-held board per
+// camera, then every camera's pose from one board on the floor, seen by all four bench
+// cameras; the recovered rig against the true one, every corner of every frame with 0.1 px
+// of noise. At 4 m the 2 mm bound is 0.05% of the depth, and the focal length's error
+// goes straight into the depth, so both halves must use many frames:
+// - intrinsics: 300 frames, 40 spread views through cv::calibrateCamera, then the joint
+//   refinement over all 300 (focal error about 0.015%, against 0.04% from 40 views);
+// - the floor board is static, so its corners are averaged over 50 frames (2 s of video):
+//   its pose alone is then 0.2-0.6 mm off, against 1-3 mm from one frame.
+// Over 15 seeds the worst of the four cameras is 0.6-1.8 mm and 0.019-0.035 degrees (with
+// 40 views and one floor frame: 2-5 mm, up to 0.1 degrees).
 TEST(CalibSynthetic, RecoversTheBenchRigFromProjectedCorners) {
   const Rig truth = makeBenchRig(4);
   const BoardSpec handheld = BoardSpec::parse("chess:9x6:0.07");  // 0.56 m x 0.35 m
@@ -66,13 +72,14 @@ TEST(CalibSynthetic, RecoversTheBenchRigFromProjectedCorners) {
   for (const Camera& cam : truth.cameras) {
     SCOPED_TRACE(cam.name);
     std::vector<BoardDetection> views;
-    while (views.size() < 40) {
+    while (views.size() < 300) {
       BoardDetection d =
           projectCorners(handheld, cam, test::randomPlacement(handheld, rng), kNoisePx, rng);
       if (d.found()) views.push_back(std::move(d));
     }
     const IntrinsicsResult intr = calibrateIntrinsics(handheld, {cam.width, cam.height}, views);
-    EXPECT_LT(intr.rms_px, 0.1);
+    EXPECT_EQ(intr.views_used, 300);
+    EXPECT_LT(intr.rms_px, 0.15);
     EXPECT_NEAR(intr.camera.fx, cam.fx, 0.005 * cam.fx);
     EXPECT_NEAR(intr.camera.fy, cam.fy, 0.005 * cam.fx);
     EXPECT_NEAR(intr.camera.cx, cam.cx, 0.005 * cam.fx);
@@ -80,12 +87,16 @@ TEST(CalibSynthetic, RecoversTheBenchRigFromProjectedCorners) {
 
     // The floor board in this camera's frame: x_cam = R (A x_board + origin) + t.
     const BoardPlacement on_floor{cam.R * A, cam.R * origin + cam.t};
-    const BoardDetection seen = projectCorners(floor, cam, on_floor, kNoisePx, rng);
-    ASSERT_TRUE(seen.found()) << "the floor board leaves the image";
+    std::vector<BoardDetection> frames;
+    for (int frame = 0; frame < 50; ++frame)
+      frames.push_back(projectCorners(floor, cam, on_floor, kNoisePx, rng));
+    ASSERT_TRUE(frames[0].found()) << "the floor board leaves the image";
+    const BoardDetection seen = meanDetection(frames);
+    ASSERT_EQ(seen.ids.size(), std::size_t(floor.cornerCount()));
     Camera with_intrinsics = intr.camera;
     with_intrinsics.name = cam.name;
     const BoardPose pose = solveBoardPose(floor, with_intrinsics, seen);
-    EXPECT_LT(pose.rms_px, 0.1);
+    EXPECT_LT(pose.rms_px, 0.05);
     recovered.cameras.push_back(pose.camera);
   }
   // Board frame -> Z-up world on the floor, then the board's known offset on the floor.
@@ -93,8 +104,12 @@ TEST(CalibSynthetic, RecoversTheBenchRigFromProjectedCorners) {
   for (Camera& c : world.cameras) c.t -= c.R * origin;
   for (std::size_t i = 0; i < truth.size(); ++i) {
     SCOPED_TRACE(truth.cameras[i].name);
-    EXPECT_LT((world.cameras[i].centre() - truth.cameras[i].centre()).norm(), 0.002);
-    EXPECT_LT(rotationAngleDegrees(world.cameras[i].R, truth.cameras[i].R), 0.1);
+    const double centre_error = (world.cameras[i].centre() - truth.cameras[i].centre()).norm();
+    const double rotation_error = rotationAngleDegrees(world.cameras[i].R, truth.cameras[i].R);
+    std::printf("%s: centre %.2f mm, rotation %.3f degrees off\n", truth.cameras[i].name.c_str(),
+                centre_error * 1e3, rotation_error);
+    EXPECT_LT(centre_error, 0.002);
+    EXPECT_LT(rotation_error, 0.1);
   }
 }
 

@@ -84,7 +84,13 @@ BoardDetection detectBoard(const BoardSpec& board, const cv::Mat& image,
 // Intrinsics
 
 struct IntrinsicsOptions {
-  int max_views = 40;       // views handed to cv::calibrateCamera, picked for spread
+  int max_views = 40;  // views handed to cv::calibrateCamera, picked for spread
+  // Then refine the intrinsics jointly over every usable view (not only max_views):
+  // cv::calibrateCamera's cost grows faster than the square of the view count (100 views:
+  // 10-20 s), this refinement's linearly (150 views: well under a second), and the
+  // focal-length error shrinks as 1/sqrt(views) (0.04% at 40 views of 0.1 px noise,
+  // 0.02% at 150: 1.7 mm against 0.8 mm of depth at 4 m).
+  bool refine_all_views = true;
   int min_views = 6;        // fewer usable views than this is an error
   int frame_step = 0;       // examine every n-th frame; 0 = about 150 frames in all
   double max_rms_px = 1.0;  // a larger RMS reprojection error is reported as a warning
@@ -101,7 +107,7 @@ struct IntrinsicsResult {
   double rms_px = 0;  // RMS reprojection error over the views used
   int frames_examined = 0;
   int views_found = 0;                // frames in which the board was found
-  int views_used = 0;                 // views given to the calibration
+  int views_used = 0;                 // views in the final solution (refinement included)
   std::vector<std::string> warnings;  // ambiguous board, RMS above threshold, ...
 };
 
@@ -193,6 +199,12 @@ ExtrinsicsResult calibrateExtrinsics(const BoardSpec& board, const Rig& rig,
 // The mean of up to `max_frames` frames spread over a source, as 8-bit BGR: for a static
 // board this averages away compression and sensor noise before corner refinement.
 cv::Mat meanFrame(FrameSource& source, int max_frames);
+// The same for corners: a static board detected in several frames of one camera, each
+// corner the mean of its detections (only corners found in every frame are kept, in the
+// first detection's order). Sensor noise is independent from frame to frame, so N frames
+// leave 1/sqrt(N) of a single frame's corner noise. Throws hulltrack::Error for no
+// detection.
+BoardDetection meanDetection(const std::vector<BoardDetection>& frames);
 
 // A rig in a board frame (Z down into a floor board) re-expressed in the world
 // x' = (x, -y, -z): the same origin and X axis, Z up. Right-handed, metres.

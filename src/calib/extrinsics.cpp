@@ -2,6 +2,7 @@
 #include <fmt/core.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <opencv2/imgproc.hpp>
@@ -32,6 +33,29 @@ cv::Mat meanFrame(FrameSource& source, int max_frames) {
   if (used == 0) throw Error(source.path() + ": no frame to read");
   cv::Mat mean;
   sum.convertTo(mean, CV_8U, 1.0 / used);
+  return mean;
+}
+
+BoardDetection meanDetection(const std::vector<BoardDetection>& frames) {
+  if (frames.empty() || !frames.front().found())
+    throw Error("meanDetection: no board detection to average");
+  BoardDetection mean;
+  for (std::size_t i = 0; i < frames.front().ids.size(); ++i) {
+    const int id = frames.front().ids[i];
+    cv::Point2d sum(0, 0);
+    bool everywhere = true;
+    for (const BoardDetection& frame : frames) {
+      const auto at = std::find(frame.ids.begin(), frame.ids.end(), id);
+      if (at == frame.ids.end()) {
+        everywhere = false;
+        break;
+      }
+      sum += cv::Point2d(frame.pixels[at - frame.ids.begin()]);
+    }
+    if (!everywhere) continue;
+    mean.ids.push_back(id);
+    mean.pixels.emplace_back(sum / double(frames.size()));
+  }
   return mean;
 }
 

@@ -1,7 +1,9 @@
 // Intrinsic calibration from board views: view selection for spread, cv::calibrateCamera
-// with the 5-coefficient distortion model, outlier views dropped once.
+// with the 5-coefficient distortion model, outlier views dropped once, then a joint
+// refinement of the intrinsics over every usable view.
 #include <fmt/core.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
@@ -107,6 +109,143 @@ CalibrationRun runCalibration(const BoardSpec& board, cv::Size size,
   return run;
 }
 
+// Joint refinement of the intrinsics over many views: Levenberg-Marquardt on the
+// reprojection error of every corner of every view, in the 9 intrinsics (fx fy cx cy k1 k2
+// p1 p2 k3) and 6 pose parameters per view, the poses eliminated by the Schur complement
+// (Triggs et al., "Bundle Adjustment - A Modern Synthesis", 2000, section 6.1), so that an
+// iteration costs O(views) where cv::calibrateCamera's dense normal equations cost
+// O(views^2) and more (40 views take it 0.5 s, 100 views 10-20 s). Starts from `K`, `dist`
+// (a calibrateCamera solution) and every view's pose from cv::solvePnP with them.
+// Returns the RMS reprojection error and overwrites K, dist, per_view_rms.
+double refineOverViews(const BoardSpec& board, const std::vector<const BoardDetection*>& views,
+                       cv::Mat& K, cv::Mat& dist, std::vector<double>& per_view_rms) {
+  constexpr int kIntrinsics = 9, kPose = 6;
+  struct View {
+    std::vector<cv::Point3d> object;
+    std::vector<cv::Point2d> image;
+    Eigen::Matrix<double, kPose, 1> pose;  // rvec, tvec
+  };
+  using Intrinsics = Eigen::Matrix<double, kIntrinsics, 1>;
+  const auto toMats = [](const Intrinsics& x, cv::Mat& k, cv::Mat& d) {
+    k = (cv::Mat_<double>(3, 3) << x[0], 0, x[2], 0, x[1], x[3], 0, 0, 1);
+    d = (cv::Mat_<double>(1, 5) << x[4], x[5], x[6], x[7], x[8]);
+  };
+  Intrinsics intrinsics;
+  intrinsics << K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2), K.at<double>(1, 2),
+      dist.at<double>(0), dist.at<double>(1), dist.at<double>(2), dist.at<double>(3),
+      dist.at<double>(4);
+  std::vector<View> data(views.size());
+  for (std::size_t v = 0; v < views.size(); ++v) {
+    for (std::size_t i = 0; i < views[v]->ids.size(); ++i) {
+      data[v].object.push_back(board.corner(views[v]->ids[i]));
+      data[v].image.emplace_back(views[v]->pixels[i]);
+    }
+    cv::Mat rvec, tvec;
+    cv::solvePnP(data[v].object, data[v].image, K, dist, rvec, tvec, false, cv::SOLVEPNP_IPPE);
+    cv::solvePnPRefineLM(data[v].object, data[v].image, K, dist, rvec, tvec);
+    for (int k = 0; k < 3; ++k) {
+      data[v].pose[k] = rvec.at<double>(k);
+      data[v].pose[3 + k] = tvec.at<double>(k);
+    }
+  }
+  // Residuals (and, when asked, their Jacobians) of one view through cv::projectPoints,
+  // whose Jacobian columns are rvec (3), tvec (3), fx fy, cx cy, then the distortion.
+  const auto project = [&](const View& view, const Intrinsics& x,
+                           const Eigen::Matrix<double, kPose, 1>& pose, cv::Mat* jacobian) {
+    cv::Mat k, d;
+    toMats(x, k, d);
+    const cv::Mat rvec = (cv::Mat_<double>(3, 1) << pose[0], pose[1], pose[2]);
+    const cv::Mat tvec = (cv::Mat_<double>(3, 1) << pose[3], pose[4], pose[5]);
+    std::vector<cv::Point2d> projected;
+    if (jacobian)
+      cv::projectPoints(view.object, rvec, tvec, k, d, projected, *jacobian);
+    else
+      cv::projectPoints(view.object, rvec, tvec, k, d, projected);
+    Eigen::VectorXd r(2 * projected.size());
+    for (std::size_t i = 0; i < projected.size(); ++i) {
+      r[2 * i] = projected[i].x - view.image[i].x;
+      r[2 * i + 1] = projected[i].y - view.image[i].y;
+    }
+    return r;
+  };
+  const auto cost = [&](const Intrinsics& x,
+                        const std::vector<Eigen::Matrix<double, 6, 1>>& poses) {
+    double sum = 0;
+    for (std::size_t v = 0; v < data.size(); ++v)
+      sum += project(data[v], x, poses[v], nullptr).squaredNorm();
+    return sum;
+  };
+  std::vector<Eigen::Matrix<double, kPose, 1>> poses;
+  for (const View& v : data) poses.push_back(v.pose);
+  double current = cost(intrinsics, poses);
+  double lambda = 1e-3;
+  bool converged = false;
+  for (int iteration = 0; iteration < 50 && !converged; ++iteration) {
+    // Normal equations J^T J dx = -J^T r, split into intrinsics (c) and poses (p).
+    Eigen::Matrix<double, kIntrinsics, kIntrinsics> Hcc = Eigen::Matrix<double, 9, 9>::Zero();
+    Intrinsics gc = Intrinsics::Zero();
+    std::vector<Eigen::Matrix<double, kIntrinsics, kPose>> Hcp(data.size());
+    std::vector<Eigen::Matrix<double, kPose, kPose>> Hpp(data.size());
+    std::vector<Eigen::Matrix<double, kPose, 1>> gp(data.size());
+    for (std::size_t v = 0; v < data.size(); ++v) {
+      cv::Mat jac;
+      const Eigen::VectorXd r = project(data[v], intrinsics, poses[v], &jac);
+      Eigen::MatrixXd Jp(r.size(), kPose), Jc(r.size(), kIntrinsics);
+      for (int row = 0; row < r.size(); ++row) {
+        for (int k = 0; k < kPose; ++k) Jp(row, k) = jac.at<double>(row, k);
+        for (int k = 0; k < kIntrinsics; ++k) Jc(row, k) = jac.at<double>(row, kPose + k);
+      }
+      Hcc += Jc.transpose() * Jc;
+      gc += Jc.transpose() * r;
+      Hcp[v] = Jc.transpose() * Jp;
+      Hpp[v] = Jp.transpose() * Jp;
+      gp[v] = Jp.transpose() * r;
+    }
+    bool improved = false;
+    while (!improved && lambda < 1e10) {
+      // Marquardt's damping, scaled by the diagonal; the poses eliminated (Schur).
+      Eigen::Matrix<double, kIntrinsics, kIntrinsics> S = Hcc;
+      S.diagonal() *= 1 + lambda;
+      Intrinsics b = -gc;
+      std::vector<Eigen::LDLT<Eigen::Matrix<double, kPose, kPose>>> pose_solvers;
+      for (std::size_t v = 0; v < data.size(); ++v) {
+        Eigen::Matrix<double, kPose, kPose> D = Hpp[v];
+        D.diagonal() *= 1 + lambda;
+        pose_solvers.emplace_back(D);
+        S -= Hcp[v] * pose_solvers[v].solve(Hcp[v].transpose());
+        b -= Hcp[v] * pose_solvers[v].solve(-gp[v]);
+      }
+      const Intrinsics dc = S.ldlt().solve(b);
+      Intrinsics next = intrinsics + dc;
+      std::vector<Eigen::Matrix<double, kPose, 1>> next_poses = poses;
+      for (std::size_t v = 0; v < data.size(); ++v)
+        next_poses[v] += pose_solvers[v].solve(-gp[v] - Hcp[v].transpose() * dc);
+      const double trial = cost(next, next_poses);
+      if (std::isfinite(trial) && trial < current) {
+        const double decrease = (current - trial) / current;
+        intrinsics = next;
+        poses = std::move(next_poses);
+        current = trial;
+        lambda = std::max(lambda / 10, 1e-9);
+        improved = true;
+        converged = decrease < 1e-12;
+      } else {
+        lambda *= 10;
+      }
+    }
+    converged = converged || !improved;
+  }
+  toMats(intrinsics, K, dist);
+  per_view_rms.clear();
+  std::size_t points = 0;
+  for (std::size_t v = 0; v < data.size(); ++v) {
+    const Eigen::VectorXd r = project(data[v], intrinsics, poses[v], nullptr);
+    per_view_rms.push_back(std::sqrt(r.squaredNorm() / (r.size() / 2)));
+    points += r.size() / 2;
+  }
+  return std::sqrt(current / double(points));
+}
+
 }  // namespace
 
 IntrinsicsResult calibrateIntrinsics(const BoardSpec& board, cv::Size image_size,
@@ -138,6 +277,38 @@ IntrinsicsResult calibrateIntrinsics(const BoardSpec& board, cv::Size image_size
   if (kept.size() < chosen.size() && int(kept.size()) >= options.min_views) {
     chosen = kept;
     run = runCalibration(board, image_size, chosen);
+  }
+  // Every other usable view adds information at little cost: refine jointly over all of
+  // them (those whose pose, through the calibration so far, leaves them far worse than the
+  // views used are dropped as above).
+  if (options.refine_all_views && usable.size() > chosen.size()) {
+    std::vector<double> used_rms = run.per_view_rms;
+    std::sort(used_rms.begin(), used_rms.end());
+    const double threshold = std::max(3 * used_rms[used_rms.size() / 2], 0.5);
+    std::vector<const BoardDetection*> all;
+    for (const BoardDetection* v : usable) {
+      std::vector<cv::Point3d> object;
+      std::vector<cv::Point2d> image;
+      for (std::size_t i = 0; i < v->ids.size(); ++i) {
+        object.push_back(board.corner(v->ids[i]));
+        image.emplace_back(v->pixels[i]);
+      }
+      cv::Mat rvec, tvec;
+      cv::solvePnP(object, image, run.K, run.dist, rvec, tvec, false, cv::SOLVEPNP_IPPE);
+      cv::solvePnPRefineLM(object, image, run.K, run.dist, rvec, tvec);
+      std::vector<cv::Point2d> projected;
+      cv::projectPoints(object, rvec, tvec, run.K, run.dist, projected);
+      if (cv::norm(projected, image, cv::NORM_L2) / std::sqrt(double(image.size())) <= threshold)
+        all.push_back(v);
+    }
+    if (all.size() > chosen.size()) {
+      CalibrationRun refined = run;
+      refined.rms = refineOverViews(board, all, refined.K, refined.dist, refined.per_view_rms);
+      if (std::isfinite(refined.rms)) {
+        run = refined;
+        chosen = all;
+      }
+    }
   }
 
   IntrinsicsResult result;
