@@ -139,7 +139,12 @@ TEST(CliBench, QuickTwoInchTablesGpuAndCpuAndWritesJson) {
     EXPECT_TRUE(row["acquired"].get<bool>());
     EXPECT_GT(row["fps"].get<double>(), 0);
     EXPECT_GT(row["stage_ms_per_frame"]["tracking"].get<double>(), 0);
+    EXPECT_FALSE(row["largest_stage"].get<std::string>().empty());
   }
+  EXPECT_EQ(report["results"][0]["target_fps"].get<double>(), 500);
+  // A GPU row below its target says which stage takes the frame.
+  if (report["results"][0]["fps"].get<double>() < 500)
+    EXPECT_NE(log.find("below the target of 500"), std::string::npos) << log;
 }
 
 }  // namespace

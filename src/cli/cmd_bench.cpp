@@ -35,6 +35,26 @@ std::string paperFps(double voxel_size) {
   return "-";
 }
 
+// This project's throughput targets on lavapipe on a 2-core machine (0: none).
+double targetFps(double voxel_size) {
+  if (std::abs(voxel_size - kTwoInch) < 1e-9) return 500;
+  if (std::abs(voxel_size - kOneInch) < 1e-9) return 200;
+  if (std::abs(voxel_size - kHalfInch) < 1e-9) return 50;
+  return 0;
+}
+
+// The stage that takes the largest share of a frame, and its milliseconds per frame.
+std::pair<std::string, double> largestStage(const StageTimes& s, double frames) {
+  const std::pair<const char*, double> stages[] = {
+      {"upload", s.upload_ms},   {"background subtraction", s.background_ms},
+      {"cleanup", s.cleanup_ms}, {"carving", s.carve_ms},
+      {"readback", s.readback_ms}, {"tracking", s.tracking_ms}};
+  std::pair<std::string, double> largest{"", -1};
+  for (const auto& [name, ms] : stages)
+    if (ms / frames > largest.second) largest = {name, ms / frames};
+  return largest;
+}
+
 void runBench(const BenchArgs& a) {
   // Frames rendered up front so that the timed loop starts from frames in host memory. The
   // short standard scene: its walker stays inside the bench box from the T-pose on (the
@@ -106,9 +126,10 @@ void runBench(const BenchArgs& a) {
       "of the short standard scene\ndevice: {}\n\n",
       rig.size(), rig.cameras[0].width, rig.cameras[0].height, passes, scene->frameCount(),
       gpu->device().name);
-  fmt::print("{:<10} {:<5} {:>8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>6}\n", "voxels",
-             "path", "fps", "upload", "bgnd", "clean", "carve", "rdback", "track", "total",
-             "voxels", "paper");
+  fmt::print("{:<10} {:<5} {:>8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>6} {:>6}\n",
+             "voxels", "path", "fps", "upload", "bgnd", "clean", "carve", "rdback", "track",
+             "total", "voxels", "target", "paper");
+  std::vector<std::string> shortfalls;
   nlohmann::json report;
   report["hulltrack_bench"] = 1;
   report["device"] = gpu->device().name;
@@ -122,12 +143,22 @@ void runBench(const BenchArgs& a) {
     const double n = r.frames.empty() ? 1.0 : double(r.frames.size());
     double voxels = 0;
     for (const PipelineFrame& f : r.frames) voxels += f.voxels;
+    const bool gpu_row = row.pipeline == "gpu";
+    const double target = gpu_row ? targetFps(row.voxel_size) : 0;
+    const auto [stage, stage_ms] = largestStage(s, n);
     fmt::print(
         "{:<10} {:<5} {:>8.1f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} "
-        "{:>8.0f} {:>6}\n",
+        "{:>8.0f} {:>6} {:>6}\n",
         voxelSizeName(row.voxel_size), row.pipeline, r.pipelineFps(), s.upload_ms / n,
         s.background_ms / n, s.cleanup_ms / n, s.carve_ms / n, s.readback_ms / n, s.tracking_ms / n,
-        s.total_ms / n, voxels / n, row.pipeline == "gpu" ? paperFps(row.voxel_size) : "");
+        s.total_ms / n, voxels / n, target > 0 ? fmt::format("{:.0f}", target) : "",
+        gpu_row ? paperFps(row.voxel_size) : "");
+    if (target > 0 && r.pipelineFps() < target)
+      shortfalls.push_back(fmt::format(
+          "{} on the GPU: {:.0f} fps, below the target of {:.0f}; {} takes {:.2f} of {:.2f} ms "
+          "per frame ({:.0f}%)",
+          voxelSizeName(row.voxel_size), r.pipelineFps(), target, stage, stage_ms, s.total_ms / n,
+          100 * stage_ms * n / std::max(s.total_ms, 1e-9)));
     report["results"].push_back({{"voxel_size", voxelSizeName(row.voxel_size)},
                                  {"voxel_size_m", row.voxel_size},
                                  {"pipeline", row.pipeline},
@@ -135,6 +166,8 @@ void runBench(const BenchArgs& a) {
                                  {"frames", r.frames.size()},
                                  {"acquired", r.acquired()},
                                  {"fps", r.pipelineFps()},
+                                 {"target_fps", target > 0 ? nlohmann::json(target) : nlohmann::json()},
+                                 {"largest_stage", stage},
                                  {"voxels_per_frame", voxels / n},
                                  {"stage_ms_per_frame",
                                   {{"upload", s.upload_ms / n},
@@ -147,7 +180,8 @@ void runBench(const BenchArgs& a) {
   }
   fmt::print(
       "(milliseconds per frame per stage; fps = frames / sum of per-frame totals; paper: "
-      "Luck et al. 2002, 4 cameras)\n");
+      "Luck et al. 2002, 4 cameras; target: this project's, on lavapipe on 2 cores)\n");
+  for (const std::string& line : shortfalls) fmt::print("{}\n", line);
   if (!a.json.empty()) {
     std::ofstream out(a.json);
     if (!out) throw Error(a.json + ": cannot be written");
