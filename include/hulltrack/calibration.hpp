@@ -241,7 +241,8 @@ void saveCalibrationToml(const Rig& rig, const std::filesystem::path& path,
 // Any of the formats above, chosen by `format` or, with kAuto, by the path: *.toml ->
 // calibration.toml; a directory, intri.yml or extri.yml -> EasyMocap (both files in that
 // directory); otherwise the file's keys decide on load ("cameras" -> rig file,
-// "camera_matrix" -> OpenCV camera file named after the file's stem) and a rig file is
+// "camera_matrix" -> OpenCV camera file named after the file's stem; a hulltrack dataset
+// manifest, *.json with "hulltrack_dataset" -> the dataset's rig) and a rig file is
 // written on save. An OpenCV camera file holds one camera: saving a larger rig in that
 // format writes <stem>_<camera><ext> per camera.
 enum class CalibrationFormat { kAuto, kRig, kOpenCvCamera, kEasyMocap, kToml };

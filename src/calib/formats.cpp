@@ -13,6 +13,7 @@
 #include "calib/internal.hpp"
 #include "core/file_error.hpp"
 #include "hulltrack/calibration.hpp"
+#include "hulltrack/dataset.hpp"
 #include "hulltrack/error.hpp"
 
 // toml++ is used header-only so that the library gains no link dependency.
@@ -363,6 +364,10 @@ CalibrationFormat parseCalibrationFormat(const std::string& name) {
 
 Rig loadCalibration(const std::filesystem::path& path, CalibrationFormat format,
                     double toml_translation_to_metres, std::vector<std::string>* warnings) {
+  // A dataset manifest (its "cameras" list is not a rig file's): the dataset's rig.
+  if (format == CalibrationFormat::kAuto && path.extension() == ".json" &&
+      !openStorage(path, cv::FileStorage::READ)["hulltrack_dataset"].empty())
+    return loadDataset(path).rig;
   switch (resolve(path, format, true)) {
     case CalibrationFormat::kToml:
       return loadCalibrationToml(path, toml_translation_to_metres);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <numeric>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/core/utility.hpp>
 
 #include "calib/internal.hpp"
 #include "hulltrack/calibration.hpp"
@@ -343,14 +344,35 @@ IntrinsicsResult calibrateIntrinsics(const BoardSpec& board, FrameSource& source
   const int step =
       options.frame_step > 0 ? options.frame_step : (count > 0 ? std::max(1, count / 150) : 1);
   const int to_examine = count > 0 ? (count + step - 1) / step : -1;
+  // Frames are decoded in order and searched in parallel, a batch at a time (detection is
+  // 20-60 ms a frame and independent from frame to frame; decoding is sequential).
   std::vector<BoardDetection> views;
-  cv::Mat frame;
+  const int batch_size = std::max(1, 4 * cv::getNumThreads());
+  std::vector<cv::Mat> batch;
+  std::vector<BoardDetection> found;
   int examined = 0;
-  for (int index = 0; source.read(index, frame); index += step) {
-    BoardDetection d = detectBoard(board, frame, options.detect);
-    if (d.found()) views.push_back(std::move(d));
-    ++examined;
-    if (options.progress) options.progress(examined, to_examine, int(views.size()));
+  bool more = true;
+  for (int index = 0; more;) {
+    batch.clear();
+    while (int(batch.size()) < batch_size) {
+      cv::Mat frame;
+      if (!source.read(index, frame)) {
+        more = false;
+        break;
+      }
+      batch.push_back(std::move(frame));
+      index += step;
+    }
+    found.assign(batch.size(), {});
+    cv::parallel_for_(cv::Range(0, int(batch.size())), [&](const cv::Range& range) {
+      for (int i = range.start; i < range.end; ++i)
+        found[i] = detectBoard(board, batch[i], options.detect);
+    });
+    for (BoardDetection& d : found) {
+      if (d.found()) views.push_back(std::move(d));
+      ++examined;
+      if (options.progress) options.progress(examined, to_examine, int(views.size()));
+    }
   }
   if (views.empty())
     throw Error(
