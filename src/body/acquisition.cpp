@@ -131,7 +131,9 @@ double bandArea(const Points& points, const Eigen::Vector3d& from, const Eigen::
 // every diameter), with Sheppard's correction. The smaller one because a hull only adds
 // volume: where the cameras see a limb nearly end-on (the arms of the initialisation
 // pose, pointing at the side cameras of a four-camera ring) its hull is a wide lozenge
-// in one direction across the limb, while the other stays close to the limb's width.
+// in one direction across the limb, and the area says +30%. The narrow direction is
+// closer but not exact: on the standard scene the arms come out 15-20% thin (a
+// lozenge's spread is below its inscribed disc's), the legs 10% thick.
 double bandRadius(const Points& points, const Eigen::Vector3d& from, const Eigen::Vector3d& dir,
                   double t0, double t1, double vs) {
   const Eigen::Vector3d u = dir.unitOrthogonal(), v = dir.cross(u);
