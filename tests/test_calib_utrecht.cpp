@@ -179,6 +179,26 @@ TEST(CalibUtrecht, CommandLineWritesAZUpRig) {
   EXPECT_GT(rig.cameras[3].centre().z(), 1.0);
 }
 
+TEST(CalibUtrecht, DatasetManifestLoadsAsItsRig) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  // `--rig tests/data/utrecht4.json` (or `calibrate convert --from` it): the dataset's rig.
+  const auto out = test::tempDir() / "config_rig.yml";
+  std::string log;
+  ASSERT_EQ(test::runCli(std::string("calibrate convert --from ") + HULLTRACK_SOURCE_DIR +
+                             "/tests/data/utrecht4.json --to " + out.string(),
+                         &log),
+            0)
+      << log;
+  const Rig loaded = loadRig(out), config = configRig();
+  ASSERT_EQ(loaded.size(), 4u);
+  for (std::size_t c = 0; c < 4; ++c) {
+    EXPECT_EQ(loaded.cameras[c].name, config.cameras[c].name);
+    EXPECT_LT((loaded.cameras[c].R - config.cameras[c].R).norm(), 1e-9);
+    EXPECT_LT((loaded.cameras[c].t - config.cameras[c].t).norm(), 1e-9);
+    EXPECT_NEAR(loaded.cameras[c].fx, config.cameras[c].fx, 1e-9);
+  }
+}
+
 TEST(CalibUtrecht, BadOutlineIsRefused) {
   HULLTRACK_SKIP_WITHOUT_DATA();
   const BoardSpec board = BoardSpec::parse("chess:8x6:0.115");

@@ -9,6 +9,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
+#include "hulltrack/calibration.hpp"
 #include "hulltrack/dataset_reader.hpp"
 #include "hulltrack/error.hpp"
 #include "hulltrack/ply.hpp"
@@ -18,7 +19,7 @@ namespace hulltrack::cli {
 namespace {
 
 struct HullArgs {
-  std::string dataset, voxel = "one-inch", out, device, box;
+  std::string dataset, voxel = "one-inch", out, device, box, rig;
   int frame = 0;
   int min_cameras = 0;
   int background_frames = 0;
@@ -26,7 +27,20 @@ struct HullArgs {
 };
 
 void runHull(const HullArgs& a) {
-  const Dataset dataset = loadDataset(a.dataset);
+  Dataset dataset = loadDataset(a.dataset);
+  if (!a.rig.empty()) {
+    // Another calibration of the same cameras (e.g. from `hulltrack calibrate
+    // extrinsics`): each dataset camera takes the camera of that name, same image size.
+    const Rig rig = loadCalibration(a.rig);
+    for (Camera& cam : dataset.rig.cameras) {
+      const Camera& other = rig.cameras[rig.indexOf(cam.name)];
+      if (other.width != cam.width || other.height != cam.height)
+        throw Error(fmt::format("{}: camera '{}' is {}x{}, the dataset's images are {}x{}", a.rig,
+                                cam.name, other.width, other.height, cam.width, cam.height));
+      cam = other;
+    }
+    fmt::print("rig: {} (instead of the dataset's)\n", a.rig);
+  }
   const double size = parseVoxelSize(a.voxel);
   Eigen::Vector3d lo(-1, -1, 0), hi(1, 1, 2);
   if (!a.box.empty()) {
@@ -63,6 +77,7 @@ void runHull(const HullArgs& a) {
   std::filesystem::create_directories(out);
   nlohmann::json report;
   report["dataset"] = a.dataset;
+  if (!a.rig.empty()) report["rig"] = a.rig;
   report["frame"] = a.frame;
   report["device"] = sensor.deviceName();
   report["voxel_size_m"] = size;
@@ -103,12 +118,17 @@ void runHull(const HullArgs& a) {
 
 void addHullCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand(
-      "hull", "Silhouettes and visual hull of one frame of a dataset (masks, voxels.ply, hull.json)");
+      "hull",
+      "Silhouettes and visual hull of one frame of a dataset (masks, voxels.ply, hull.json)");
   auto a = std::make_shared<HullArgs>();
-  cmd->add_option("dataset", a->dataset, "Dataset manifest (JSON)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("dataset", a->dataset, "Dataset manifest (JSON)")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->add_option("--voxel", a->voxel, "Voxel size: two-inch, one-inch, half-inch or metres")
       ->capture_default_str();
-  cmd->add_option("--frame", a->frame, "Frame to carve")->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--frame", a->frame, "Frame to carve")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--out", a->out, "Output directory")->required();
   cmd->add_option("--device", a->device, "Vulkan device: name substring or index");
   cmd->add_flag("--cpu", a->cpu, "Run the CPU twins instead of the GPU shaders");
@@ -118,7 +138,12 @@ void addHullCommand(CLI::App& app) {
   cmd->add_option("--background-frames", a->background_frames,
                   "Empty-scene frames to learn from (0 = all)")
       ->capture_default_str();
-  cmd->add_option("--box", a->box, "Capture volume x0,y0,z0,x1,y1,z1 in metres (default: the dataset's)");
+  cmd->add_option("--rig", a->rig,
+                  "Calibration to use instead of the dataset's (any format of `calibrate "
+                  "convert`; cameras matched by name)")
+      ->check(CLI::ExistingPath);
+  cmd->add_option("--box", a->box,
+                  "Capture volume x0,y0,z0,x1,y1,z1 in metres (default: the dataset's)");
   cmd->callback([a] { runHull(*a); });
 }
 
