@@ -57,7 +57,8 @@ double rotationAngleDegrees(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) 
 // - intrinsics: 300 frames, 40 spread views through cv::calibrateCamera, then the joint
 //   refinement over all 300 (focal error about 0.015%, against 0.04% from 40 views);
 // - the floor board is static, so its corners are averaged over 50 frames (2 s of video):
-//   its pose alone is then 0.2-0.6 mm off, against 1-3 mm from one frame.
+//   its pose alone (true intrinsics) is then up to 0.6 mm off, against up to 2.4 mm from
+//   one frame.
 // Over 15 seeds the worst of the four cameras is 0.6-1.8 mm and 0.019-0.035 degrees (with
 // 40 views and one floor frame: 2-5 mm, up to 0.1 degrees).
 TEST(CalibSynthetic, RecoversTheBenchRigFromProjectedCorners) {
