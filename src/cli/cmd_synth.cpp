@@ -1,12 +1,12 @@
 // `hulltrack synth`: renders a BVH motion into a rig and writes a dataset with ground truth.
 #include <fmt/core.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/progress.hpp"
 #include "hulltrack/bvh.hpp"
 #include "hulltrack/dataset.hpp"
 #include "hulltrack/error.hpp"
@@ -62,31 +62,6 @@ void applyBackground(const std::string& spec, const Rig& rig, SynthOptions& opti
     options.background_colour = cv::Scalar(b, g, r);
   }
 }
-
-class ProgressBar {
- public:
-  // On a terminal the bar redraws in place each percent; in a log it prints every 10 %.
-  explicit ProgressBar(bool enabled)
-      : enabled_(enabled), terminal_(isatty(STDERR_FILENO)), start_(Clock::now()) {}
-  void operator()(int done, int total) {
-    if (!enabled_ || total <= 0) return;
-    const int percent = 100 * done / total;
-    const int step = terminal_ ? 1 : 10;
-    if (percent / step == last_ / step && done != total) return;
-    last_ = percent;
-    const double seconds = std::chrono::duration<double>(Clock::now() - start_).count();
-    const int width = 40, filled = width * done / total;
-    fmt::print(stderr, "{}[{}{}] {:3d}% {}/{} frames, {:.1f} frames/s{}", terminal_ ? "\r" : "",
-               std::string(filled, '#'), std::string(width - filled, '.'), percent, done, total,
-               seconds > 0 ? done / seconds : 0.0, terminal_ && done != total ? "" : "\n");
-  }
-
- private:
-  using Clock = std::chrono::steady_clock;
-  bool enabled_, terminal_;
-  int last_ = -1;
-  Clock::time_point start_;
-};
 
 }  // namespace
 
@@ -176,9 +151,10 @@ void addSynthCommand(CLI::App& app) {
     const bool z_down = rigUp(rig).z() < 0;
     write.volume_min = Eigen::Vector3d(focus.x() - 1, focus.y() - 1, z_down ? -2 : 0);
     write.volume_max = Eigen::Vector3d(focus.x() + 1, focus.y() + 1, z_down ? 0 : 2);
-    ProgressBar progress(!a->quiet);
+    ProgressBar progress(!a->quiet, "rendering");
     const auto start = std::chrono::steady_clock::now();
     writeSyntheticDataset(scene, a->out, write, std::ref(progress));
+    progress.finish();
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     fmt::print(

@@ -1,8 +1,7 @@
 #pragma once
-// A progress bar for the frame loops of the CLI (run, bench): on a terminal it redraws in
-// place each percent with the frames per second; in a log (stderr not a terminal) it
-// prints a plain line every 10 %. The same behaviour as `hulltrack synth`'s bar (that
-// command still carries its own copy in cmd_synth.cpp; it can switch to this header).
+// A progress bar for the frame loops of the CLI (run, bench, synth, calibrate): on a
+// terminal it redraws in place each percent with the frames per second; in a log (stderr
+// not a terminal) it prints a plain line every 10 %.
 #include <fmt/core.h>
 #include <unistd.h>
 
