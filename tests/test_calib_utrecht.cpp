@@ -214,13 +214,12 @@ TEST(CalibUtrecht, BadOutlineIsRefused) {
 // config.xml's cameras onto its floor plane, lie on a grid of about 145 mm x 159 mm, not
 // 115 mm x 115 mm, in all four cameras alike: config.xml's world is stretched 1.26 times
 // along X and 1.38 times along Y, and its cameras stand correspondingly farther out and
-// higher. The board itself has square cells: a pose fitted with cells 10% longer along Y
-// than X reprojects worse in every camera.
+// higher. The board itself has square cells: a pose fitted with cells 10% longer along
+// either axis reprojects worse in every camera.
 TEST(CalibUtrecht, ConfigXmlWorldIsStretched) {
   HULLTRACK_SKIP_WITHOUT_DATA();
   const BoardSpec board = BoardSpec::parse("chess:8x6:0.115");
   const Rig config = configRig();
-  const Rig recovered = recoverRig(config).rig;
   std::vector<BoardDetection> seen;
   for (const Camera& cam : config.cameras) {
     const cv::Mat image = boardImage(cam.name);
@@ -243,7 +242,8 @@ TEST(CalibUtrecht, ConfigXmlWorldIsStretched) {
       B.row(id) << on_floor.x(), on_floor.y();
     }
     const Eigen::MatrixXd X = A.colPivHouseholderQr().solve(B);
-    const double along_x = X.col(0).head<2>().norm(), along_y = X.col(1).head<2>().norm();
+    // Row k of X: where one square along grid axis k takes a point in config.xml's world.
+    const double along_x = X.row(0).norm(), along_y = X.row(1).norm();
     std::printf("%s: config.xml puts the 115 mm squares at %.1f mm x %.1f mm\n",
                 config.cameras[c].name.c_str(), along_x * 1e3, along_y * 1e3);
     EXPECT_NEAR(along_x / board.square_m, 1.26, 0.05);
