@@ -1,7 +1,8 @@
 #version 450
-// Visual-hull carving, pass 2 of 4 (cull -> carve -> scan -> compact).
+// Visual-hull carving, pass 2 of 4 (cull -> carve -> scan -> compact; the cull pass only
+// on fine grids).
 // One invocation tests the 32 consecutive candidate voxels of a run the cull pass kept
-// and writes their occupancy as the bits of one word, plus the word's population count
+// (every run, on grids too small for the cull pass to pay) and writes their occupancy as the bits of one word, plus the word's population count
 // for the scan. A voxel is occupied
 // when its pixel is foreground in every camera that sees it (the paper's Section 2);
 // cameras are tested in order and the loop stops at the first background pixel, which is
@@ -15,7 +16,7 @@ layout(std430, binding = 1) readonly buffer Masks { uint mask_words[]; };  // by
 layout(std430, binding = 2) readonly buffer Cameras { uvec4 cameras[]; };
 layout(std430, binding = 3) writeonly buffer Occupancy { uint occupancy[]; };
 layout(std430, binding = 4) writeonly buffer Counts { uint counts[]; };
-// kept[0] = number of runs the cull pass kept, kept[1 + i] = their words.
+// kept[0] = number of runs kept, kept[1 + i] = their words.
 layout(std430, binding = 5) readonly buffer Kept { uint kept[]; };
 
 layout(push_constant) uniform Params {

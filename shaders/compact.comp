@@ -1,7 +1,8 @@
 #version 450
-// Visual-hull carving, pass 4 of 4: writes each occupied voxel's grid index and world
+// Visual-hull carving, last pass: writes each occupied voxel's grid index and world
 // centre at its scanned offset, so the list is compact and in increasing grid order. Only
-// the runs the cull pass kept can hold an occupied voxel; one invocation per kept run.
+// the runs kept (all of them without the cull pass) can hold an occupied voxel; one
+// invocation per kept run.
 layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer Occupancy { uint occupancy[]; };
@@ -9,7 +10,7 @@ layout(std430, binding = 1) readonly buffer Offsets { uint offsets[]; };
 layout(std430, binding = 2) readonly buffer Candidates { uint candidates[]; };  // grid indices
 layout(std430, binding = 3) writeonly buffer OutIndices { uint out_indices[]; };
 layout(std430, binding = 4) writeonly buffer OutPositions { float out_positions[]; };  // xyz
-// kept[0] = number of runs the cull pass kept, kept[1 + i] = their words.
+// kept[0] = number of runs kept, kept[1 + i] = their words.
 layout(std430, binding = 5) readonly buffer Kept { uint kept[]; };
 
 layout(push_constant) uniform Params {

@@ -1,5 +1,6 @@
 #version 450
-// Visual-hull carving, pass 1 of 4 (cull -> carve -> scan -> compact).
+// Visual-hull carving, pass 1 of 4 (cull -> carve -> scan -> compact), on grids of a
+// million candidates or more (src/sensor/carve_gpu.cpp says why).
 // One invocation per run of 32 consecutive candidate voxels (a word of the occupancy
 // bits). The run is culled, its occupancy 0, when in some camera all its pixels lie in
 // tiles of the mask without foreground (the summed-area table of the masks' 8x8-pixel

@@ -115,10 +115,11 @@ TEST(Carve, GpuListEqualsCpuTwin) {
   EXPECT_EQ(ctx->validationMessages(), 0u);
 }
 
-// The carve pass skips runs of voxels that some camera sees only in mask tiles without
-// foreground. With clean silhouettes (no salt) most runs are skipped; the list must stay
-// the CPU twin's on cameras of odd sizes (partial tiles), on one so large that tiles
-// grow to 16 pixels, and on one that sees only part of the volume (runs it cannot skip).
+// On fine grids the cull pass skips runs of voxels that some camera sees only in mask
+// tiles without foreground. With clean silhouettes (no salt) most runs are skipped; the
+// list must stay the CPU twin's on cameras of odd sizes (partial tiles), on one so large
+// that tiles grow to 16 pixels, and on one that sees only part of the volume (runs it
+// cannot skip).
 TEST(Carve, SkippingEmptyTilesKeepsTheCpuTwinsList) {
   Rig rig = makeBenchRig(4);
   rig.cameras[1].width = 637;  // a crop: 637 x 479, not whole tiles
@@ -129,7 +130,8 @@ TEST(Carve, SkippingEmptyTilesKeepsTheCpuTwinsList) {
   rig.cameras[3].width = 380;  // sees part of the volume only
   auto ctx = GpuContext::create({"", true});
   std::mt19937 rng(11);
-  const VoxelLut lut(rig, VoxelGrid::benchVolume(kOneInch), 3);
+  const VoxelLut lut(rig, VoxelGrid::benchVolume(kHalfInch), 3);
+  ASSERT_GE(lut.candidates().size(), detail::GpuCarveStage::kCullFromCandidates);
   detail::GpuCarveStage gpu(*ctx, lut);
   for (int frame = 0; frame < 3; ++frame) {
     auto masks = sphereMasks(rig, rng);

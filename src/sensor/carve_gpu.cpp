@@ -36,6 +36,16 @@ uint32_t groups(uint32_t n, uint32_t size) { return (n + size - 1) / size; }
 // of its own, and four pixels per load carve faster than one.
 constexpr uint32_t kNoTest = 0xFFFFFFFFu;
 
+// The initial list of kept runs: none yet (the cull pass counts them), or all of them.
+std::vector<uint32_t> initialKept(uint32_t words, bool culling) {
+  std::vector<uint32_t> kept(std::size_t(words) + 1, 0);
+  if (!culling) {
+    kept[0] = words;
+    for (uint32_t w = 0; w < words; ++w) kept[w + 1] = w;
+  }
+  return kept;
+}
+
 // The smallest tile side (2^shift, at least 8 pixels) that keeps every camera within 256
 // tiles a side, so that a tile coordinate fits the 8 bits of a packed rectangle.
 uint32_t tileShift(const std::vector<cv::Size>& sizes) {
@@ -94,11 +104,16 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
       word_count_((candidate_count_ + 31) / 32),
       sizes_(lut.imageSizes()),
       tile_shift_(tileShift(sizes_)),
+      culling_(candidate_count_ >= kCullFromCandidates),
       lut_([&] {
         const auto padded = paddedLut(lut, std::size_t(word_count_) * 32);
         return gpu::makeDeviceBuffer(context, padded.data(), padded.size() * 4);
       }()),
       candidates_(gpu::makeDeviceBuffer(context, lut.candidates().data(), candidate_count_ * 4)),
+      kept_([&] {
+        const auto kept = initialKept(word_count_, culling_);
+        return gpu::makeDeviceBuffer(context, kept.data(), kept.size() * 4);
+      }()),
       sums_(context,
             [&] {
               std::size_t n = 0;
@@ -107,7 +122,6 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
               return n * 4;
             }(),
             gpu::MemoryUse::Upload),
-      kept_(context, (word_count_ + 1) * 4, gpu::MemoryUse::DeviceOnly),
       occupancy_(context, word_count_ * 4, gpu::MemoryUse::DeviceOnly),
       counts_(context, word_count_ * 4, gpu::MemoryUse::DeviceOnly),
       offsets_(context, word_count_ * 4, gpu::MemoryUse::DeviceOnly),
@@ -122,7 +136,7 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
       compact_(context, compact_spv, 6, sizeof(CompactParams)),
       scan_bindings_(scan_, {&counts_, &offsets_, &total_}),
       compact_bindings_(compact_, {&occupancy_, &offsets_, candidates_.get(), &out_indices_,
-                                   &out_positions_, &kept_}) {
+                                   &out_positions_, kept_.get()}) {
   uint32_t first = 0;
   for (const cv::Size& s : sizes_) {
     tiles_x_.push_back(tilesAlong(s.width, tile_shift_));
@@ -145,6 +159,7 @@ void GpuCarveStage::summariseMasks(const std::vector<cv::Mat>& masks) {
   if (masks.size() != camera_count_)
     throw Error("GpuCarveStage::summariseMasks: " + std::to_string(masks.size()) +
                 " masks for " + std::to_string(camera_count_) + " cameras");
+  if (!culling_) return;
   uint32_t* sums = sums_.as<uint32_t>();
   std::vector<uint8_t> row_tiles;
   for (std::size_t c = 0; c < masks.size(); ++c) {
@@ -205,22 +220,24 @@ void GpuCarveStage::bindMasks(const gpu::Buffer& masks, const std::vector<std::s
   }
   cameras_ = gpu::makeDeviceBuffer(context_, cameras.data(), cameras.size() * 4);
   cull_bindings_ = std::make_unique<gpu::Bindings>(
-      cull_, std::vector<const gpu::Buffer*>{cameras_.get(), rects_.get(), &sums_, &kept_});
+      cull_, std::vector<const gpu::Buffer*>{cameras_.get(), rects_.get(), &sums_, kept_.get()});
   carve_bindings_ = std::make_unique<gpu::Bindings>(
       carve_, std::vector<const gpu::Buffer*>{lut_.get(), &masks, cameras_.get(), &occupancy_,
-                                              &counts_, &kept_});
+                                              &counts_, kept_.get()});
 }
 
 void GpuCarveStage::record(gpu::Sequence& seq) const {
   if (!carve_bindings_) throw Error("GpuCarveStage::record: bindMasks() was not called");
-  // Culled runs are written by no pass: their occupancy and counts start at zero.
-  seq.fill(kept_, 0);
-  seq.fill(occupancy_, 0);
-  seq.fill(counts_, 0);
-  seq.barrier();
-  const CullParams cull{camera_count_, word_count_};
-  seq.dispatch(cull_, *cull_bindings_, &cull, sizeof cull, groups(word_count_, kCullGroup));
-  seq.barrier();
+  if (culling_) {
+    // Culled runs are written by no pass: their occupancy and counts start at zero.
+    seq.fill(*kept_, 0);
+    seq.fill(occupancy_, 0);
+    seq.fill(counts_, 0);
+    seq.barrier();
+    const CullParams cull{camera_count_, word_count_};
+    seq.dispatch(cull_, *cull_bindings_, &cull, sizeof cull, groups(word_count_, kCullGroup));
+    seq.barrier();
+  }
   // As many invocations as runs; those past the number kept return at once.
   const CarveParams carve{candidate_count_, camera_count_, word_count_};
   seq.dispatch(carve_, *carve_bindings_, &carve, sizeof carve, groups(word_count_, kCarveGroup));
