@@ -3,7 +3,6 @@
 // different sizes, odd pixel counts, shadows, moving objects) and on real video.
 #include <fmt/core.h>
 
-#include <algorithm>
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -84,6 +83,17 @@ TEST(BackgroundGpu, MasksAndModelsEqualTheCpuTwin) {
 // The sensor's regions: only the pixels of a region (whole groups of 4 in row-major
 // order) are classified, by both twins alike; outside it the masks are 0 and the models
 // keep what they learnt.
+TEST(BackgroundGpu, RegionsWidenToWholeGroupsOfFourPixels) {
+  cv::Mat region(1, 10, CV_8U, cv::Scalar(0));  // groups 0-3, 4-7, 8-9
+  region.at<uint8_t>(0, 5) = 1;
+  region.at<uint8_t>(0, 9) = 1;
+  detail::widenToPixelGroups(region);
+  const std::vector<uint8_t> expected = {0, 0, 0, 0, 255, 255, 255, 255, 255, 255};
+  EXPECT_EQ(std::vector<uint8_t>(region.data, region.data + 10), expected);
+  cv::Mat colour(2, 2, CV_8UC3);
+  EXPECT_THROW(detail::widenToPixelGroups(colour), Error);
+}
+
 TEST(BackgroundGpu, RegionLimitsBothTwinsToTheSamePixels) {
   auto ctx = GpuContext::create({"", true});
   const std::vector<cv::Size> sizes = {{64, 48}, {37, 23}};
@@ -102,11 +112,7 @@ TEST(BackgroundGpu, RegionLimitsBothTwinsToTheSamePixels) {
     cv::Mat region(sizes[c], CV_8U, cv::Scalar(0));
     cv::circle(region, {sizes[c].width / 2, sizes[c].height / 2}, sizes[c].height / 3,
                cv::Scalar(255), cv::FILLED);
-    for (std::size_t g = 0; g < region.total(); g += 4) {  // widen to whole groups
-      const std::size_t end = std::min(g + 4, region.total());
-      if (std::any_of(region.data + g, region.data + end, [](uint8_t v) { return v; }))
-        std::fill(region.data + g, region.data + end, uint8_t(255));
-    }
+    detail::widenToPixelGroups(region);
     gpu.setRegion(c, region);
     regions.push_back(region);
   }

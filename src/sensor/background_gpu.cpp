@@ -1,5 +1,6 @@
 #include "sensor/background_gpu.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <string>
 
@@ -62,6 +63,17 @@ void upload(GpuContext& context, const void* data, std::size_t bytes, const gpu:
 }
 
 }  // namespace
+
+void widenToPixelGroups(cv::Mat& region) {
+  if (region.type() != CV_8UC1 || !region.isContinuous())
+    throw Error("widenToPixelGroups: the region is not a continuous 8-bit mask");
+  const std::size_t area = region.total();
+  for (std::size_t g = 0; g < area; g += 4) {
+    const std::size_t end = std::min(g + 4, area);
+    if (std::any_of(region.data + g, region.data + end, [](uint8_t v) { return v != 0; }))
+      std::fill(region.data + g, region.data + end, uint8_t(255));
+  }
+}
 
 GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size> sizes,
                                        const BackgroundOptions& options)

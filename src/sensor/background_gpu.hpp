@@ -16,6 +16,12 @@
 
 namespace hulltrack::detail {
 
+// Widens `region` (a continuous CV_8U mask) in place to whole groups of 4 pixels in
+// row-major order, the unit of the GPU stage: a group with any non-zero pixel becomes
+// 255. Given the widened region, BackgroundModel::classify classifies exactly the pixels
+// that GpuBackgroundStage::setRegion makes the shader classify.
+void widenToPixelGroups(cv::Mat& region);
+
 class GpuBackgroundStage {
  public:
   // One model per camera; sizes[i] = image size of camera i. Throws hulltrack::Error for

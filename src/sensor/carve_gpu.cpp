@@ -30,10 +30,6 @@ constexpr uint32_t kCullGroup = 64, kCarveGroup = 64, kCompactGroup = 64;
 
 uint32_t groups(uint32_t n, uint32_t size) { return (n + size - 1) / size; }
 
-// The LUT with each camera's entries padded to whole runs of 32 candidates (the padding
-// is never read as a voxel), so that the carve pass reads a run's pixels in one camera
-// with eight 16-byte loads: on lavapipe every load of every invocation is a memory access
-// of its own, and four pixels per load carve faster than one.
 constexpr uint32_t kNoTest = 0xFFFFFFFFu;
 
 // The initial list of kept runs: none yet (the cull pass counts them), or all of them.
@@ -86,6 +82,10 @@ std::vector<uint32_t> runRectangles(const VoxelLut& lut, uint32_t shift, uint32_
   return rects;
 }
 
+// The LUT with each camera's entries padded to whole runs of 32 candidates (the padding
+// is never read as a voxel), so that the carve pass reads a run's pixels in one camera
+// with eight 16-byte loads: on lavapipe every load of every invocation is a memory access
+// of its own, and four pixels per load carve faster than one.
 std::vector<uint32_t> paddedLut(const VoxelLut& lut, std::size_t stride) {
   const std::size_t k = lut.candidates().size();
   std::vector<uint32_t> padded(lut.cameraCount() * stride, VoxelLut::kNotSeen);
@@ -103,7 +103,6 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
       camera_count_(uint32_t(lut.cameraCount())),
       word_count_((candidate_count_ + 31) / 32),
       sizes_(lut.imageSizes()),
-      tile_shift_(tileShift(sizes_)),
       culling_(candidate_count_ >= kCullFromCandidates),
       lut_([&] {
         const auto padded = paddedLut(lut, std::size_t(word_count_) * 32);
@@ -114,14 +113,6 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
         const auto kept = initialKept(word_count_, culling_);
         return gpu::makeDeviceBuffer(context, kept.data(), kept.size() * 4);
       }()),
-      sums_(context,
-            [&] {
-              std::size_t n = 0;
-              for (const cv::Size& s : sizes_)
-                n += (tilesAlong(s.width, tile_shift_) + 1) * (tilesAlong(s.height, tile_shift_) + 1);
-              return n * 4;
-            }(),
-            gpu::MemoryUse::Upload),
       occupancy_(context, word_count_ * 4, gpu::MemoryUse::DeviceOnly),
       counts_(context, word_count_ * 4, gpu::MemoryUse::DeviceOnly),
       offsets_(context, word_count_ * 4, gpu::MemoryUse::DeviceOnly),
@@ -137,22 +128,28 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
       scan_bindings_(scan_, {&counts_, &offsets_, &total_}),
       compact_bindings_(compact_, {&occupancy_, &offsets_, candidates_.get(), &out_indices_,
                                    &out_positions_, kept_.get()}) {
-  uint32_t first = 0;
+  if (culling_) setUpCulling(lut);
+}
+
+void GpuCarveStage::setUpCulling(const VoxelLut& lut) {
+  tile_shift_ = tileShift(sizes_);
+  uint32_t total = 0;
   for (const cv::Size& s : sizes_) {
     tiles_x_.push_back(tilesAlong(s.width, tile_shift_));
     tiles_y_.push_back(tilesAlong(s.height, tile_shift_));
-    sum_first_.push_back(first);
-    first += (tiles_x_.back() + 1) * (tiles_y_.back() + 1);
+    sum_first_.push_back(total);
+    total += (tiles_x_.back() + 1) * (tiles_y_.back() + 1);
   }
   const std::vector<uint32_t> rects = runRectangles(lut, tile_shift_, word_count_);
-  rects_ = gpu::makeDeviceBuffer(context, rects.data(), rects.size() * 4);
+  rects_ = gpu::makeDeviceBuffer(context_, rects.data(), rects.size() * 4);
+  sums_ = std::make_unique<gpu::Buffer>(context_, std::size_t(total) * 4, gpu::MemoryUse::Upload);
   // Until the first summary every tile counts as foreground: nothing is skipped.
-  uint32_t* sums = sums_.as<uint32_t>();
+  uint32_t* sums = sums_->as<uint32_t>();
   for (std::size_t c = 0; c < sizes_.size(); ++c)
     for (uint32_t y = 0; y <= tiles_y_[c]; ++y)
       for (uint32_t x = 0; x <= tiles_x_[c]; ++x)
         sums[sum_first_[c] + y * (tiles_x_[c] + 1) + x] = x * y;
-  sums_.flushHostWrites();
+  sums_->flushHostWrites();
 }
 
 void GpuCarveStage::summariseMasks(const std::vector<cv::Mat>& masks) {
@@ -160,8 +157,7 @@ void GpuCarveStage::summariseMasks(const std::vector<cv::Mat>& masks) {
     throw Error("GpuCarveStage::summariseMasks: " + std::to_string(masks.size()) +
                 " masks for " + std::to_string(camera_count_) + " cameras");
   if (!culling_) return;
-  uint32_t* sums = sums_.as<uint32_t>();
-  std::vector<uint8_t> row_tiles;
+  uint32_t* sums = sums_->as<uint32_t>();
   for (std::size_t c = 0; c < masks.size(); ++c) {
     const cv::Mat& m = masks[c];
     if (m.type() != CV_8UC1 || m.size() != sizes_[c])
@@ -172,12 +168,12 @@ void GpuCarveStage::summariseMasks(const std::vector<cv::Mat>& masks) {
     std::fill_n(table, stride, 0u);  // row 0: nothing above
     for (uint32_t ty = 0; ty < tiles_y_[c]; ++ty) {
       // Which tiles of this row of tiles hold foreground: 8 bytes at a time.
-      row_tiles.assign(tx, 0);
+      row_tiles_.assign(tx, 0);
       const int y_end = std::min<int>(m.rows, int((ty + 1) * side));
       for (int y = int(ty * side); y < y_end; ++y) {
         const uint8_t* row = m.ptr<uint8_t>(y);
         for (uint32_t t = 0; t < tx; ++t) {
-          if (row_tiles[t]) continue;
+          if (row_tiles_[t]) continue;
           const int x0 = int(t * side), x1 = std::min<int>(m.cols, int((t + 1) * side));
           int x = x0;
           uint64_t any = 0;
@@ -187,7 +183,7 @@ void GpuCarveStage::summariseMasks(const std::vector<cv::Mat>& masks) {
             any |= chunk;
           }
           for (; x < x1; ++x) any |= row[x];
-          row_tiles[t] = any != 0;
+          row_tiles_[t] = any != 0;
         }
       }
       // Summed-area row: this row's running count plus the row above.
@@ -196,31 +192,36 @@ void GpuCarveStage::summariseMasks(const std::vector<cv::Mat>& masks) {
       here[0] = 0;
       uint32_t running = 0;
       for (uint32_t t = 0; t < tx; ++t) {
-        running += row_tiles[t];
+        running += row_tiles_[t];
         here[t + 1] = above[t + 1] + running;
       }
     }
   }
-  sums_.flushHostWrites();
+  sums_->flushHostWrites();
 }
 
 void GpuCarveStage::bindMasks(const gpu::Buffer& masks, const std::vector<std::size_t>& offsets) {
   if (offsets.size() != camera_count_)
     throw Error("GpuCarveStage: " + std::to_string(offsets.size()) + " mask offsets for " +
                 std::to_string(camera_count_) + " cameras");
-  // Per camera (shaders/carve.comp): mask byte, first tile sum, sums per row, unused.
+  // Per camera (shaders/carve.comp, cull.comp): mask byte, first tile sum, sums per row
+  // (0 without culling), unused.
   std::vector<uint32_t> cameras(offsets.size() * 4, 0);
   for (std::size_t c = 0; c < offsets.size(); ++c) {
     if (offsets[c] % 4 || offsets[c] + std::size_t(sizes_[c].area()) > masks.size())
       throw Error("GpuCarveStage: mask of camera " + std::to_string(c) +
                   " is misaligned or outside the mask buffer");
     cameras[c * 4] = uint32_t(offsets[c]);
-    cameras[c * 4 + 1] = sum_first_[c];
-    cameras[c * 4 + 2] = tiles_x_[c] + 1;
+    if (culling_) {
+      cameras[c * 4 + 1] = sum_first_[c];
+      cameras[c * 4 + 2] = tiles_x_[c] + 1;
+    }
   }
   cameras_ = gpu::makeDeviceBuffer(context_, cameras.data(), cameras.size() * 4);
-  cull_bindings_ = std::make_unique<gpu::Bindings>(
-      cull_, std::vector<const gpu::Buffer*>{cameras_.get(), rects_.get(), &sums_, kept_.get()});
+  if (culling_)
+    cull_bindings_ = std::make_unique<gpu::Bindings>(
+        cull_, std::vector<const gpu::Buffer*>{cameras_.get(), rects_.get(), sums_.get(),
+                                               kept_.get()});
   carve_bindings_ = std::make_unique<gpu::Bindings>(
       carve_, std::vector<const gpu::Buffer*>{lut_.get(), &masks, cameras_.get(), &occupancy_,
                                               &counts_, kept_.get()});

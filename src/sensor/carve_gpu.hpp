@@ -50,14 +50,18 @@ class GpuCarveStage {
   const VoxelGrid grid_;
   const uint32_t candidate_count_, camera_count_, word_count_;
   std::vector<cv::Size> sizes_;
-  // Tiles of 2^tile_shift_ pixels a side; camera c's table of (tiles_x_[c] + 1) x
-  // (tiles_y_[c] + 1) sums starts at entry sum_first_[c] of sums_.
-  uint32_t tile_shift_;
-  std::vector<uint32_t> tiles_x_, tiles_y_, sum_first_;
+  // Builds the cull pass's tile tables and run rectangles (only when culling_).
+  void setUpCulling(const VoxelLut& lut);
+
   // Whether the cull pass runs (grids of many candidates); without it every run is kept.
   bool culling_;
-  std::unique_ptr<gpu::Buffer> lut_, candidates_, rects_, cameras_, kept_;
-  gpu::Buffer sums_, occupancy_, counts_, offsets_, total_, out_indices_, out_positions_;
+  // With culling: tiles of 2^tile_shift_ pixels a side; camera c's table of
+  // (tiles_x_[c] + 1) x (tiles_y_[c] + 1) sums starts at entry sum_first_[c] of sums_.
+  uint32_t tile_shift_ = 3;
+  std::vector<uint32_t> tiles_x_, tiles_y_, sum_first_;
+  std::vector<uint8_t> row_tiles_;  // summariseMasks()'s scratch row
+  std::unique_ptr<gpu::Buffer> lut_, candidates_, kept_, rects_, sums_, cameras_;
+  gpu::Buffer occupancy_, counts_, offsets_, total_, out_indices_, out_positions_;
   gpu::Kernel cull_, carve_, scan_, compact_;
   std::unique_ptr<gpu::Bindings> cull_bindings_, carve_bindings_;
   gpu::Bindings scan_bindings_, compact_bindings_;

@@ -1,6 +1,5 @@
 #include "hulltrack/sensor.hpp"
 
-#include <algorithm>
 #include <chrono>
 #include <cstring>
 
@@ -32,12 +31,7 @@ cv::Mat sensorRegion(const VoxelLut& lut, const Camera& camera, std::size_t c) {
   const uint32_t* pixels = lut.pixels().data() + c * k;
   for (std::size_t j = 0; j < k; ++j)
     if (pixels[j] != VoxelLut::kNotSeen) region.data[pixels[j]] = 255;
-  const std::size_t area = region.total();
-  for (std::size_t g = 0; g < area; g += 4) {
-    const std::size_t end = std::min(g + 4, area);
-    if (std::any_of(region.data + g, region.data + end, [](uint8_t v) { return v != 0; }))
-      std::fill(region.data + g, region.data + end, uint8_t(255));
-  }
+  detail::widenToPixelGroups(region);
   return region;
 }
 
@@ -68,7 +62,7 @@ struct Sensor::Impl {
         regions.push_back(sensorRegion(lut, rig.cameras[c], c));
   }
   // Camera c's region, or an empty Mat (every pixel) when the option is off.
-  const cv::Mat& region(std::size_t c) const { return regions.empty() ? no_region : regions[c]; }
+  cv::Mat region(std::size_t c) const { return regions.empty() ? cv::Mat() : regions[c]; }
   virtual ~Impl() = default;
   virtual void learn(std::size_t camera, const std::vector<cv::Mat>& frames) = 0;
   virtual void process(const std::vector<cv::Mat>& frames) = 0;
@@ -96,7 +90,6 @@ struct Sensor::Impl {
   std::shared_ptr<GpuContext> gpu;
   std::vector<bool> learnt;
   std::vector<cv::Mat> regions;  // per camera; empty when restrict_to_volume is off
-  cv::Mat no_region;
   SensorFrame frame;
 };
 
