@@ -3,6 +3,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <random>
+#include <regex>
 
 #include "hulltrack/calibration.hpp"
 #include "hulltrack/rig.hpp"
@@ -40,7 +41,9 @@ TEST(CalibCli, IntrinsicsFromRenderedFrames) {
   ASSERT_EQ(rc, 0) << text;
   EXPECT_NE(text.find("RMS reprojection error"), std::string::npos) << text;
   EXPECT_NE(text.find("views used"), std::string::npos) << text;
-  EXPECT_NE(text.find("45/45 frames, board in"), std::string::npos) << text;  // progress
+  // The progress bar's last line: every frame examined, and how many showed the board.
+  const std::regex progress(R"(45/45 frames, [0-9.]+ frames/s, board in \d+)");
+  EXPECT_TRUE(std::regex_search(text, progress)) << text;
   const Camera c = loadOpenCvCamera(out, "bench");
   EXPECT_EQ(c.width, 640);
   EXPECT_NEAR(c.fx, truth.fx, 0.005 * truth.fx);

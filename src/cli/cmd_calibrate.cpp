@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/progress.hpp"
 #include "hulltrack/calibration.hpp"
 #include "hulltrack/error.hpp"
 #include "hulltrack/frame_source.hpp"
@@ -59,24 +60,6 @@ double tomlUnits(const std::string& units) {
   throw Error("--toml-units must be m or mm, got '" + units + "'");
 }
 
-// A one-line progress bar on stderr, redrawn in place.
-class ProgressBar {
- public:
-  explicit ProgressBar(std::string label) : label_(std::move(label)) {}
-  void update(int done, int total, int found) {
-    const int width = 30;
-    const int filled = total > 0 ? std::min(width, done * width / total) : 0;
-    fmt::print(stderr, "\r{} [{}{}] {}/{} frames, board in {}", label_, std::string(filled, '#'),
-               std::string(width - filled, '.'), done, total > 0 ? std::to_string(total) : "?",
-               found);
-    std::fflush(stderr);
-  }
-  ~ProgressBar() { fmt::print(stderr, "\n"); }
-
- private:
-  std::string label_;
-};
-
 void addIntrinsics(CLI::App& parent) {
   auto* cmd = parent.add_subcommand(
       "intrinsics", "Intrinsics and 5-coefficient distortion of one camera from board views");
@@ -114,9 +97,12 @@ void addIntrinsics(CLI::App& parent) {
     fmt::print("looking for a {} in {}\n", board.describe(), a->input);
     IntrinsicsResult result;
     {
-      ProgressBar bar("detecting");
-      options.progress = [&](int done, int total, int found) { bar.update(done, total, found); };
+      ProgressBar bar(true, "detecting");
+      options.progress = [&](int done, int total, int found) {
+        bar(done, total, fmt::format("board in {}", found));
+      };
       result = calibrateIntrinsics(board, *source, a->name, options);
+      bar.finish();
     }
     saveOpenCvCamera(result.camera, a->out, result.rms_px);
     const Camera& c = result.camera;

@@ -19,14 +19,16 @@ class ProgressBar {
         start_(Clock::now()) {}
 
   // `total` < 0: unknown length; then a line every 50 frames (every frame on a terminal).
-  void operator()(int done, int total) {
+  // `detail`, when given, ends the line (say, how many frames showed the board).
+  void operator()(int done, int total, const std::string& detail = {}) {
+    const std::string tail = detail.empty() ? "" : ", " + detail;
     if (!enabled_) return;
     const double seconds = std::chrono::duration<double>(Clock::now() - start_).count();
     const double fps = seconds > 0 ? done / seconds : 0.0;
     if (total <= 0) {
       if (!terminal_ && done % 50 != 0) return;
-      fmt::print(stderr, "{}{}: {} frames, {:.1f} frames/s{}", terminal_ ? "\r" : "", label_, done,
-                 fps, terminal_ ? "" : "\n");
+      fmt::print(stderr, "{}{}: {} frames, {:.1f} frames/s{}{}", terminal_ ? "\r" : "", label_,
+                 done, fps, tail, terminal_ ? "" : "\n");
       open_ = terminal_;
       return;
     }
@@ -35,9 +37,10 @@ class ProgressBar {
     if (percent / step == last_ / step && done != total) return;
     last_ = percent;
     const int width = 40, filled = width * done / total;
-    fmt::print(stderr, "{}{} [{}{}] {:3d}% {}/{} frames, {:.1f} frames/s{}", terminal_ ? "\r" : "",
-               label_, std::string(filled, '#'), std::string(width - filled, '.'), percent, done,
-               total, fps, terminal_ && done != total ? "" : "\n");
+    fmt::print(stderr, "{}{} [{}{}] {:3d}% {}/{} frames, {:.1f} frames/s{}{}",
+               terminal_ ? "\r" : "", label_, std::string(filled, '#'),
+               std::string(width - filled, '.'), percent, done, total, fps, tail,
+               terminal_ && done != total ? "" : "\n");
     open_ = terminal_ && done != total;
   }
   // Ends a line left open on a terminal (a run that stopped before its total).
