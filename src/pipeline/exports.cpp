@@ -34,16 +34,21 @@ std::vector<ExportJoint> exportSkeleton(const BodyModel& model) {
   auto placement = [&](Segment s) { return model.segment(s).placement; };
   auto distal = [&](Segment s) { return Eigen::Vector3d(0, 0, -model.segment(s).length); };
   const int hips = add("Hips", -1, int(Segment::Torso), Eigen::Vector3d::Zero());
-  for (int side = 0; side < 2; ++side) {
-    const std::string s = side == 0 ? "Left" : "Right";
-    const Segment thigh = side == 0 ? Segment::LeftThigh : Segment::RightThigh;
-    const Segment shin = side == 0 ? Segment::LeftShin : Segment::RightShin;
-    const int hip = add(s + "Hip", hips, int(thigh), placement(thigh));
-    const int knee = add(s + "Knee", hip, int(shin), placement(shin));
-    const int ankle = add(s + "Ankle", knee, -1, distal(shin));
-    // The model has no feet: a 10 cm forward stub gives the ankle a bone to show.
-    add(s + "Ankle_End", ankle, -1, Eigen::Vector3d(0.10, 0, 0), true);
-  }
+  // A limb: its root joint on the hips, the middle joint, the end joint at the lower
+  // segment's far end and a stub past it (the model has no feet or hands: the stub gives
+  // the last joint a bone to show).
+  auto addLimb = [&](Segment upper, Segment lower, const std::string& root,
+                     const std::string& middle, const std::string& end,
+                     const Eigen::Vector3d& stub) {
+    const int r = add(root, hips, int(upper), placement(upper));
+    const int m = add(middle, r, int(lower), placement(lower));
+    const int e = add(end, m, -1, distal(lower));
+    add(end + "_End", e, -1, stub, true);
+  };
+  // Legs, then neck and head, then arms: the order of the BVH's joints and channels.
+  const Eigen::Vector3d foot(0.10, 0, 0), hand(0, 0, -0.08);
+  addLimb(Segment::LeftThigh, Segment::LeftShin, "LeftHip", "LeftKnee", "LeftAnkle", foot);
+  addLimb(Segment::RightThigh, Segment::RightShin, "RightHip", "RightKnee", "RightAnkle", foot);
   const SegmentShape& head_shape = model.segment(Segment::Head).shape;
   const int neck = add("Neck", hips, int(Segment::Head), placement(Segment::Head));
   // recogniseJointRoles() puts the head's centre midway between "Head" and the end of its
@@ -51,15 +56,10 @@ std::vector<ExportJoint> exportSkeleton(const BodyModel& model) {
   const Eigen::Vector3d reach(0, 0, std::max(0.03, head_shape.radius));
   const int head = add("Head", neck, -1, head_shape.coreCentre - reach);
   add("Head_End", head, -1, 2 * reach, true);
-  for (int side = 0; side < 2; ++side) {
-    const std::string s = side == 0 ? "Left" : "Right";
-    const Segment upper = side == 0 ? Segment::LeftUpperArm : Segment::RightUpperArm;
-    const Segment fore = side == 0 ? Segment::LeftForearm : Segment::RightForearm;
-    const int shoulder = add(s + "Shoulder", hips, int(upper), placement(upper));
-    const int elbow = add(s + "Elbow", shoulder, int(fore), placement(fore));
-    const int wrist = add(s + "Wrist", elbow, -1, distal(fore));
-    add(s + "Wrist_End", wrist, -1, Eigen::Vector3d(0, 0, -0.08), true);
-  }
+  addLimb(Segment::LeftUpperArm, Segment::LeftForearm, "LeftShoulder", "LeftElbow",
+          "LeftWrist", hand);
+  addLimb(Segment::RightUpperArm, Segment::RightForearm, "RightShoulder", "RightElbow",
+          "RightWrist", hand);
   return joints;
 }
 

@@ -44,11 +44,14 @@ class SceneSource final : public PipelineSource {
   std::vector<cv::Mat> emptyScene(std::size_t camera, int max_frames) override {
     const int available = scene_.emptySceneFrameCount();
     const int n = max_frames <= 0 ? available : std::min(available, max_frames);
-    std::vector<cv::Mat> out, images;
-    for (int i = 0; i < n; ++i) {
-      scene_.renderEmptyScene(i, images);
-      out.push_back(images.at(camera).clone());
+    // One rendering serves every camera: the pipeline asks camera by camera.
+    while (int(empty_.size()) < n) {
+      std::vector<cv::Mat> images;  // fresh, so the cached frames are not drawn over
+      scene_.renderEmptyScene(int(empty_.size()), images);
+      empty_.push_back(std::move(images));
     }
+    std::vector<cv::Mat> out;
+    for (int i = 0; i < n; ++i) out.push_back(empty_[i].at(camera).clone());
     return out;
   }
   bool read(int index, std::vector<cv::Mat>& frames) override {
@@ -59,6 +62,7 @@ class SceneSource final : public PipelineSource {
 
  private:
   const SyntheticScene& scene_;
+  std::vector<std::vector<cv::Mat>> empty_;  // empty-scene frames rendered so far, all cameras
 };
 
 class MemorySource final : public PipelineSource {
@@ -299,10 +303,11 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
         frame.track.flags |= kTrackNonFiniteStep;
         tracker->setPose(previous);
         frame.pose = previous;
+        forwardKinematics(*result.model, frame.pose, body);
       }
     }
     if (frame.tracked) {
-      forwardKinematics(*result.model, frame.pose, body);
+      if (frame.acquisition) forwardKinematics(*result.model, frame.pose, body);
       frame.joints = body.jointCentre;
     }
     frame.times.tracking_ms = msSince(track_start);
