@@ -22,6 +22,7 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
     // a world-space floor on a forearm without voxels holds the forearm still while the
     // upper arm swings, and the elbow folds up frame after frame; relative to the parent
     // the forearm keeps its elbow angle and goes where the upper arm takes it.
+    if (sums[s].count == 0 && minimum_mass <= 0) continue;
     const SegmentShape& shape = model.segment(s).shape;
     Eigen::Matrix<double, 6, 6> floor = Eigen::Matrix<double, 6, 6>::Zero();
     const Eigen::Vector3d c = shape.coreCentre;
@@ -32,16 +33,16 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
     floor.bottomLeftCorner<3, 3>() = cx;
     floor.bottomRightCorner<3, 3>() = Eigen::Matrix3d(unitInertia(shape).asDiagonal()) - cx * cx;
     floor *= minimum_mass / 3.0;  // point-to-plane sees about a third of each direction
-    if (sums[s].count == 0 && minimum_mass <= 0) continue;
     // Local twist of the segment = blockdiag(R^T, R^T) * world twist.
     SegmentJacobian local;
     local.topRows<3>() = data.rotation[s].transpose() * jacobians[s].topRows<3>();
     local.bottomRows<3>() = data.rotation[s].transpose() * jacobians[s].bottomRows<3>();
-    SegmentJacobian own = SegmentJacobian::Zero();
+    // The floor acts on the segment's own DOF only: one diagonal block of the Hessian.
     const SegmentDescription& d = model.segment(s);
-    own.middleCols(d.dofOffset, d.dofCount) = local.middleCols(d.dofOffset, d.dofCount);
+    const auto own = local.middleCols(d.dofOffset, d.dofCount);
     hessian.noalias() += local.transpose() * sums[s].hessian * local;
-    hessian.noalias() += own.transpose() * floor * own;
+    hessian.block(d.dofOffset, d.dofOffset, d.dofCount, d.dofCount).noalias() +=
+        own.transpose() * floor * own;
     gradient.noalias() += local.transpose() * sums[s].gradient;
   }
   const double scale = hessian.trace() / kPoseDof;
