@@ -1,23 +1,20 @@
 #version 450
-// Visual-hull carving, pass 2 of 4 (cull -> carve -> scan -> compact; the cull pass only
-// on fine grids).
-// One invocation tests the 32 consecutive candidate voxels of a run the cull pass kept
-// (every run, on grids too small for the cull pass to pay) and writes their occupancy as the bits of one word, plus the word's population count
-// for the scan. A voxel is occupied
+// Visual-hull carving, pass 1 of 3 (carve -> scan -> compact).
+// One invocation tests 32 consecutive candidate voxels and writes their occupancy as the
+// bits of one word, plus the word's population count for the scan. A voxel is occupied
 // when its pixel is foreground in every camera that sees it (the paper's Section 2);
 // cameras are tested in order and the loop stops at the first background pixel, which is
 // where almost every empty voxel ends.
 layout(local_size_x = 64) in;
 
-// [camera][candidate], each camera's entries padded to a multiple of 32 (word_count * 32).
+// [camera][candidate], each camera's entries padded to a multiple of 32 (word_count * 32),
+// so that a run's pixels in one camera are eight 16-byte loads: on lavapipe every load of
+// every invocation is a memory access of its own, and four pixels per load carve faster.
 layout(std430, binding = 0) readonly buffer Lut { uvec4 pixels[]; };
 layout(std430, binding = 1) readonly buffer Masks { uint mask_words[]; };  // bytes, 4 per word
-// Per camera: byte of its mask in mask_words (then the cull pass's tile-sum fields).
-layout(std430, binding = 2) readonly buffer Cameras { uvec4 cameras[]; };
+layout(std430, binding = 2) readonly buffer MaskOffsets { uint mask_offset[]; };  // bytes
 layout(std430, binding = 3) writeonly buffer Occupancy { uint occupancy[]; };
 layout(std430, binding = 4) writeonly buffer Counts { uint counts[]; };
-// kept[0] = number of runs kept, kept[1 + i] = their words.
-layout(std430, binding = 5) readonly buffer Kept { uint kept[]; };
 
 layout(push_constant) uniform Params {
   uint candidate_count;
@@ -28,13 +25,13 @@ layout(push_constant) uniform Params {
 const uint kNotSeen = 0xFFFFFFFFu;
 
 bool foreground(uint c, uint p) {
-  const uint byte_index = cameras[c].x + p;
+  const uint byte_index = mask_offset[c] + p;
   return ((mask_words[byte_index >> 2] >> ((byte_index & 3u) * 8u)) & 0xFFu) != 0u;
 }
 
 void main() {
-  if (gl_GlobalInvocationID.x >= kept[0]) return;
-  const uint w = kept[1u + gl_GlobalInvocationID.x];
+  const uint w = gl_GlobalInvocationID.x;
+  if (w >= word_count) return;
   // Four candidates at a time: one 16-byte load of their pixels per camera, then a mask
   // byte for each that is still possibly occupied.
   uint bits = 0u;

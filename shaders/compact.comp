@@ -1,8 +1,6 @@
 #version 450
-// Visual-hull carving, last pass: writes each occupied voxel's grid index and world
-// centre at its scanned offset, so the list is compact and in increasing grid order. Only
-// the runs kept (all of them without the cull pass) can hold an occupied voxel; one
-// invocation per kept run.
+// Visual-hull carving, pass 3 of 3: writes each occupied voxel's grid index and world
+// centre at its scanned offset, so the list is compact and in increasing grid order.
 layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer Occupancy { uint occupancy[]; };
@@ -10,8 +8,6 @@ layout(std430, binding = 1) readonly buffer Offsets { uint offsets[]; };
 layout(std430, binding = 2) readonly buffer Candidates { uint candidates[]; };  // grid indices
 layout(std430, binding = 3) writeonly buffer OutIndices { uint out_indices[]; };
 layout(std430, binding = 4) writeonly buffer OutPositions { float out_positions[]; };  // xyz
-// kept[0] = number of runs kept, kept[1 + i] = their words.
-layout(std430, binding = 5) readonly buffer Kept { uint kept[]; };
 
 layout(push_constant) uniform Params {
   uint word_count;
@@ -24,8 +20,8 @@ layout(push_constant) uniform Params {
 };
 
 void main() {
-  if (gl_GlobalInvocationID.x >= kept[0]) return;
-  const uint w = kept[1u + gl_GlobalInvocationID.x];
+  const uint w = gl_GlobalInvocationID.x;
+  if (w >= word_count) return;
   uint bits = occupancy[w];
   uint at = offsets[w];
   while (bits != 0u) {

@@ -1,7 +1,7 @@
 #version 450
-// Visual-hull carving, the pass before the last: exclusive prefix sum of the per-word
-// voxel counts, so that the compact pass writes the occupied voxels in grid order (a
-// deterministic list, equal to the CPU twin's). One workgroup: each invocation sums a contiguous chunk, the 256
+// Visual-hull carving, pass 2 of 3: exclusive prefix sum of the per-word voxel counts,
+// so that pass 3 writes the occupied voxels in grid order (a deterministic list, equal
+// to the CPU twin's). One workgroup: each invocation sums a contiguous chunk, the 256
 // chunk sums are scanned in shared memory, then each chunk is written out.
 layout(local_size_x = 256) in;
 

@@ -115,23 +115,20 @@ TEST(Carve, GpuListEqualsCpuTwin) {
   EXPECT_EQ(ctx->validationMessages(), 0u);
 }
 
-// On fine grids the cull pass skips runs of voxels that some camera sees only in mask
-// tiles without foreground. With clean silhouettes (no salt) most runs are skipped; the
-// list must stay the CPU twin's on cameras of odd sizes (partial tiles), on one so large
-// that tiles grow to 16 pixels, and on one that sees only part of the volume (runs it
-// cannot skip).
-TEST(Carve, SkippingEmptyTilesKeepsTheCpuTwinsList) {
+// The GPU list stays the CPU twin's on a rig of odd image sizes (masks not whole words
+// of pixels), a 2560x1920 camera, and one that sees only part of the volume (voxels it
+// does not see), with clean silhouettes and a few specks, at half-inch.
+TEST(Carve, GpuListEqualsCpuTwinOnAnOddRig) {
   Rig rig = makeBenchRig(4);
-  rig.cameras[1].width = 637;  // a crop: 637 x 479, not whole tiles
+  rig.cameras[1].width = 637;  // a crop: 637 x 479, rows not whole words
   rig.cameras[1].height = 479;
-  Camera& large = rig.cameras[2];  // 2560 x 1920: more than 256 tiles of 8 pixels a side
+  Camera& large = rig.cameras[2];  // 2560 x 1920
   large.fx *= 4, large.fy *= 4, large.cx *= 4, large.cy *= 4;
   large.width *= 4, large.height *= 4;
   rig.cameras[3].width = 380;  // sees part of the volume only
   auto ctx = GpuContext::create({"", true});
   std::mt19937 rng(11);
   const VoxelLut lut(rig, VoxelGrid::benchVolume(kHalfInch), 3);
-  ASSERT_GE(lut.candidates().size(), detail::GpuCarveStage::kCullFromCandidates);
   detail::GpuCarveStage gpu(*ctx, lut);
   for (int frame = 0; frame < 3; ++frame) {
     auto masks = sphereMasks(rig, rng);

@@ -124,7 +124,7 @@ struct CpuSensor final : Sensor::Impl {
 };
 
 // The Vulkan path: two recorded sequences, upload + background, then carving; between
-// them the host cleans the masks (when enabled) and summarises them for the carving.
+// them the host cleans the masks (when enabled).
 struct GpuSensor final : Sensor::Impl {
   GpuSensor(const Rig& r, const VoxelGrid& g, const SensorOptions& o,
             std::shared_ptr<GpuContext> ctx)
@@ -208,7 +208,6 @@ struct GpuSensor final : Sensor::Impl {
       masks.flushHostWrites();
     }
     times.cleanup_ms = msSince(t);
-    carve.summariseMasks(frame.masks);
     second.run();
     times.carve_ms = msSince(t);
     carve.read(frame.voxels);
