@@ -116,6 +116,59 @@ TEST(CliRun, Utrecht4EndsWithNoInitialisationPoseAndWritesTheVoxels) {
   for (const JointFrame& f : joints.frames) EXPECT_FALSE(f.joints[0].has_value());
 }
 
+TEST(CliRun, SceneMotionBoxBackgroundAndSolverReachTheRun) {
+  const fs::path dir = test::tempDir();
+  writeBvh(standardMotion(), dir / "motion.bvh");  // the excerpt, as a user's file
+  std::string log;
+  ASSERT_EQ(test::runCli("run --quick --quiet --motion " + (dir / "motion.bvh").string() +
+                             " --box -1.2,-1.2,0,1.2,1.2,2 --background black --out " +
+                             (dir / "lm").string(),
+                         &log),
+            0)
+      << log;
+  auto report = nlohmann::json::parse(std::ifstream(dir / "lm" / "report.json"));
+  EXPECT_NE(report["source"].get<std::string>().find("motion.bvh"), std::string::npos);
+  EXPECT_EQ(report["grid"], nlohmann::json({48, 48, 40}));  // 2.4 m / two-inch, rounded up
+  EXPECT_EQ(report["solver"], "lm");
+  // The larger box carves phantom voxels the bench box leaves out: 4.6 cm where the
+  // default gives 4.1.
+  EXPECT_LT(report["evaluation"]["mean_m"].get<double>(), 0.05);
+  EXPECT_EQ(report["evaluation"]["lost_frames"], 0);
+
+  // The paper's force dynamics on the same clip: it runs and tracks every frame.
+  ASSERT_EQ(test::runCli("run --quick --quiet --solver force --out " + (dir / "force").string(),
+                         &log),
+            0)
+      << log;
+  report = nlohmann::json::parse(std::ifstream(dir / "force" / "report.json"));
+  EXPECT_EQ(report["solver"], "force");
+  EXPECT_EQ(report["frames"]["tracked"], report["frames"]["processed"]);
+  EXPECT_GT(report["evaluation"]["frames"].get<int>(), 0);
+}
+
+TEST(CliRun, CameraDroppingOutExitsWith3AndKeepsTheFramesBefore) {
+  const fs::path dir = test::tempDir();
+  writeSyntheticDataset(*makeStandardScene(true), dir / "data", {});
+  // cam4 delivers nothing for frame 10.
+  ASSERT_TRUE(fs::remove(dir / "data" / "cam4" / "000010.png"));
+  const Eigen::Vector3d facing = sceneFacing(*makeStandardScene(true));
+  std::string log;
+  const int rc = test::runCli(
+      "run " + (dir / "data" / "manifest.json").string() + " --frames 0:15 --quiet --out " +
+          (dir / "out").string() +
+          fmt::format(" --facing {},{},{}", facing.x(), facing.y(), facing.z()),
+      &log);
+  EXPECT_EQ(rc, 3) << log;  // documented: stopped early
+  EXPECT_NE(log.find("stopped early"), std::string::npos) << log;
+  EXPECT_NE(log.find("frame 10"), std::string::npos) << log;
+  const auto report = nlohmann::json::parse(std::ifstream(dir / "out" / "report.json"));
+  EXPECT_EQ(report["frames"]["processed"], 10);
+  EXPECT_NE(report["error"].get<std::string>().find("frame 10"), std::string::npos);
+  EXPECT_EQ(readJointFile(dir / "out" / "joints.json").frames.size(), 10u);
+  EXPECT_EQ(readBvh(dir / "out" / "motion.bvh").frameCount(), 10);
+  EXPECT_TRUE(fs::exists(dir / "out" / "voxels.ply"));
+}
+
 TEST(CliRun, BadArgumentsAreClearErrors) {
   std::string log;
   EXPECT_EQ(test::runCli("run --quick --bvh-units inches", &log), 1);

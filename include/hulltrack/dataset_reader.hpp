@@ -15,7 +15,10 @@ class DatasetReader {
  public:
   explicit DatasetReader(const Dataset& dataset);
 
-  // Number of frames every camera has (the shortest video), -1 when unknown.
+  // Number of frames of the longest camera, -1 when any is unknown. The longest, so that
+  // a camera whose video or image sequence ends early (a gap in its numbering, a
+  // truncated file) is read past its end and reported as dropped out, not taken as the
+  // end of the whole dataset.
   int frameCount() const;
   // Reads frame `index` of every camera into `frames` (rig order). Returns false when
   // every camera is past its end; throws hulltrack::Error naming the camera when only

@@ -134,7 +134,8 @@ struct PipelineResult {
   bool acquired() const { return model.has_value(); }
   // Frames from frames in memory to pose out per second: frames / sum of total_ms.
   double pipelineFps() const;
-  StageTimes totals() const;
+  // Milliseconds per frame per stage, averaged over `frames` (zero when there are none).
+  StageTimes meanTimes() const;
   // "acquired the body at frame N" or "no initialisation pose in frames A..B (last
   // refusal: ...)".
   std::string acquisitionReport() const;
@@ -212,10 +213,6 @@ cv::Mat drawModelOverlay(const cv::Mat& mask, const Camera& camera, const BodyMo
 Bvh standardMotion();
 extern const char* const kStandardMotionAttribution;
 
-// The standard scene's options for `motion`: 30 fps, the initialisation T-pose held 1 s
-// and blended into the motion over 0.5 s, a uniform grey background, `render` as given.
-// `quick` keeps 0.3 s of T-pose, 0.3 s of blend and the first second of motion (tests, CI).
-SynthOptions standardSceneOptions(const Bvh& motion, bool quick, const RenderOptions& render = {});
 // Turns a motion about the vertical (BVH +Y) by `yaw` radians: the root's position and
 // rotation channels of every frame (and its offset).
 void turnMotion(Bvh& motion, double yaw);
@@ -225,9 +222,13 @@ void turnMotion(Bvh& motion, double yaw);
 // runs along the capture volume's diagonal.
 inline constexpr double kStandardSceneYaw = std::numbers::pi / 4;
 // The standard scene: the bench rig and the standard motion (or `motion` when given),
-// turned by kStandardSceneYaw, with standardSceneOptions().
-std::unique_ptr<SyntheticScene> makeStandardScene(bool quick, const RenderOptions& render = {},
-                                                  const Bvh* motion = nullptr);
+// turned by kStandardSceneYaw, at 30 fps, the initialisation T-pose held 1 s and blended
+// into the motion over 0.5 s, a uniform grey background, `render` as given. `quick` keeps
+// 0.3 s of T-pose, 0.3 s of blend and the first second of motion (tests, CI). `adjust`,
+// when given, changes the synthesis options before the scene is made (another background).
+std::unique_ptr<SyntheticScene> makeStandardScene(
+    bool quick, const RenderOptions& render = {}, const Bvh* motion = nullptr,
+    const std::function<void(SynthOptions&, const Rig&)>& adjust = {});
 // The horizontal direction the person of frame 0 of a scene faces (from its hips), for
 // AcquisitionOptions::facing.
 Eigen::Vector3d sceneFacing(const SyntheticScene& scene);

@@ -44,14 +44,14 @@ double targetFps(double voxel_size) {
 }
 
 // The stage that takes the largest share of a frame, and its milliseconds per frame.
-std::pair<std::string, double> largestStage(const StageTimes& s, double frames) {
+std::pair<std::string, double> largestStage(const StageTimes& s) {
   const std::pair<const char*, double> stages[] = {
       {"upload", s.upload_ms},   {"background subtraction", s.background_ms},
       {"cleanup", s.cleanup_ms}, {"carving", s.carve_ms},
       {"readback", s.readback_ms}, {"tracking", s.tracking_ms}};
   std::pair<std::string, double> largest{"", -1};
   for (const auto& [name, ms] : stages)
-    if (ms / frames > largest.second) largest = {name, ms / frames};
+    if (ms > largest.second) largest = {name, ms};
   return largest;
 }
 
@@ -139,26 +139,26 @@ void runBench(const BenchArgs& a) {
   report["quick"] = a.quick;
   for (const BenchRow& row : rows) {
     const PipelineResult& r = row.result;
-    const StageTimes s = r.totals();
-    const double n = r.frames.empty() ? 1.0 : double(r.frames.size());
+    const StageTimes s = r.meanTimes();
     double voxels = 0;
     for (const PipelineFrame& f : r.frames) voxels += f.voxels;
+    if (!r.frames.empty()) voxels /= double(r.frames.size());
     const bool gpu_row = row.pipeline == "gpu";
     const double target = gpu_row ? targetFps(row.voxel_size) : 0;
-    const auto [stage, stage_ms] = largestStage(s, n);
+    const auto [stage, stage_ms] = largestStage(s);
     fmt::print(
         "{:<10} {:<5} {:>8.1f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} "
         "{:>8.0f} {:>6} {:>6}\n",
-        voxelSizeName(row.voxel_size), row.pipeline, r.pipelineFps(), s.upload_ms / n,
-        s.background_ms / n, s.cleanup_ms / n, s.carve_ms / n, s.readback_ms / n, s.tracking_ms / n,
-        s.total_ms / n, voxels / n, target > 0 ? fmt::format("{:.0f}", target) : "",
+        voxelSizeName(row.voxel_size), row.pipeline, r.pipelineFps(), s.upload_ms,
+        s.background_ms, s.cleanup_ms, s.carve_ms, s.readback_ms, s.tracking_ms, s.total_ms,
+        voxels, target > 0 ? fmt::format("{:.0f}", target) : "",
         gpu_row ? paperFps(row.voxel_size) : "");
     if (target > 0 && r.pipelineFps() < target)
       shortfalls.push_back(fmt::format(
           "{} on the GPU: {:.0f} fps, below the target of {:.0f}; {} takes {:.2f} of {:.2f} ms "
           "per frame ({:.0f}%)",
-          voxelSizeName(row.voxel_size), r.pipelineFps(), target, stage, stage_ms, s.total_ms / n,
-          100 * stage_ms * n / std::max(s.total_ms, 1e-9)));
+          voxelSizeName(row.voxel_size), r.pipelineFps(), target, stage, stage_ms, s.total_ms,
+          100 * stage_ms / std::max(s.total_ms, 1e-9)));
     report["results"].push_back({{"voxel_size", voxelSizeName(row.voxel_size)},
                                  {"voxel_size_m", row.voxel_size},
                                  {"pipeline", row.pipeline},
@@ -168,15 +168,8 @@ void runBench(const BenchArgs& a) {
                                  {"fps", r.pipelineFps()},
                                  {"target_fps", target > 0 ? nlohmann::json(target) : nlohmann::json()},
                                  {"largest_stage", stage},
-                                 {"voxels_per_frame", voxels / n},
-                                 {"stage_ms_per_frame",
-                                  {{"upload", s.upload_ms / n},
-                                   {"background", s.background_ms / n},
-                                   {"cleanup", s.cleanup_ms / n},
-                                   {"carve", s.carve_ms / n},
-                                   {"readback", s.readback_ms / n},
-                                   {"tracking", s.tracking_ms / n},
-                                   {"total", s.total_ms / n}}}});
+                                 {"voxels_per_frame", voxels},
+                                 {"stage_ms_per_frame", stageJson(s)}});
   }
   fmt::print(
       "(milliseconds per frame per stage; fps = frames / sum of per-frame totals; paper: "

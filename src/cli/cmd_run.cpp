@@ -74,25 +74,15 @@ std::string flagNames(unsigned flags) {
 constexpr unsigned kSuspectFlags =
     kTrackNoVoxels | kTrackSegmentWithoutVoxels | kTrackNonFiniteStep | kTrackBadVoxelSize;
 
-nlohmann::json stageJson(const StageTimes& sum, std::size_t frames) {
-  const double n = frames ? double(frames) : 1.0;
-  return {{"read", sum.read_ms / n},
-          {"upload", sum.upload_ms / n},
-          {"background", sum.background_ms / n},
-          {"cleanup", sum.cleanup_ms / n},
-          {"carve", sum.carve_ms / n},
-          {"readback", sum.readback_ms / n},
-          {"tracking", sum.tracking_ms / n},
-          {"total", sum.total_ms / n}};
-}
-
-nlohmann::json reportJson(const PipelineResult& r, const std::string& source) {
+nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
+                          const std::string& solver) {
   nlohmann::json j;
   j["hulltrack_run"] = 1;
   j["source"] = source;
   j["device"] = r.device;
   j["voxel_size_m"] = r.voxel_size;
   j["voxel_size"] = voxelSizeName(r.voxel_size);
+  j["solver"] = solver;
   j["grid"] = {r.grid.nx, r.grid.ny, r.grid.nz};
   j["frames"] = {{"first", r.first_frame},
                  {"end", r.end_frame},
@@ -106,10 +96,9 @@ nlohmann::json reportJson(const PipelineResult& r, const std::string& source) {
   std::vector<int> voxels;
   for (const PipelineFrame& f : r.frames) voxels.push_back(f.voxels);
   j["voxels_per_frame"] = voxels;
-  const StageTimes sum = r.totals();
   j["fps"] = {{"pipeline", r.pipelineFps()},
               {"wall", r.wall_seconds > 0 ? double(r.frames.size()) / r.wall_seconds : 0.0}};
-  j["stage_ms_per_frame"] = stageJson(sum, r.frames.size());
+  j["stage_ms_per_frame"] = stageJson(r.meanTimes());
   nlohmann::json flagged = nlohmann::json::array();
   std::map<std::string, int> flag_counts;
   for (const PipelineFrame& f : r.frames) {
@@ -144,7 +133,7 @@ void writeOutputs(const PipelineResult& r, const RunArgs& a, const fs::path& dir
     const double units = a.bvh_units == "cm" ? 100.0 : 1.0;
     writeBvh(resultBvh(r, units), dir / "motion.bvh");
   }
-  nlohmann::json report = reportJson(r, source);
+  nlohmann::json report = reportJson(r, source, a.solver);
   if (evaluation) {
     writeEvaluationJson(*evaluation, dir / "eval.json");
     report["evaluation"] = {{"mean_m", evaluation->mean_m},
@@ -156,19 +145,19 @@ void writeOutputs(const PipelineResult& r, const RunArgs& a, const fs::path& dir
 }
 
 void printSummary(const PipelineResult& r) {
-  const StageTimes sum = r.totals();
-  const double n = r.frames.empty() ? 1.0 : double(r.frames.size());
+  const StageTimes s = r.meanTimes();
   // The device was named when the run started.
   fmt::print("voxels: {} ({} carvable cells)\n", voxelSizeName(r.voxel_size), r.grid.count());
   fmt::print(
       "ms per frame: upload {:.2f}, background {:.2f}, cleanup {:.2f}, carve {:.2f}, readback "
       "{:.2f}, tracking {:.2f}; total {:.2f} (frames in memory to pose out)\n",
-      sum.upload_ms / n, sum.background_ms / n, sum.cleanup_ms / n, sum.carve_ms / n,
-      sum.readback_ms / n, sum.tracking_ms / n, sum.total_ms / n);
+      s.upload_ms, s.background_ms, s.cleanup_ms, s.carve_ms, s.readback_ms, s.tracking_ms,
+      s.total_ms);
   fmt::print(
       "throughput: {:.1f} frames/s end to end; {:.1f} frames/s with reading ({} frames in "
       "{:.2f} s)\n",
-      r.pipelineFps(), r.wall_seconds > 0 ? n / r.wall_seconds : 0.0, r.frames.size(),
+      r.pipelineFps(), r.wall_seconds > 0 ? double(r.frames.size()) / r.wall_seconds : 0.0,
+      r.frames.size(),
       r.wall_seconds);
 }
 
@@ -202,22 +191,12 @@ int runCommand(const RunArgs& a) {
     RenderOptions render;
     render.noise_sigma = a.noise;
     render.shadows = a.shadows;
-    Bvh bvh = a.motion.empty() ? standardMotion() : readBvh(a.motion);
-    turnMotion(bvh, kStandardSceneYaw);
-    SynthOptions synth = standardSceneOptions(bvh, a.quick, render);
-    const Rig rig = makeBenchRig(4);
-    if (a.background != "grey") {
-      if (a.background.find("{camera}") == std::string::npos)
-        throw Error("--background '" + a.background +
-                    "': expected grey or a frame source path with {camera}");
-      for (const Camera& cam : rig.cameras) {
-        std::string path = a.background;
-        path.replace(path.find("{camera}"), 8, cam.name);
-        synth.background_paths.push_back(path);
-      }
-    }
-    JointRoles roles = recogniseJointRoles(bvh);
-    scene = std::make_unique<SyntheticScene>(std::move(bvh), std::move(roles), rig, synth);
+    std::optional<Bvh> motion;
+    if (!a.motion.empty()) motion = readBvh(a.motion);
+    scene = makeStandardScene(a.quick, render, motion ? &*motion : nullptr,
+                              [&](SynthOptions& synth, const Rig& rig) {
+                                applySceneBackground(a.background, rig, synth);
+                              });
     source = makeSceneSource(*scene);
     truth = sceneTruth(*scene);
     options.acquisition.facing = sceneFacing(*scene);
@@ -386,8 +365,8 @@ void addRunCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--shadows", a->shadows, "Built-in scene: cast the body's shadow on the floor");
   cmd->add_option("--background", a->background,
-                  "Built-in scene: grey, or a frame source path with {camera} (real empty-scene "
-                  "frames per camera)")
+                  "Built-in scene: grey, black, white, R,G,B (0-255), or a frame source path "
+                  "with {camera} (real empty-scene frames per camera)")
       ->capture_default_str();
   cmd->add_option("--solver", a->solver,
                   "Tracker solver: force (the paper's force dynamics) or lm (Levenberg-Marquardt "

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "cli/options.hpp"
 #include "cli/progress.hpp"
 #include "hulltrack/bvh.hpp"
 #include "hulltrack/dataset.hpp"
@@ -35,32 +36,6 @@ std::pair<int, int> parseFrameRange(const std::string& text) {
     return v;
   };
   return {number(text.substr(0, colon), 0), number(text.substr(colon + 1), -1)};
-}
-
-// Background SPEC: "grey", "black", "white", "R,G,B" (0-255), or a FrameSource path with
-// "{camera}" standing for each camera's name (real empty-scene frames).
-void applyBackground(const std::string& spec, const Rig& rig, SynthOptions& options) {
-  if (spec == "grey" || spec == "gray") {
-    options.background_colour = cv::Scalar(128, 128, 128);
-  } else if (spec == "black") {
-    options.background_colour = cv::Scalar(0, 0, 0);
-  } else if (spec == "white") {
-    options.background_colour = cv::Scalar(255, 255, 255);
-  } else if (spec.find("{camera}") != std::string::npos) {
-    for (const Camera& cam : rig.cameras) {
-      std::string path = spec;
-      path.replace(path.find("{camera}"), 8, cam.name);
-      options.background_paths.push_back(path);
-    }
-  } else {
-    int r, g, b;
-    char tail;
-    if (std::sscanf(spec.c_str(), "%d,%d,%d%c", &r, &g, &b, &tail) != 3 || r < 0 || g < 0 ||
-        b < 0 || r > 255 || g > 255 || b > 255)
-      throw Error("--background '" + spec +
-                  "': expected grey, black, white, R,G,B (0-255) or a path with {camera}");
-    options.background_colour = cv::Scalar(b, g, r);
-  }
 }
 
 }  // namespace
@@ -141,7 +116,7 @@ void addSynthCommand(CLI::App& app) {
     options.render.shadows = a->shadows;
     options.render.seed = a->seed;
     if (!a->camouflage.empty()) options.render.camouflaged_part = bodyPartFromName(a->camouflage);
-    applyBackground(a->background, rig, options);
+    applySceneBackground(a->background, rig, options);
 
     const SyntheticScene scene(bvh, roles, rig, options);
     DatasetWriteOptions write;

@@ -3,11 +3,15 @@
 #include <fmt/core.h>
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <vector>
 
 #include "hulltrack/error.hpp"
 #include "hulltrack/hull.hpp"
+#include "hulltrack/pipeline.hpp"
+#include "hulltrack/rig.hpp"
+#include "hulltrack/synth.hpp"
 
 namespace hulltrack::cli {
 
@@ -72,6 +76,38 @@ std::string voxelSizeName(double m) {
   if (std::abs(m - kOneInch) < 1e-9) return "one-inch";
   if (std::abs(m - kHalfInch) < 1e-9) return "half-inch";
   return fmt::format("{:.4f} m", m);
+}
+
+nlohmann::json stageJson(const StageTimes& s) {
+  return {{"read", s.read_ms},         {"upload", s.upload_ms},   {"background", s.background_ms},
+          {"cleanup", s.cleanup_ms},   {"carve", s.carve_ms},     {"readback", s.readback_ms},
+          {"tracking", s.tracking_ms}, {"total", s.total_ms}};
+}
+
+// Background SPEC: "grey", "black", "white", "R,G,B" (0-255), or a FrameSource path with
+// "{camera}" standing for each camera's name (real empty-scene frames).
+void applySceneBackground(const std::string& spec, const Rig& rig, SynthOptions& options) {
+  if (spec == "grey" || spec == "gray") {
+    options.background_colour = cv::Scalar(128, 128, 128);
+  } else if (spec == "black") {
+    options.background_colour = cv::Scalar(0, 0, 0);
+  } else if (spec == "white") {
+    options.background_colour = cv::Scalar(255, 255, 255);
+  } else if (spec.find("{camera}") != std::string::npos) {
+    for (const Camera& cam : rig.cameras) {
+      std::string path = spec;
+      path.replace(path.find("{camera}"), 8, cam.name);
+      options.background_paths.push_back(path);
+    }
+  } else {
+    int r, g, b;
+    char tail;
+    if (std::sscanf(spec.c_str(), "%d,%d,%d%c", &r, &g, &b, &tail) != 3 || r < 0 || g < 0 ||
+        b < 0 || r > 255 || g > 255 || b > 255)
+      throw Error("--background '" + spec +
+                  "': expected grey, black, white, R,G,B (0-255) or a path with {camera}");
+    options.background_colour = cv::Scalar(b, g, r);
+  }
 }
 
 }  // namespace hulltrack::cli

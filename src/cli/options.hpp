@@ -1,8 +1,15 @@
 #pragma once
 // Option parsing shared by several subcommands.
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
+
+namespace hulltrack {
+struct Rig;
+struct StageTimes;
+struct SynthOptions;
+}
 
 namespace hulltrack::cli {
 
@@ -14,5 +21,11 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> parseBox(const std::string& text);
 std::pair<int, int> parseFrameRange(const std::string& text, int count);
 // Name of a voxel size for reports: "two-inch", "one-inch", "half-inch" or "0.030 m".
 std::string voxelSizeName(double metres);
+// A synthetic scene's background, --background SPEC of synth and run: "grey", "black",
+// "white", "R,G,B" (0-255), or a frame source path with "{camera}" standing for each
+// camera's name (real empty-scene frames).
+void applySceneBackground(const std::string& spec, const Rig& rig, SynthOptions& options);
+// Milliseconds per frame per stage as report.json and the bench JSON write them.
+nlohmann::json stageJson(const StageTimes& per_frame);
 
 }  // namespace hulltrack::cli

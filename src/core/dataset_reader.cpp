@@ -24,7 +24,7 @@ int DatasetReader::frameCount() const {
   int n = -1;
   for (const auto& v : videos_) {
     if (v->count() < 0) return -1;
-    n = n < 0 ? v->count() : std::min(n, v->count());
+    n = std::max(n, v->count());
   }
   return n;
 }

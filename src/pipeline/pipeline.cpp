@@ -150,13 +150,18 @@ StageTimes& StageTimes::operator+=(const StageTimes& o) {
 }
 
 double PipelineResult::pipelineFps() const {
-  const double ms = totals().total_ms;
-  return ms > 0 ? 1000.0 * double(frames.size()) / ms : 0.0;
+  const double ms = meanTimes().total_ms;
+  return ms > 0 ? 1000.0 / ms : 0.0;
 }
 
-StageTimes PipelineResult::totals() const {
+StageTimes PipelineResult::meanTimes() const {
   StageTimes sum;
   for (const PipelineFrame& f : frames) sum += f.times;
+  if (frames.empty()) return sum;
+  const double n = double(frames.size());
+  for (double* ms : {&sum.read_ms, &sum.upload_ms, &sum.background_ms, &sum.cleanup_ms,
+                     &sum.carve_ms, &sum.readback_ms, &sum.tracking_ms, &sum.total_ms})
+    *ms /= n;
   return sum;
 }
 

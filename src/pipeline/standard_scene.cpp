@@ -23,6 +23,8 @@ Bvh standardMotion() {
   return parseBvh(in, "built-in cmu_131_01 excerpt", 1.0);  // already in metres
 }
 
+namespace {
+
 SynthOptions standardSceneOptions(const Bvh& bvh, bool quick, const RenderOptions& render) {
   SynthOptions options;
   options.fps = 30;
@@ -35,6 +37,8 @@ SynthOptions standardSceneOptions(const Bvh& bvh, bool quick, const RenderOption
   }
   return options;
 }
+
+}  // namespace
 
 void turnMotion(Bvh& bvh, double yaw) {
   if (bvh.joints.empty()) return;
@@ -52,13 +56,16 @@ void turnMotion(Bvh& bvh, double yaw) {
   }
 }
 
-std::unique_ptr<SyntheticScene> makeStandardScene(bool quick, const RenderOptions& render,
-                                                  const Bvh* motion) {
+std::unique_ptr<SyntheticScene> makeStandardScene(
+    bool quick, const RenderOptions& render, const Bvh* motion,
+    const std::function<void(SynthOptions&, const Rig&)>& adjust) {
   Bvh bvh = motion ? *motion : standardMotion();
   turnMotion(bvh, kStandardSceneYaw);
   JointRoles roles = recogniseJointRoles(bvh);
   SynthOptions options = standardSceneOptions(bvh, quick, render);
-  return std::make_unique<SyntheticScene>(std::move(bvh), std::move(roles), makeBenchRig(4),
+  Rig rig = makeBenchRig(4);
+  if (adjust) adjust(options, rig);
+  return std::make_unique<SyntheticScene>(std::move(bvh), std::move(roles), std::move(rig),
                                           std::move(options));
 }
 
