@@ -1,8 +1,6 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core/eigen.hpp>
 #include <fstream>
 #include <random>
 
@@ -48,14 +46,7 @@ TEST(Camera, ProjectionAgreesWithOpenCvProjectPoints) {
       world.emplace_back(pw.x(), pw.y(), pw.z());
       ours.push_back(*pix);
     }
-    cv::Mat K = (cv::Mat_<double>(3, 3) << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
-    cv::Mat dist(1, 5, CV_64F, const_cast<double*>(cam.distortion.data()));
-    cv::Mat R, rvec, tvec;
-    cv::eigen2cv(cam.R, R);
-    cv::Rodrigues(R, rvec);
-    cv::eigen2cv(cam.t, tvec);
-    std::vector<cv::Point2d> theirs;
-    cv::projectPoints(world, rvec, tvec, K, dist, theirs);
+    const std::vector<cv::Point2d> theirs = test::projectWithOpenCv(cam, world);
     for (std::size_t i = 0; i < world.size(); ++i) {
       EXPECT_NEAR(ours[i].x(), theirs[i].x, 1e-6);
       EXPECT_NEAR(ours[i].y(), theirs[i].y, 1e-6);

@@ -3,6 +3,11 @@
 #include <array>
 #include <cstdio>
 #include <cstdlib>
+// Eigen (through camera.hpp) before OpenCV's Eigen header, which needs it.
+#include "hulltrack/camera.hpp"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
 
 #include "hulltrack/gpu.hpp"
 
@@ -57,6 +62,19 @@ int runCli(const std::string& args, std::string* output) {
   const int status = pclose(pipe);
   if (output) *output = out;
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::vector<cv::Point2d> projectWithOpenCv(const Camera& cam,
+                                           const std::vector<cv::Point3d>& world) {
+  const cv::Mat K = (cv::Mat_<double>(3, 3) << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+  const cv::Mat dist(1, 5, CV_64F, const_cast<double*>(cam.distortion.data()));
+  cv::Mat R, rvec, tvec;
+  cv::eigen2cv(cam.R, R);
+  cv::Rodrigues(R, rvec);
+  cv::eigen2cv(cam.t, tvec);
+  std::vector<cv::Point2d> image;
+  cv::projectPoints(world, rvec, tvec, K, dist, image);
+  return image;
 }
 
 }  // namespace hulltrack::test

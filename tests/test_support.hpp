@@ -3,7 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <opencv2/core/types.hpp>
 #include <string>
+#include <vector>
+
+namespace hulltrack {
+struct Camera;
+}
 
 namespace hulltrack::test {
 
@@ -19,6 +25,10 @@ std::filesystem::path tempDir();
 // Runs the hulltrack command line with `args`; returns the exit code and fills `output`
 // (stdout and stderr together).
 int runCli(const std::string& args, std::string* output);
+
+// OpenCV's projection of world points through `cam` (cv::projectPoints with the camera's
+// K, distortion and Rodrigues of R): the reference hulltrack's camera model must match.
+std::vector<cv::Point2d> projectWithOpenCv(const Camera& cam, const std::vector<cv::Point3d>& world);
 
 }  // namespace hulltrack::test
 

@@ -5,8 +5,6 @@
 #include <Eigen/Core>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core/eigen.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "hulltrack/dataset.hpp"
@@ -92,12 +90,6 @@ TEST(Synth, DistortedCameraRendersWhereProjectPointsPutsPoints) {
   // Strong distortion, so that a renderer ignoring it would be off by many pixels.
   Rig rig = oneCamera({-0.3, 0.1, 0.001, -0.0015, 0});
   const Camera& cam = rig.cameras[0];
-  cv::Mat K = (cv::Mat_<double>(3, 3) << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
-  cv::Mat dist(1, 5, CV_64F, const_cast<double*>(cam.distortion.data()));
-  cv::Mat R, rvec, tvec;
-  cv::eigen2cv(cam.R, R);
-  cv::Rodrigues(R, rvec);
-  cv::eigen2cv(cam.t, tvec);
   int tested = 0;
   for (const Eigen::Vector2d target :
        {Eigen::Vector2d(320, 240), Eigen::Vector2d(60, 50), Eigen::Vector2d(590, 420),
@@ -107,9 +99,8 @@ TEST(Synth, DistortedCameraRendersWhereProjectPointsPutsPoints) {
     const cv::Mat mask = renderMask(rig, {BodyPrimitive::sphere(BodyPart::Head, centre, 0.02)});
     const cv::Moments m = cv::moments(mask, true);
     ASSERT_GT(m.m00, 5) << "sphere not rendered near " << target.transpose();
-    std::vector<cv::Point3d> object = {{centre.x(), centre.y(), centre.z()}};
-    std::vector<cv::Point2d> projected;
-    cv::projectPoints(object, rvec, tvec, K, dist, projected);
+    const std::vector<cv::Point2d> projected =
+        test::projectWithOpenCv(cam, {{centre.x(), centre.y(), centre.z()}});
     EXPECT_NEAR(m.m10 / m.m00, projected[0].x, 0.5) << target.transpose();
     EXPECT_NEAR(m.m01 / m.m00, projected[0].y, 0.5) << target.transpose();
     ++tested;
