@@ -85,6 +85,19 @@ struct CalibrationRun {
   std::vector<double> per_view_rms;
 };
 
+// The camera (intrinsics only, identity pose) of a calibration run.
+Camera intrinsicsOf(const CalibrationRun& run, cv::Size image_size) {
+  Camera camera;
+  camera.width = image_size.width;
+  camera.height = image_size.height;
+  camera.fx = run.K.at<double>(0, 0);
+  camera.fy = run.K.at<double>(1, 1);
+  camera.cx = run.K.at<double>(0, 2);
+  camera.cy = run.K.at<double>(1, 2);
+  for (int i = 0; i < 5; ++i) camera.distortion[i] = run.dist.at<double>(i);
+  return camera;
+}
+
 CalibrationRun runCalibration(const BoardSpec& board, cv::Size size,
                               const std::vector<const BoardDetection*>& views) {
   std::vector<std::vector<cv::Point3f>> object;
@@ -286,22 +299,10 @@ IntrinsicsResult calibrateIntrinsics(const BoardSpec& board, cv::Size image_size
     std::vector<double> used_rms = run.per_view_rms;
     std::sort(used_rms.begin(), used_rms.end());
     const double threshold = std::max(3 * used_rms[used_rms.size() / 2], 0.5);
+    const Camera so_far = intrinsicsOf(run, image_size);
     std::vector<const BoardDetection*> all;
-    for (const BoardDetection* v : usable) {
-      std::vector<cv::Point3d> object;
-      std::vector<cv::Point2d> image;
-      for (std::size_t i = 0; i < v->ids.size(); ++i) {
-        object.push_back(board.corner(v->ids[i]));
-        image.emplace_back(v->pixels[i]);
-      }
-      cv::Mat rvec, tvec;
-      cv::solvePnP(object, image, run.K, run.dist, rvec, tvec, false, cv::SOLVEPNP_IPPE);
-      cv::solvePnPRefineLM(object, image, run.K, run.dist, rvec, tvec);
-      std::vector<cv::Point2d> projected;
-      cv::projectPoints(object, rvec, tvec, run.K, run.dist, projected);
-      if (cv::norm(projected, image, cv::NORM_L2) / std::sqrt(double(image.size())) <= threshold)
-        all.push_back(v);
-    }
+    for (const BoardDetection* v : usable)
+      if (solveBoardPose(board, so_far, *v).rms_px <= threshold) all.push_back(v);
     if (all.size() > chosen.size()) {
       CalibrationRun refined = run;
       refined.rms = refineOverViews(board, all, refined.K, refined.dist, refined.per_view_rms);
@@ -313,13 +314,7 @@ IntrinsicsResult calibrateIntrinsics(const BoardSpec& board, cv::Size image_size
   }
 
   IntrinsicsResult result;
-  result.camera.width = image_size.width;
-  result.camera.height = image_size.height;
-  result.camera.fx = run.K.at<double>(0, 0);
-  result.camera.fy = run.K.at<double>(1, 1);
-  result.camera.cx = run.K.at<double>(0, 2);
-  result.camera.cy = run.K.at<double>(1, 2);
-  for (int i = 0; i < 5; ++i) result.camera.distortion[i] = run.dist.at<double>(i);
+  result.camera = intrinsicsOf(run, image_size);
   result.rms_px = run.rms;
   result.views_found = int(usable.size());
   result.views_used = int(chosen.size());
