@@ -380,5 +380,41 @@ TEST(Synth, RendersOverRealBackgroundsInAZDownRig) {
   }
 }
 
+// Real footage of another camera behind the bench rig: utrecht4's 644x486 frames are
+// centre-cropped to 640x480 (their own noise and lighting kept); smaller frames are refused.
+TEST(Synth, LargerRealBackgroundsAreCentreCroppedSmallerRefused) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  const auto utrecht = test::dataRoot() / "utrecht4";
+  const Rig rig = makeBenchRig(4);
+  SynthOptions o = quickOptions();
+  o.empty_scene_frames = 2;
+  for (const Camera& cam : rig.cameras)
+    o.background_paths.push_back((utrecht / cam.name / "background.avi").string());
+  const Bvh& bvh = cmuMotion();
+  const SyntheticScene scene(bvh, recogniseJointRoles(bvh), rig, o);
+  std::vector<cv::Mat> empty;
+  scene.renderEmptyScene(1, empty);
+  for (std::size_t c = 0; c < rig.size(); ++c) {
+    auto background = FrameSource::open(o.background_paths[c]);
+    cv::Mat frame;
+    ASSERT_TRUE(background->read(1, frame));
+    ASSERT_EQ(empty[c].size(), cv::Size(640, 480));
+    EXPECT_EQ(cv::norm(empty[c], frame(cv::Rect(2, 3, 640, 480)), cv::NORM_INF), 0) << c;
+  }
+  Rig big = rig;
+  for (Camera& cam : big.cameras) {
+    cam.width = 800;
+    cam.height = 600;
+  }
+  try {
+    const SyntheticScene refused(bvh, recogniseJointRoles(bvh), big, o);
+    FAIL() << "a 644x486 background behind an 800x600 camera was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("smaller than camera 'cam1' (800x600)"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace hulltrack

@@ -148,7 +148,9 @@ struct SynthOptions {
   // Uniform background colour (BGR) when no background frames are given.
   cv::Scalar background_colour = cv::Scalar(128, 128, 128);
   // Per camera (rig order) a FrameSource path of real empty-scene frames of that camera's
-  // size; empty for the uniform colour. The first `empty_scene_frames` frames become the
+  // size or larger (then their centred crop of the camera's size, so that footage of
+  // another camera, say utrecht4's 644x486, can stand behind the bench rig's 640x480 with
+  // its own noise and lighting); empty for the uniform colour. The first `empty_scene_frames` frames become the
   // dataset's empty-scene frames, the next ones (up to 30) the plates behind the person.
   std::vector<std::string> background_paths;
   int empty_scene_frames = 30;

@@ -195,11 +195,14 @@ struct SyntheticScene::Impl {
       std::vector<cv::Mat> frames;
       cv::Mat frame;
       for (int k = 0; k < options.empty_scene_frames + kMaxPlates && source->read(k, frame); ++k) {
-        if (frame.cols != cam.width || frame.rows != cam.height)
-          throw Error(fmt::format("background '{}' is {}x{}, camera '{}' is {}x{}",
+        if (frame.cols < cam.width || frame.rows < cam.height)
+          throw Error(fmt::format("background '{}' is {}x{}, smaller than camera '{}' ({}x{})",
                                   options.background_paths[c], frame.cols, frame.rows, cam.name,
                                   cam.width, cam.height));
-        frames.push_back(frame.clone());
+        // Centred crop (resampling would smooth the footage's noise, which is the point).
+        const cv::Rect crop((frame.cols - cam.width) / 2, (frame.rows - cam.height) / 2,
+                            cam.width, cam.height);
+        frames.push_back(frame(crop).clone());
       }
       if (frames.size() < 2)
         throw Error("background '" + options.background_paths[c] +
