@@ -15,7 +15,8 @@ layout(local_size_x = 256) in;
 layout(std430, binding = 0) readonly buffer Frames { uint frame_words[]; };
 // All cameras' masks, 1 byte per pixel (0 or 255); this camera from word mask_word.
 layout(std430, binding = 1) writeonly buffer Masks { uint mask_words[]; };
-// Per pixel 2 words: M_B | M_G << 16, M_R (8.8 fixed point), so 2 uvec4 per 4 pixels;
+// Per pixel 2 words: M_B | M_G << 16, M_R | N << 16 (8.8 fixed point means, the noise N
+// of the shadow test, which the update leaves alone), so 2 uvec4 per 4 pixels;
 // this camera from pixel 4 model_group. Read and written (the adaptive update).
 layout(std430, binding = 2) buffer Means { uvec4 means[]; };
 // Per pixel 3 words of Q15 int16 pairs: L00 | L10 << 16, L20 | L11 << 16, L21 | L22 << 16,
@@ -39,6 +40,7 @@ layout(push_constant) uniform Params {
   uint rate_q12;
   uint group_count;   // entries of this camera's group list
   uint group_first;   // its first entry in groups
+  uint shadow_noise_q6;
 };
 
 int lowHalf(uint w) { return int(w << 16) >> 16; }  // sign-extended int16
@@ -63,7 +65,7 @@ uint classifyPixel(ivec3 colour, inout uint m_lo, inout uint m_hi, uint w0, uint
     // sign(0) = 0 and the step of d = 0 is 0, as the CPU twin's d < 0 ? -step : step.
     const ivec3 updated = mean + sign(d) * ((abs(d) * int(rate_q12) + 2048) >> 12);
     m_lo = uint(updated.x) | (uint(updated.y) << 16);
-    m_hi = uint(updated.z);
+    m_hi = uint(updated.z) | (m_hi & 0xFFFF0000u);
     return 0u;
   }
   if (detect_shadows != 0u) {
@@ -73,7 +75,7 @@ uint classifyPixel(ivec3 colour, inout uint m_lo, inout uint m_hi, uint w0, uint
     const uint s_m = mi.x + mi.y + mi.z;
     if (s_i < s_m && 1024u * s_i >= shadow_lo_q10 * s_m && 1024u * s_i <= shadow_hi_q10 * s_m) {
       const uvec3 diff = uvec3(abs(ivec3(c * s_m) - ivec3(mi * s_i)));
-      const uint bound = shadow_chroma_q10 * s_i * s_m;
+      const uint bound = shadow_chroma_q10 * s_i * s_m + shadow_noise_q6 * (m_hi >> 16) * s_m;
       if (all(lessThanEqual(1024u * diff, uvec3(bound)))) return 0u;
     }
   }

@@ -126,6 +126,55 @@ TEST(Background, ShadowsAreBackgroundButDarkObjectsAreNot) {
   EXPECT_EQ(cv::countNonZero(mask), 64);
 }
 
+// A shadow on a dark, noisy floor: its chromaticity is noisy (about 0.8 sigma / S_I), so
+// the plain chroma bound breaks it into foreground specks; the bound widened by the
+// pixel's own learnt noise keeps it background, and still finds a dark object of another
+// hue. The noise is the covariance's smallest direction, so a pixel that sways along a
+// colour line (a tree: sky and leaf) gains no room from its sway.
+TEST(Background, ShadowTestAllowsForEachPixelsOwnNoise) {
+  const cv::Size size(64, 64);
+  const cv::Scalar floor(60, 110, 90);  // utrecht4's green floor, BGR
+  cv::RNG rng(5);
+  auto noisy = [&](const cv::Scalar& colour, double sigma) {
+    cv::Mat f(size, CV_8UC3, colour), noise(size, CV_32FC3);
+    rng.fill(noise, cv::RNG::NORMAL, 0, sigma);
+    cv::Mat g;
+    f.convertTo(g, CV_32FC3);
+    g += noise;
+    g.convertTo(f, CV_8UC3);
+    return f;
+  };
+  std::vector<cv::Mat> empty;
+  for (int i = 0; i < 30; ++i) empty.push_back(noisy(floor, 4));
+  auto foreground = [&](const BackgroundOptions& options, const cv::Mat& frame) {
+    BackgroundModel model(options);
+    model.learn(empty);
+    cv::Mat mask;
+    model.classify(frame, mask);
+    return cv::countNonZero(mask) / double(size.area());
+  };
+  BackgroundOptions plain;
+  plain.shadow_noise_sigmas = 0;
+  const cv::Mat shadow = noisy(0.6 * floor, 4);
+  EXPECT_GT(foreground(plain, shadow), 0.15);
+  EXPECT_LT(foreground({}, shadow), 0.02);
+  const cv::Mat dark_object = noisy(cv::Scalar(40, 40, 70), 4);  // 60 % as bright, reddish
+  EXPECT_GT(foreground({}, dark_object), 0.98);
+
+  // Learnt noise: a little under the floor's 4 levels (the smallest of three sample
+  // eigenvalues of 30 frames is biased low), nearly 0 for a pixel whose colour only sways
+  // along one line in RGB.
+  BackgroundModel model;
+  model.learn(empty);
+  EXPECT_GT(cv::mean(model.noise())[0] / 16, 2.5);
+  EXPECT_LT(cv::mean(model.noise())[0] / 16, 4.0);
+  std::vector<cv::Mat> sway;
+  for (int i = 0; i < 30; ++i)
+    sway.push_back(cv::Mat(size, CV_8UC3, cv::Scalar(60 + 3 * (i % 10), 110 + 3 * (i % 10), 90)));
+  model.learn(sway);
+  EXPECT_LT(cv::mean(model.noise())[0] / 16, 0.1);
+}
+
 TEST(Background, AdaptiveUpdateFollowsSlowDrift) {
   // The scene brightens by one level every frame for 40 frames; 40 levels is well past
   // the floor, so a frozen model loses the scene while an adaptive one follows it (an

@@ -29,6 +29,8 @@
 //
 // Fixed-point model (per pixel, channels c = B, G, R):
 //   M_c   mean, 8.8 fixed point, uint16 in [0, 65280]                  (means(): CV_16UC3)
+//   N     noise, round(16 sigma), sigma = sqrt of the smallest eigenvalue of the K frames'
+//         sample covariance (before the floor), clamped to 100 levels     (noise(): CV_16U)
 //   L_ij  whitening, Q15 fixed point, int16, round(L_ij * 32768) clamped to +-32767, in
 //         the order L00 L10 L20 L11 L21 L22                          (whitening(): CV_16SC(6))
 // Per frame, with I_c the pixel's 8-bit value and d_c = 256 I_c - M_c:
@@ -40,11 +42,13 @@
 //      (the first test decides the pixels whose squares would overflow 32 bits).
 //   2. shadow     = candidate && detect_shadows && S_I < S_M
 //                   && 1024 S_I >= lo S_M && 1024 S_I <= hi S_M
-//                   && all_c 1024 |I_c S_M - m_c S_I| <= chroma S_I S_M
-//      where m_c = (M_c + 128) >> 8, S_I = sum_c I_c, S_M = sum_c m_c, and lo, hi, chroma
-//      are shadow_min_brightness, shadow_max_brightness, shadow_max_chroma in Q10
-//      (round(x * 1024)). The chroma test compares normalised chromaticities
-//      I_c / S_I and m_c / S_M, cross-multiplied so no division is needed.
+//                   && all_c 1024 |I_c S_M - m_c S_I| <= chroma S_I S_M + k N S_M
+//      where m_c = (M_c + 128) >> 8, S_I = sum_c I_c, S_M = sum_c m_c; lo, hi, chroma are
+//      shadow_min_brightness, shadow_max_brightness, shadow_max_chroma in Q10
+//      (round(x * 1024)), k is shadow_noise_sigmas in Q6 (round(x * 64)) and N the
+//      pixel's noise. The chroma test compares normalised chromaticities,
+//      |I_c / S_I - m_c / S_M| <= chroma + shadow_noise_sigmas sigma / S_I, cross-
+//      multiplied so no division is needed.
 //   3. foreground = candidate && !shadow              (mask 255, else 0)
 //   4. if !candidate: M_c += sign(d_c) * ((|d_c| a + 2048) >> 12), a = round(rate * 4096)
 //      (shadow and foreground pixels leave the model alone, so a person standing still
@@ -68,7 +72,15 @@ struct BackgroundOptions {
   bool detect_shadows = true;
   double shadow_min_brightness = 0.45;  // S_I / S_M >= this
   double shadow_max_brightness = 0.95;  // S_I / S_M <= this (a slight dimming is noise)
-  double shadow_max_chroma = 0.03;      // |I_c / S_I - m_c / S_M| <= this for every c
+  double shadow_max_chroma = 0.03;  // |I_c / S_I - m_c / S_M| <= this + k sigma / S_I
+  // Sensor noise of sigma levels per channel moves a pixel's chromaticity I_c / S_I by
+  // about 0.8 sigma / S_I: the darker the shadowed surface, the noisier its hue, and a
+  // fixed chroma bound turns shadow on a dark floor into specks and blobs of foreground
+  // (which fill in and put floor voxels under the feet). The bound therefore grows by
+  // k = this many of the pixel's own learnt sigmas over S_I: a clean camera (utrecht4's
+  // compressed footage, sigma 0.4) keeps about the plain bound, a noisy one (sigma 4)
+  // gets room for its noise. In [0, 8].
+  double shadow_noise_sigmas = 2.0;
 
   // Fraction of the difference by which a background pixel's mean moves towards the
   // current frame each frame (0 freezes the model). 0.01 follows drift over seconds.
@@ -114,14 +126,17 @@ class BackgroundModel {
   cv::Size size() const { return means_.size(); }
   const BackgroundOptions& options() const { return options_; }
   // The fixed-point model (see the header comment): CV_16UC3 8.8 means and CV_16SC(6)
-  // Q15 whitening matrices. The GPU stage uploads exactly these.
+  // Q15 whitening matrices, CV_16U noise. The GPU stage uploads exactly these.
   const cv::Mat& means() const { return means_; }
   const cv::Mat& whitening() const { return whitening_; }
+  // CV_16U, round(16 sigma) per pixel (header comment).
+  const cv::Mat& noise() const { return noise_; }
 
  private:
   BackgroundOptions options_;
   cv::Mat means_;
   cv::Mat whitening_;
+  cv::Mat noise_;
 };
 
 // The options in the Q10 / Q12 integers the per-pixel maths uses (header comment);
@@ -131,6 +146,7 @@ struct BackgroundFixedPoint {
   uint32_t shadow_lo_q10;      // round(shadow_min_brightness * 1024)
   uint32_t shadow_hi_q10;      // round(shadow_max_brightness * 1024)
   uint32_t shadow_chroma_q10;  // round(shadow_max_chroma * 1024)
+  uint32_t shadow_noise_q6;    // round(shadow_noise_sigmas * 64)
   uint32_t rate_q12;           // round(learning_rate * 4096)
 };
 BackgroundFixedPoint toFixedPoint(const BackgroundOptions& options);

@@ -2,6 +2,7 @@
 // the model learnt here) and the per-pixel fixed-point classification and update that
 // shaders/background.comp mirrors line for line. See include/hulltrack/background.hpp
 // for the exact arithmetic.
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -38,6 +39,9 @@ bool BackgroundOptions::isValid(std::string* why) const {
                 std::to_string(shadow_max_brightness));
   if (!(shadow_max_chroma >= 0.0 && shadow_max_chroma <= 1.0))
     return fail("shadow_max_chroma must be in [0, 1], got " + std::to_string(shadow_max_chroma));
+  if (!(shadow_noise_sigmas >= 0.0 && shadow_noise_sigmas <= 8.0))
+    return fail("shadow_noise_sigmas must be in [0, 8], got " +
+                std::to_string(shadow_noise_sigmas));
   if (!(learning_rate >= 0.0 && learning_rate <= 1.0))
     return fail("learning_rate must be in [0, 1], got " + std::to_string(learning_rate));
   if (min_learning_frames < 2)
@@ -52,6 +56,7 @@ BackgroundFixedPoint toFixedPoint(const BackgroundOptions& o) {
       .shadow_lo_q10 = q(o.shadow_min_brightness, 1024.0),
       .shadow_hi_q10 = q(o.shadow_max_brightness, 1024.0),
       .shadow_chroma_q10 = q(o.shadow_max_chroma, 1024.0),
+      .shadow_noise_q6 = q(o.shadow_noise_sigmas, 64.0),
       .rate_q12 = q(o.learning_rate, 4096.0),
   };
 }
@@ -108,11 +113,12 @@ void BackgroundModel::learn(const std::vector<cv::Mat>& frames) {
   const uint64_t k = frames.size();
   const double floor_var = std::pow(options_.min_threshold / options_.sigma_factor, 2.0);
   const double inv_k2 = 1.0 / (options_.sigma_factor * options_.sigma_factor);
-  cv::Mat means(size, CV_16UC3), whitening(size, CV_16SC(6));
+  cv::Mat means(size, CV_16UC3), whitening(size, CV_16SC(6)), noise(size, CV_16U);
   std::size_t p = 0;
   for (int y = 0; y < size.height; ++y) {
     uint16_t* m_row = means.ptr<uint16_t>(y);
     int16_t* w_row = whitening.ptr<int16_t>(y);
+    uint16_t* n_row = noise.ptr<uint16_t>(y);
     for (int x = 0; x < size.width; ++x, ++p) {
       const uint32_t* s3 = &sum[p * 3];
       const uint64_t* m6 = &moment[p * 6];
@@ -127,6 +133,16 @@ void BackgroundModel::learn(const std::vector<cv::Mat>& frames) {
           const int64_t num = int64_t(k * m6[kIndex[i][j]]) - int64_t(uint64_t(s3[i]) * s3[j]);
           cov[i][j] = double(num) / double(k * (k - 1)) + (i == j ? floor_var : 0.0);
         }
+      // Noise: the spread along the pixel's least varying colour direction. Scene motion
+      // (a swaying tree mixing sky and leaf) stretches the covariance along its own line,
+      // which must not widen the shadow test there; sensor noise is in every direction.
+      Eigen::Matrix3d sample;
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) sample(i, j) = cov[i][j] - (i == j ? floor_var : 0.0);
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+      eigen.computeDirect(sample, Eigen::EigenvaluesOnly);
+      const double sigma = std::sqrt(std::max(eigen.eigenvalues()[0], 0.0));
+      n_row[x] = uint16_t(std::lround(16.0 * std::min(sigma, 100.0)));
       // Q = cov^-1 / sigma_factor^2 by cofactors (cov is symmetric positive definite:
       // the floor adds r^2 I), then its lower Cholesky factor L, Q = L L^T.
       const double c00 = cov[1][1] * cov[2][2] - cov[1][2] * cov[1][2];
@@ -150,6 +166,7 @@ void BackgroundModel::learn(const std::vector<cv::Mat>& frames) {
   }
   means_ = means;
   whitening_ = whitening;
+  noise_ = noise;
 }
 
 void BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& mask, const cv::Mat& region) {
@@ -171,6 +188,7 @@ void BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& mask, const cv::Mat&
     const uint8_t* in = bgr.ptr<uint8_t>(y);
     uint16_t* m = means_.ptr<uint16_t>(y);
     const int16_t* w = whitening_.ptr<int16_t>(y);
+    const uint16_t* noise = noise_.ptr<uint16_t>(y);
     uint8_t* out = mask.ptr<uint8_t>(y);
     const uint8_t* inside = region.empty() ? nullptr : region.ptr<uint8_t>(y);
     for (int x = 0; x < bgr.cols; ++x, in += 3, m += 3, w += 6) {
@@ -200,14 +218,16 @@ void BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& mask, const cv::Mat&
       }
       bool shadow = false;
       if (fp.detect_shadows) {
-        // All products stay below 2^31: S_I, S_M <= 765, so 1024 * 255 * 765 < 2^28.
+        // All products stay below 2^32: S_I, S_M <= 765, so 1024 * 255 * 765 < 2^28, the
+        // chroma term <= 1024 * 765^2 < 2^30 and the noise term <= 512 * 1600 * 765 < 2^30.
         const uint32_t mi[3] = {(uint32_t(m[0]) + 128) >> 8, (uint32_t(m[1]) + 128) >> 8,
                                 (uint32_t(m[2]) + 128) >> 8};
         const uint32_t s_i = uint32_t(in[0]) + in[1] + in[2];
         const uint32_t s_m = mi[0] + mi[1] + mi[2];
         shadow = s_i < s_m && 1024 * s_i >= fp.shadow_lo_q10 * s_m &&
                  1024 * s_i <= fp.shadow_hi_q10 * s_m;
-        const uint32_t bound = fp.shadow_chroma_q10 * s_i * s_m;
+        const uint32_t bound =
+            fp.shadow_chroma_q10 * s_i * s_m + fp.shadow_noise_q6 * uint32_t(noise[x]) * s_m;
         for (int c = 0; c < 3 && shadow; ++c) {
           const int32_t diff = int32_t(in[c] * s_m) - int32_t(mi[c] * s_i);
           shadow = 1024 * uint32_t(std::abs(diff)) <= bound;

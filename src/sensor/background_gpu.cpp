@@ -14,7 +14,7 @@ namespace {
 struct Params {
   uint32_t pixel_count, frame_word, mask_word, model_group;
   uint32_t detect_shadows, shadow_lo_q10, shadow_hi_q10, shadow_chroma_q10, rate_q12;
-  uint32_t group_count, group_first;
+  uint32_t group_count, group_first, shadow_noise_q6;
 };
 
 constexpr uint32_t kGroupSize = 256;  // local_size_x: invocations of 4 pixels each
@@ -141,7 +141,8 @@ void GpuBackgroundStage::learn(std::size_t camera, const std::vector<cv::Mat>& f
   BackgroundModel model(options_);
   model.learn(frames);
 
-  // Means: CV_16UC3 (6 bytes per pixel) repacked to 2 words per pixel; whitening:
+  // Means: CV_16UC3 (6 bytes per pixel) repacked to 2 words per pixel, the noise in the
+  // second word's spare high half; whitening:
   // CV_16SC(6) is already 3 little-endian words of int16 pairs per pixel.
   // The padding up to a whole group of 4 pixels is uploaded as zeros, which the shader
   // keeps zero.
@@ -152,9 +153,10 @@ void GpuBackgroundStage::learn(std::size_t camera, const std::vector<cv::Mat>& f
   for (int y = 0; y < model.means().rows; ++y) {
     const uint16_t* m = model.means().ptr<uint16_t>(y);
     const int16_t* w = model.whitening().ptr<int16_t>(y);
+    const uint16_t* noise = model.noise().ptr<uint16_t>(y);
     for (int x = 0; x < model.means().cols; ++x, ++p, m += 3, w += 6) {
       means[p * 2] = uint32_t(m[0]) | uint32_t(m[1]) << 16;
-      means[p * 2 + 1] = m[2];
+      means[p * 2 + 1] = m[2] | uint32_t(noise[x]) << 16;
       std::memcpy(&whitening[p * 3], w, 12);
     }
   }
@@ -202,7 +204,8 @@ void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, g
                         fp.shadow_chroma_q10,
                         fp.rate_q12,
                         group_counts_[c],
-                        uint32_t(model_pixels_[c] / 4)};
+                        uint32_t(model_pixels_[c] / 4),
+                        fp.shadow_noise_q6};
     if (group_counts_[c] == 0) continue;  // a region no voxel is seen in
     seq.dispatch(kernel_, bindings, &params, sizeof params,
                  (group_counts_[c] + kGroupSize - 1) / kGroupSize);
