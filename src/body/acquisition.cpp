@@ -399,7 +399,10 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   // forearm's volume; the elbow splits the straight arm by proportion. Each shoulder is
   // placed at its own arm's axis sideways; height and depth are the mean of both arms',
   // whose positions the hull shifts in opposite directions (see the body frame above).
-  double upper_len = 0, fore_len = 0, r_upper = 0, r_fore = 0;
+  // Each arm keeps its own length (people's arms differ by a centimetre or two, and the
+  // standard scene's subject's by 2 cm, which the hull resolves); the radii, which the
+  // hull's lozenges bias, are the mean of both.
+  double upper_len[2] = {0, 0}, fore_len[2] = {0, 0}, r_upper = 0, r_fore = 0;
   Eigen::Vector3d shoulder_point[2], arm_dir[2];
   for (int s = 0; s < 2; ++s) {
     const Axis& a = arm_axis[s];
@@ -420,8 +423,8 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
       rf = bandRadius(arm[s], shoulder, a.direction, 0.65 * t_far, 0.85 * t_far, vs);
       r_ua = ra;
     }
-    upper_len += 0.5 * kUpperArmFraction * length;
-    fore_len += 0.5 * (1 - kUpperArmFraction) * length;
+    upper_len[s] = kUpperArmFraction * length;
+    fore_len[s] = (1 - kUpperArmFraction) * length;
     r_upper += 0.5 * ra;
     r_fore += 0.5 * rf;
     shoulder_point[s] = shoulder;
@@ -462,7 +465,7 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   const double r_head = std::sqrt(widest * vs * vs / M_PI);
 
   const double plausible_lo = 0.05 * h, plausible_hi = 0.4 * h;
-  for (double len : {upper_len, fore_len, thigh_len, shin_len})
+  for (double len : {upper_len[0], upper_len[1], fore_len[0], fore_len[1], thigh_len, shin_len})
     if (!(len > plausible_lo && len < plausible_hi))
       return refuse("limb lengths are implausible for an initialisation pose");
 
@@ -504,17 +507,17 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     const Segment fa = s == 0 ? Segment::RightForearm : Segment::LeftForearm;
     const Segment th = s == 0 ? Segment::RightThigh : Segment::LeftThigh;
     const Segment sh = s == 0 ? Segment::RightShin : Segment::LeftShin;
-    limb(ua, upper_len, r_upper);
+    limb(ua, upper_len[s], r_upper);
     // Left and right joints share depth (and the shoulders height): see above.
     Eigen::Vector3d shoulder = shoulder_point[s], hip = hip_point[s];
     shoulder.x() = 0.5 * (shoulder_point[0].x() + shoulder_point[1].x());
     shoulder.z() = 0.5 * (shoulder_point[0].z() + shoulder_point[1].z());
     hip.x() = pelvis_local.x();
-    limb(fa, fore_len, r_fore);
+    limb(fa, fore_len[s], r_fore);
     limb(th, thigh_len, r_thigh);
     limb(sh, shin_len, r_shin);
     seg[int(ua)].placement = shoulder - pelvis_local;
-    seg[int(fa)].placement = {0, 0, -upper_len};
+    seg[int(fa)].placement = {0, 0, -upper_len[s]};
     seg[int(th)].placement = hip - pelvis_local;
     seg[int(sh)].placement = {0, 0, -thigh_len};
   }
