@@ -181,6 +181,66 @@ TEST(TrackForceDynamics, ForearmWithoutVoxelsIsCarriedByItsNeighbours) {
   std::printf("occluded forearm: worst elbow/wrist error %.1f mm\n", 1e3 * worst);
 }
 
+// The left forearm is hidden (as against the torso, where the hull swallows it): its
+// voxels are gone but for a few strays where a forearm bent further would be (the
+// hull's phantom wedges beside an arm). Six voxels out of the hundred and more a forearm
+// shows are weak evidence to swing it by; the missing voxels hold it back.
+TEST(TrackGaussNewton, HiddenForearmIsNotFoldedByStrayVoxels) {
+  const BodyModel model = defaultBodyModel(1.75);
+  std::mt19937 rng(6);
+  const Pose truth = test::walkingPose(model, 0.5);
+  test::Degradation clean;
+  clean.spurious = 0;
+  clean.ghostBlob = false;
+  std::vector<Eigen::Vector3f> voxels = test::sampledVoxels(model, truth, rng, clean);
+  const int forearm = int(Segment::LeftForearm);
+  BodyData data;
+  forwardKinematics(model, truth, data);
+  auto inside = [&](const BodyData& d, int s, const Eigen::Vector3f& v) {
+    const Eigen::Vector3d local = d.rotation[s].transpose() * (v.cast<double>() - d.origin[s]);
+    return signedDistance(model.segment(s).shape, local) < 0.01;
+  };
+  std::erase_if(voxels, [&](const Eigen::Vector3f& v) { return inside(data, forearm, v); });
+  // Strays: the six voxels nearest the hand of the forearm bent to 1.0 rad (truth
+  // about 0.5) that no part of the true body holds, within 5 cm of the true forearm
+  // (farther ones are beyond the association's reach).
+  Pose bent = truth;
+  bent.hingeAngle[forearm] = 1.0;
+  BodyData bent_data;
+  forwardKinematics(model, bent, bent_data);
+  const Eigen::Vector3d elbow = bent_data.origin[forearm];
+  std::vector<Eigen::Vector3f> candidates;
+  for (const Eigen::Vector3f& v : voxelizeBody(model, bent, kOneInch)) {
+    bool in_body = false;
+    for (int s = 0; s < kSegmentCount; ++s) in_body = in_body || inside(data, s, v);
+    const Eigen::Vector3d local =
+        data.rotation[forearm].transpose() * (v.cast<double>() - data.origin[forearm]);
+    if (inside(bent_data, forearm, v) && !in_body &&
+        signedDistance(model.segment(forearm).shape, local) < 0.05)
+      candidates.push_back(v);
+  }
+  ASSERT_GE(candidates.size(), 6u);
+  std::sort(candidates.begin(), candidates.end(), [&](const auto& a, const auto& b) {
+    return (a.template cast<double>() - elbow).norm() > (b.template cast<double>() - elbow).norm();
+  });
+  voxels.insert(voxels.end(), candidates.begin(), candidates.begin() + 6);
+  auto wristError = [&](double hidden_fraction) {
+    TrackerOptions options;
+    options.solver = TrackerOptions::Solver::GaussNewton;
+    options.hiddenSegmentFraction = hidden_fraction;
+    Tracker tracker(model, truth, options);
+    for (int f = 0; f < 5; ++f) tracker.track(voxels, kOneInch);
+    return test::jointError(model, tracker.pose(), truth, Joint::LeftWrist);
+  };
+  const double held = wristError(TrackerOptions().hiddenSegmentFraction);
+  const double unheld = wristError(0);
+  // Each frame the hold gives way by the strays' share (about a tenth here), so five
+  // frames of the same strays move a held forearm about half as far.
+  EXPECT_LT(held, 0.7 * unheld);
+  std::printf("hidden forearm: wrist error %.1f mm held, %.1f mm without the hold\n", 1e3 * held,
+              1e3 * unheld);
+}
+
 TEST(TrackForceDynamics, EmptyFrameLeavesThePoseAndSaysSo) {
   const BodyModel model = defaultBodyModel();
   const Pose start = test::walkingPose(model, 1.0);

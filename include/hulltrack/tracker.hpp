@@ -44,6 +44,16 @@ struct TrackerOptions {
   // stray voxels cannot fling a segment whose own data is missing (the paper sets the
   // mass to the voxel count; with a single voxel it takes the full pull).
   double minimumSegmentMass = 20;
+  // Hidden arms (GaussNewton only). An arm segment that pulls fewer voxels than this
+  // fraction of the boundary voxels its shape shows in full view (surface area over a
+  // voxel face's area) is taken as hidden, e.g. a forearm against the torso, whose hull
+  // swallows it; the few voxels left are then mostly the hull's phantom wedges, which a
+  // forearm folded up along the upper arm explains as well as the true one. Each missing
+  // voxel holds the segment where the frame started, relative to its parent (a forearm
+  // also keeps its upper arm's twist, the plane it bends in, which the upper arm's own
+  // voxels do not see). Standard scene, left hand: 10.8 -> 6.0 cm at two-inch, 9.9 ->
+  // 4.0 cm at one-inch (the other defaults as here). 0 turns it off.
+  double hiddenSegmentFraction = 0.5;
   // k t^2 / 2: spring constant times the virtual time step squared over two (the
   // paper's time is arbitrary). With 1 a torso moves by the mean pull in one iteration;
   // but a surface pulls only along its normal (round a limb, half an offset on

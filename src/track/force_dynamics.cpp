@@ -33,6 +33,14 @@ Eigen::Vector3d unitInertia(const SegmentShape& shape) {
   return Eigen::Vector3d(sq.y() + sq.z(), sq.x() + sq.z(), sq.x() + sq.y()) / 12.0;
 }
 
+double surfaceArea(const SegmentShape& shape) {
+  // Box faces, a quarter cylinder along each of the 12 edges, a sphere's worth of corners.
+  const Eigen::Vector3d e = 2.0 * shape.coreHalfExtent;
+  const double r = shape.radius;
+  return 2 * (e.x() * e.y() + e.y() * e.z() + e.z() * e.x()) + 2 * M_PI * r * e.sum() +
+         4 * M_PI * r * r;
+}
+
 PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
                               const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
                               double gain, double minimum_mass) {

@@ -8,10 +8,43 @@
 #include "track/solvers.hpp"
 
 namespace hulltrack::detail {
+namespace {
+
+// The prior of a hidden segment s: virtual voxels (stiffness `stiffness`, in the
+// segment's local twist) that stay where the segment was when the frame started,
+// relative to its parent. Each holds the whole twist (a prior on the pose, where a
+// point-to-plane voxel sees a third of it). It acts on the segment's own joint and, for
+// a hinge, also on the parent's twist (local z rotation) that sets the hinge's plane: a
+// capsule's own voxels do not see it turn about its axis, only its child's do.
+void holdHidden(const BodyModel& model, int s, const SegmentJacobian& local,
+                const Eigen::Matrix<double, 6, 6>& stiffness, const PoseTangent& to_frame_start,
+                Eigen::Matrix<double, kPoseDof, kPoseDof>& hessian, PoseTangent& gradient) {
+  const SegmentDescription& d = model.segment(s);
+  int dofs[4], n = 0;
+  for (int c = 0; c < d.dofCount; ++c) dofs[n++] = d.dofOffset + c;
+  if (d.joint == JointType::Hinge && model.segment(d.parent).joint == JointType::Ball)
+    dofs[n++] = model.segment(d.parent).dofOffset + 2;
+  Eigen::Matrix<double, 6, 4> j = Eigen::Matrix<double, 6, 4>::Zero();
+  Eigen::Vector4d offset = Eigen::Vector4d::Zero();
+  for (int c = 0; c < n; ++c) {
+    j.col(c) = local.col(dofs[c]);
+    offset(c) = to_frame_start(dofs[c]);
+  }
+  const Eigen::Matrix4d p = j.transpose() * stiffness * j;
+  const Eigen::Vector4d pull = p * offset;
+  for (int a = 0; a < n; ++a) {
+    gradient(dofs[a]) += pull(a);
+    for (int b = 0; b < n; ++b) hessian(dofs[a], dofs[b]) += p(a, b);
+  }
+}
+
+}  // namespace
 
 PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
                             const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
-                            double damping, double minimum_mass) {
+                            double damping, double minimum_mass,
+                            const std::array<double, kSegmentCount>& hidden_mass,
+                            const PoseTangent& to_frame_start) {
   Eigen::Matrix<double, kPoseDof, kPoseDof> hessian =
       Eigen::Matrix<double, kPoseDof, kPoseDof>::Zero();
   PoseTangent gradient = PoseTangent::Zero();
@@ -22,7 +55,7 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
     // a world-space floor on a forearm without voxels holds the forearm still while the
     // upper arm swings, and the elbow folds up frame after frame; relative to the parent
     // the forearm keeps its elbow angle and goes where the upper arm takes it.
-    if (sums[s].count == 0 && minimum_mass <= 0) continue;
+    if (sums[s].count == 0 && minimum_mass <= 0 && hidden_mass[s] <= 0) continue;
     const SegmentShape& shape = model.segment(s).shape;
     Eigen::Matrix<double, 6, 6> floor = Eigen::Matrix<double, 6, 6>::Zero();
     const Eigen::Vector3d c = shape.coreCentre;
@@ -32,6 +65,7 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
     floor.topRightCorner<3, 3>() = -cx;
     floor.bottomLeftCorner<3, 3>() = cx;
     floor.bottomRightCorner<3, 3>() = Eigen::Matrix3d(unitInertia(shape).asDiagonal()) - cx * cx;
+    const Eigen::Matrix<double, 6, 6> unit_floor = floor;  // one voxel's worth
     floor *= minimum_mass / 3.0;  // point-to-plane sees about a third of each direction
     // Local twist of the segment = blockdiag(R^T, R^T) * world twist.
     SegmentJacobian local;
@@ -44,6 +78,8 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
     hessian.block(d.dofOffset, d.dofOffset, d.dofCount, d.dofCount).noalias() +=
         own.transpose() * floor * own;
     gradient.noalias() += local.transpose() * sums[s].gradient;
+    if (s > 0 && hidden_mass[s] > 0)
+      holdHidden(model, s, local, hidden_mass[s] * unit_floor, to_frame_start, hessian, gradient);
   }
   const double scale = hessian.trace() / kPoseDof;
   if (!(scale > 0)) return PoseTangent::Zero();

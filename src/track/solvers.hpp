@@ -14,6 +14,9 @@ using AllSegmentJacobians = std::array<SegmentJacobian, kSegmentCount>;
 // segment frame (the shape taken as a solid box of its outer dimensions).
 Eigen::Vector3d unitInertia(const SegmentShape& shape);
 
+// Area of a segment's surface (swept-sphere box), m^2.
+double surfaceArea(const SegmentShape& shape);
+
 // The paper's force dynamics; gain = k t^2 / 2.
 PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
                               const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
@@ -22,9 +25,14 @@ PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
 // argmin of the sum of squared signed distances, linearised, with damping
 // `damping` * diag(H): all 25 DOF coupled. Each segment also gets the stiffness of
 // minimum_mass voxels spread over it, the counterpart of the force dynamics' floor.
+// hidden_mass[s] > 0 adds as many virtual voxels that pull segment s (s > 0) back to
+// where the frame started relative to its parent, `to_frame_start` being the tangent
+// from the current pose to the frame's first pose.
 PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
                             const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
-                            double damping, double minimum_mass);
+                            double damping, double minimum_mass,
+                            const std::array<double, kSegmentCount>& hidden_mass,
+                            const PoseTangent& to_frame_start);
 
 // Upper bound on how far any surface point moves under a tangent step dq.
 double motionBound(const BodyModel& model, const AllSegmentJacobians& jacobians,

@@ -32,6 +32,8 @@ bool TrackerOptions::isValid(std::string* why) const {
       !(maxJointRotationPerFrame > 0))
     return fail("velocity limits must be positive");
   if (!(collisionTolerance >= 0)) return fail("collisionTolerance must be >= 0");
+  if (!(hiddenSegmentFraction >= 0 && hiddenSegmentFraction <= 1))
+    return fail("hiddenSegmentFraction must be in [0, 1]");
   if (expectedVoxelCount < 1) return fail("expectedVoxelCount must be positive");
   return true;
 }
@@ -58,6 +60,8 @@ struct Tracker::Impl {
   detail::Associator associator;
   detail::AllSegmentSums sums;
   detail::AllSegmentJacobians jacobians;
+  // Boundary voxels each segment shows when nothing hides it (this frame's voxel size).
+  std::array<double, kSegmentCount> fully_seen{};
 };
 
 Tracker::Tracker(const BodyModel& model, const Pose& initial, const TrackerOptions& options) {
@@ -86,6 +90,8 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
     return summary;
   }
   summary.surfaceVoxels = s.frame.prepare(voxels, voxel_size);
+  for (int seg = 0; seg < kSegmentCount; ++seg)
+    s.fully_seen[seg] = detail::surfaceArea(s.model.segment(seg).shape) / (voxel_size * voxel_size);
   const bool second_order = opt.solver == TrackerOptions::Solver::GaussNewton;
   const Pose frame_start = s.pose;
   for (int iteration = 0; iteration < opt.maxIterations; ++iteration) {
@@ -99,11 +105,23 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
                      s.sums);
     for (int seg = 0; seg < kSegmentCount; ++seg)
       segmentJacobian(s.model, s.data, seg, s.jacobians[seg]);
-    const PoseTangent dq = second_order
-                               ? detail::gaussNewtonStep(s.model, s.data, s.sums, s.jacobians,
-                                                         opt.damping, opt.minimumSegmentMass)
-                               : detail::forceDynamicsStep(s.model, s.data, s.sums, s.jacobians,
-                                                           opt.stepGain, opt.minimumSegmentMass);
+    // An arm segment with far fewer voxels than its surface shows is hidden (see
+    // TrackerOptions::hiddenSegmentFraction); its missing voxels hold it. Not the legs:
+    // they pass each other at every step, where a shin half hidden behind the other leg
+    // still swings fast and a hold makes it lag (on the standard walk, where the legs
+    // cross near frame 95, 4 frames had a mean joint error over 7 cm with the legs held,
+    // 1 without).
+    std::array<double, kSegmentCount> hidden_mass{};
+    for (int seg : {int(Segment::RightUpperArm), int(Segment::RightForearm),
+                    int(Segment::LeftUpperArm), int(Segment::LeftForearm)})
+      hidden_mass[seg] =
+          std::max(0.0, opt.hiddenSegmentFraction * s.fully_seen[seg] - s.sums[seg].count);
+    const PoseTangent dq =
+        second_order ? detail::gaussNewtonStep(s.model, s.data, s.sums, s.jacobians, opt.damping,
+                                               opt.minimumSegmentMass, hidden_mass,
+                                               difference(s.model, s.pose, frame_start))
+                     : detail::forceDynamicsStep(s.model, s.data, s.sums, s.jacobians, opt.stepGain,
+                                                 opt.minimumSegmentMass);
     summary.iterations = iteration + 1;
     if (!dq.allFinite()) {
       summary.flags |= kTrackNonFiniteStep;
