@@ -34,11 +34,15 @@ struct TrackerOptions {
   int maxIterations = 10;
   double convergenceDistance = 2e-4;  // m
   // Voxels farther than this from every segment surface exert no pull (the paper's
-  // maximum distance beyond which voxels are taken to be erroneous). A frame may start
+  // maximum distance beyond which voxels are taken to be erroneous). A frame starts
   // with a longer reach, initialAssociationDistance, shrunk linearly to this one over
-  // the first three iterations: far data then catches a badly placed limb, but stray
-  // voxels also pull on segments whose own data is missing, so it is off by default.
-  double maxAssociationDistance = 0.12;      // m
+  // the first three iterations: far data then catches a limb that moved fast, while the
+  // converged fit ignores the hull's phantom wedges (voxels no body part fills, 5-10 cm
+  // out where an arm meets the torso or the legs cross), which pulled arms and feet
+  // aside at 0.12 m (standard scene, the other defaults as here: mean joint error 3.05
+  // -> 2.75 cm at two-inch, 2.87 -> 2.53 cm at one-inch; 0.06 m loses frames at
+  // two-inch, where a boundary voxel is already up to 5 cm inside the surface).
+  double maxAssociationDistance = 0.08;      // m
   double initialAssociationDistance = 0.12;  // m, >= maxAssociationDistance
   // A segment's inertia uses at least this many voxels of mass, so that one or two
   // stray voxels cannot fling a segment whose own data is missing (the paper sets the
@@ -66,9 +70,14 @@ struct TrackerOptions {
   double maxTorsoRotationPerFrame = 0.6;      // rad
   double maxJointRotationPerFrame = 1.2;      // rad, ball joints and hinges
   // Self-collision: forearms may not enter the torso or the other arm, shins may not
-  // enter the other leg, by more than collisionTolerance (surface overlap, m).
+  // enter the other leg, by more than collisionTolerance (surface overlap, m). The
+  // shapes are rigid stand-ins (the torso a slab as wide at the hips as at the chest,
+  // the limbs capsules), so real poses overlap them by centimetres: a hand resting at
+  // the hip sits inside the slab. At 0.02 m the guard refused such poses and, with
+  // them, the steps of the limb that led there (standard scene, mean joint error 2.85
+  // -> 2.75 cm at two-inch and 2.64 -> 2.53 cm at one-inch from 0.02 to 0.04 m).
   bool selfCollision = true;
-  double collisionTolerance = 0.02;
+  double collisionTolerance = 0.04;
   // Voxel buffers are sized for this many voxels up front; a larger frame grows them
   // once (the only allocation outside construction).
   int expectedVoxelCount = 60000;
