@@ -74,7 +74,7 @@ TEST(CliRun, SyntheticDatasetWritesJointsBvhReportOverlaysAndPly) {
                    &eval_log),
       0)
       << eval_log;
-  EXPECT_LT(report["evaluation"]["mean_m"].get<double>(), 0.045);  // as PipelineQuickScene
+  EXPECT_LT(report["evaluation"]["mean_m"].get<double>(), 0.039);  // as PipelineQuickScene
   // Centimetres in the file (the hips about 90 units up, BVH y); read back with a scale
   // of 0.01 they are the tracked pelvis height in metres.
   const double pelvis_z = joints.frames[0].joints[int(Joint::Pelvis)]->z();

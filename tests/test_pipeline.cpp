@@ -14,13 +14,14 @@ namespace hulltrack {
 namespace {
 
 // What the pipeline reaches today on the quick standard scene at two-inch voxels, perfect
-// silhouettes, Levenberg-Marquardt tracker (measured 2026-12-13 after acquisition placed
-// the joints where they are measured: mean 4.13 cm, worst joint mean 5.9 cm (left elbow),
-// no lost frame), with a little headroom. The issue asks for 2.0 cm and 3.5 cm per joint;
-// the quick clip blends out of the T-pose in 0.3 s, and the arms' fast swing down is
-// where the tracker still falls behind (see the printed table).
-constexpr double kMeanBound = 0.045;
-constexpr double kJointBound = 0.065;
+// silhouettes, Levenberg-Marquardt tracker (measured 2026-12-13 after the tracker held
+// hidden arms, shortened its association reach and each arm got its own length: mean
+// 3.50 cm, worst joint mean 4.95 cm (right shoulder), no lost frame; before, 4.13 and
+// 5.9 cm), with about 11% headroom. The issue asks for 2.0 cm and 3.5 cm per joint; the
+// quick clip blends out of the T-pose in 0.3 s, and the arms' fast swing down is where
+// the tracker still falls behind (see the printed table).
+constexpr double kMeanBound = 0.039;
+constexpr double kJointBound = 0.055;
 
 class PipelineQuickScene : public ::testing::Test {
  protected:
