@@ -146,6 +146,24 @@ TEST(CliRun, SceneMotionBoxBackgroundAndSolverReachTheRun) {
   EXPECT_GT(report["evaluation"]["frames"].get<int>(), 0);
 }
 
+// Realistic imagery through the real background subtraction: sensor noise, the body's
+// shadow, and utrecht4's real empty room (its floor, lighting and noise) behind the bench
+// rig, centre-cropped to 640x480.
+TEST(CliRun, RealisticImageryOverARealRoomTracksEveryFrame) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  const fs::path dir = test::tempDir();
+  const std::string room = (test::dataRoot() / "utrecht4" / "{camera}" / "background.avi").string();
+  std::string log;
+  ASSERT_EQ(test::runCli("run --quick --quiet --noise 4 --shadows --background '" + room +
+                             "' --out " + dir.string(),
+                         &log),
+            0)
+      << log;
+  const auto report = nlohmann::json::parse(std::ifstream(dir / "report.json"));
+  EXPECT_EQ(report["evaluation"]["lost_frames"], 0);
+  EXPECT_LT(report["evaluation"]["mean_m"].get<double>(), 0.044);  // 3.9 cm measured
+}
+
 TEST(CliRun, CameraDroppingOutExitsWith3AndKeepsTheFramesBefore) {
   const fs::path dir = test::tempDir();
   writeSyntheticDataset(*makeStandardScene(true), dir / "data", {});
