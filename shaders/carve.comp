@@ -1,55 +1,78 @@
 #version 450
-// Visual-hull carving, pass 1 of 3 (carve -> scan -> compact).
-// One invocation tests 32 consecutive candidate voxels and writes their occupancy as the
-// bits of one word, plus the word's population count for the scan. A voxel is occupied
-// when its pixel is foreground in every camera that sees it (the paper's Section 2);
-// cameras are tested in order and the loop stops at the first background pixel, which is
-// where almost every empty voxel ends.
+// Visual-hull carving, pass 1 of 3 (carve -> scan -> compact), run once per camera (and
+// per 64 KiB piece of a camera's mask, see below). One invocation owns 4 words of 32
+// consecutive candidate voxels each and keeps their occupancy as bits: the first pass
+// starts from "all occupied", every pass clears the voxels whose pixel in its camera is
+// background, and the last one also writes each word's population count for the scan.
+// A voxel is occupied when its pixel is foreground in every camera that sees it (the
+// paper's Section 2), which does not depend on the order of the passes.
+//
+// Why this shape, on lavapipe (llvmpipe): every storage-buffer load or store is a scalar
+// loop over the 8 SIMD lanes with a bounds test and a branch per component, costing
+// about the same whether it moves 4 bytes or 16, while a uniform-buffer load at a
+// per-lane offset is one vector gather. So the masks are uniform buffers of one bit per
+// pixel (a 640x480 mask is 38,400 bytes; a uniform buffer holds 64 KiB), the pixels of 4
+// voxels come in one 16-byte storage load, and the occupancy of 128 voxels in another.
+// `if` blocks run masked on every lane, both sides; only a loop stops early, when its
+// last lane does: the loop below visits just the groups of 4 voxels that are still
+// alive, so the later passes, where almost everything is carved away, cost little.
 layout(local_size_x = 64) in;
 
-// [camera][candidate], each camera's entries padded to a multiple of 32 (word_count * 32),
-// so that a run's pixels in one camera are eight 16-byte loads: on lavapipe every load of
-// every invocation is a memory access of its own, and four pixels per load carve faster.
+// [camera][candidate], each camera's entries padded to whole invocations (128).
 layout(std430, binding = 0) readonly buffer Lut { uvec4 pixels[]; };
-layout(std430, binding = 1) readonly buffer Masks { uint mask_words[]; };  // bytes, 4 per word
-layout(std430, binding = 2) readonly buffer MaskOffsets { uint mask_offset[]; };  // bytes
-layout(std430, binding = 3) writeonly buffer Occupancy { uint occupancy[]; };
-layout(std430, binding = 4) writeonly buffer Counts { uint counts[]; };
+layout(std430, binding = 1) buffer Occupancy { uvec4 occupancy[]; };
+layout(std430, binding = 2) writeonly buffer Counts { uvec4 counts[]; };
+// This pass's piece of this camera's mask: bit i of word j is pixel piece_first + 32 j + i
+// (1 = foreground).
+layout(std140, binding = 3) uniform MaskBits { uvec4 mask_bits[4096]; };
 
 layout(push_constant) uniform Params {
   uint candidate_count;
-  uint camera_count;
-  uint word_count;
+  uint invocation_count;  // words / 4
+  uint lut_first;         // this camera's first uvec4 in pixels
+  uint piece_first;       // first pixel of the piece
+  uint piece_pixels;      // pixels in the piece (at most 4096 * 128)
+  uint first_pass;        // start from all candidates, not from occupancy
+  uint last_pass;         // write the counts too
 };
 
-const uint kNotSeen = 0xFFFFFFFFu;
+// Clears the bits of word w's voxels whose pixel is in the piece and background.
+uint carveWord(uint w, uint bits) {
+  uint todo = bits;
+  while (todo != 0u) {
+    const uint q = uint(findLSB(todo)) >> 2u;
+    todo &= ~(0xFu << (4u * q));
+    // Pixels outside the piece, and not-seen (0xFFFFFFFF), wrap to at least piece_pixels.
+    const uvec4 rel = pixels[lut_first + w * 8u + q] - piece_first;
+    const uvec4 j = min(rel, uvec4(piece_pixels - 1u)) >> 5u;
+    const uvec4 fg = uvec4(mask_bits[j.x >> 2u][j.x & 3u], mask_bits[j.y >> 2u][j.y & 3u],
+                           mask_bits[j.z >> 2u][j.z & 3u], mask_bits[j.w >> 2u][j.w & 3u]) >>
+                     (rel & 31u) & 1u;
+    const uvec4 carved = uvec4(lessThan(rel, uvec4(piece_pixels))) & (fg ^ 1u);
+    bits &= ~((carved.x | carved.y << 1u | carved.z << 2u | carved.w << 3u) << (4u * q));
+  }
+  return bits;
+}
 
-bool foreground(uint c, uint p) {
-  const uint byte_index = mask_offset[c] + p;
-  return ((mask_words[byte_index >> 2] >> ((byte_index & 3u) * 8u)) & 0xFFu) != 0u;
+// All 32 voxels of word w that are candidates (the padding after the last is none).
+uint validBits(uint w) {
+  const uint first = w * 32u;
+  if (first >= candidate_count) return 0u;
+  const uint n = candidate_count - first;
+  return n >= 32u ? 0xFFFFFFFFu : (1u << n) - 1u;
 }
 
 void main() {
-  const uint w = gl_GlobalInvocationID.x;
-  if (w >= word_count) return;
-  // Four candidates at a time: one 16-byte load of their pixels per camera, then a mask
-  // byte for each that is still possibly occupied.
-  uint bits = 0u;
-  for (uint q = 0u; q < 8u; ++q) {
-    bvec4 alive = bvec4(true);
-    for (uint c = 0u; c < camera_count && any(alive); ++c) {
-      const uvec4 p = pixels[(c * word_count * 32u + w * 32u) / 4u + q];
-      if (alive.x && p.x != kNotSeen) alive.x = foreground(c, p.x);
-      if (alive.y && p.y != kNotSeen) alive.y = foreground(c, p.y);
-      if (alive.z && p.z != kNotSeen) alive.z = foreground(c, p.z);
-      if (alive.w && p.w != kNotSeen) alive.w = foreground(c, p.w);
-    }
-    bits |= (alive.x ? 1u : 0u) << (4u * q) | (alive.y ? 2u : 0u) << (4u * q) |
-            (alive.z ? 4u : 0u) << (4u * q) | (alive.w ? 8u : 0u) << (4u * q);
-  }
-  // The padding of the last run is no voxel.
-  const uint valid = min(32u, candidate_count - w * 32u);
-  if (valid < 32u) bits &= (1u << valid) - 1u;
-  occupancy[w] = bits;
-  counts[w] = uint(bitCount(bits));
+  const uint i = gl_GlobalInvocationID.x;
+  if (i >= invocation_count) return;
+  const uint w = i * 4u;
+  uvec4 bits;
+  if (first_pass != 0u)
+    bits = uvec4(validBits(w), validBits(w + 1u), validBits(w + 2u), validBits(w + 3u));
+  else
+    bits = occupancy[i];
+  bits = uvec4(carveWord(w, bits.x), carveWord(w + 1u, bits.y), carveWord(w + 2u, bits.z),
+               carveWord(w + 3u, bits.w));
+  occupancy[i] = bits;
+  if (last_pass != 0u) counts[i] = uvec4(bitCount(bits));
 }

@@ -1,5 +1,5 @@
 #pragma once
-// A storage buffer with its own memory. Upload and Readback buffers stay mapped for
+// A storage (or uniform) buffer with its own memory. Upload and Readback buffers stay mapped for
 // their whole life; DeviceOnly buffers are reached through Sequence::copy().
 #include <vulkan/vulkan.h>
 

@@ -6,8 +6,12 @@
 namespace hulltrack::gpu {
 
 Kernel::Kernel(GpuContext& context, std::span<const uint32_t> spirv,
-               uint32_t storage_buffer_count, uint32_t push_constant_bytes)
-    : ctx_(context.impl()), binding_count_(storage_buffer_count), push_bytes_(push_constant_bytes) {
+               uint32_t storage_buffer_count, uint32_t push_constant_bytes,
+               uint32_t uniform_buffer_count)
+    : ctx_(context.impl()),
+      binding_count_(storage_buffer_count),
+      push_bytes_(push_constant_bytes),
+      uniform_count_(uniform_buffer_count) {
   if (push_constant_bytes > ctx_.properties.limits.maxPushConstantsSize)
     throw Error("gpu::Kernel: push constants of " + std::to_string(push_constant_bytes) +
                 " bytes exceed the device limit");
@@ -18,12 +22,14 @@ Kernel::Kernel(GpuContext& context, std::span<const uint32_t> spirv,
     module.pCode = spirv.data();
     HT_VK(vkCreateShaderModule(ctx_.device, &module, nullptr, &module_));
 
-    std::vector<VkDescriptorSetLayoutBinding> bindings(storage_buffer_count);
-    for (uint32_t i = 0; i < storage_buffer_count; ++i)
-      bindings[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT,
-                     nullptr};
+    std::vector<VkDescriptorSetLayoutBinding> bindings(storage_buffer_count + uniform_buffer_count);
+    for (uint32_t i = 0; i < bindings.size(); ++i)
+      bindings[i] = {i,
+                     i < storage_buffer_count ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER
+                                              : VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
+                     1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     VkDescriptorSetLayoutCreateInfo set{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    set.bindingCount = storage_buffer_count;
+    set.bindingCount = uint32_t(bindings.size());
     set.pBindings = bindings.data();
     HT_VK(vkCreateDescriptorSetLayout(ctx_.device, &set, nullptr, &set_layout_));
 
@@ -62,18 +68,38 @@ void Kernel::release() {
   module_ = VK_NULL_HANDLE;
 }
 
+namespace {
+std::vector<BufferRange> wholeBuffers(const std::vector<const Buffer*>& buffers) {
+  std::vector<BufferRange> ranges;
+  for (const Buffer* b : buffers) ranges.push_back({b, 0, 0});
+  return ranges;
+}
+}  // namespace
+
 Bindings::Bindings(const Kernel& kernel, const std::vector<const Buffer*>& buffers)
+    : Bindings(kernel, wholeBuffers(buffers)) {}
+
+Bindings::Bindings(const Kernel& kernel, const std::vector<BufferRange>& ranges)
     : ctx_(kernel.context()) {
-  if (buffers.size() != kernel.bindingCount())
+  if (ranges.size() != kernel.bindingCount())
     throw Error("gpu::Bindings: kernel takes " + std::to_string(kernel.bindingCount()) +
-                " buffers, got " + std::to_string(buffers.size()));
-  for (std::size_t i = 0; i < buffers.size(); ++i)
-    if (!buffers[i]) throw Error("gpu::Bindings: buffer " + std::to_string(i) + " is null");
-  VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, uint32_t(buffers.size())};
+                " buffers, got " + std::to_string(ranges.size()));
+  for (std::size_t i = 0; i < ranges.size(); ++i) {
+    if (!ranges[i].buffer) throw Error("gpu::Bindings: buffer " + std::to_string(i) + " is null");
+    if (ranges[i].offset + ranges[i].bytes > ranges[i].buffer->size() ||
+        ranges[i].offset >= ranges[i].buffer->size())
+      throw Error("gpu::Bindings: range of binding " + std::to_string(i) + " outside its buffer");
+  }
+  const uint32_t storage = kernel.storageBufferCount();
+  const uint32_t uniform = uint32_t(ranges.size()) - storage;
+  VkDescriptorPoolSize sizes[2];
+  uint32_t size_count = 0;
+  if (storage) sizes[size_count++] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, storage};
+  if (uniform) sizes[size_count++] = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, uniform};
   VkDescriptorPoolCreateInfo pool{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
   pool.maxSets = 1;
-  pool.poolSizeCount = buffers.empty() ? 0 : 1;
-  pool.pPoolSizes = &size;
+  pool.poolSizeCount = size_count;
+  pool.pPoolSizes = sizes;
   HT_VK(vkCreateDescriptorPool(ctx_.device, &pool, nullptr, &pool_));
   try {
     VkDescriptorSetLayout layout = kernel.setLayout();
@@ -86,15 +112,17 @@ Bindings::Bindings(const Kernel& kernel, const std::vector<const Buffer*>& buffe
     vkDestroyDescriptorPool(ctx_.device, pool_, nullptr);
     throw;
   }
-  std::vector<VkDescriptorBufferInfo> infos(buffers.size());
-  std::vector<VkWriteDescriptorSet> writes(buffers.size());
-  for (std::size_t i = 0; i < buffers.size(); ++i) {
-    infos[i] = {buffers[i]->handle(), 0, VK_WHOLE_SIZE};
+  std::vector<VkDescriptorBufferInfo> infos(ranges.size());
+  std::vector<VkWriteDescriptorSet> writes(ranges.size());
+  for (std::size_t i = 0; i < ranges.size(); ++i) {
+    infos[i] = {ranges[i].buffer->handle(), ranges[i].offset,
+                ranges[i].bytes ? VkDeviceSize(ranges[i].bytes) : VK_WHOLE_SIZE};
     writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
     writes[i].dstSet = set_;
     writes[i].dstBinding = uint32_t(i);
     writes[i].descriptorCount = 1;
-    writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    writes[i].descriptorType =
+        i < storage ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
     writes[i].pBufferInfo = &infos[i];
   }
   vkUpdateDescriptorSets(ctx_.device, uint32_t(writes.size()), writes.data(), 0, nullptr);

@@ -1,7 +1,8 @@
 #pragma once
 // A compute pipeline built from embedded SPIR-V, and the descriptor sets that bind
-// buffers to it. Every binding is a storage buffer in set 0 (bindings 0..n-1); the
-// entry point is "main"; parameters travel as push constants.
+// buffers to it. All bindings are in set 0: storage buffers first (bindings 0..s-1), then
+// uniform buffers (s..s+u-1); the entry point is "main"; parameters travel as push
+// constants.
 #include <vulkan/vulkan.h>
 
 #include <cstdint>
@@ -15,7 +16,7 @@ namespace hulltrack::gpu {
 class Kernel {
  public:
   Kernel(GpuContext& context, std::span<const uint32_t> spirv, uint32_t storage_buffer_count,
-         uint32_t push_constant_bytes);
+         uint32_t push_constant_bytes, uint32_t uniform_buffer_count = 0);
   ~Kernel();
   Kernel(const Kernel&) = delete;
   Kernel& operator=(const Kernel&) = delete;
@@ -23,25 +24,35 @@ class Kernel {
   VkPipeline pipeline() const { return pipeline_; }
   VkPipelineLayout layout() const { return layout_; }
   VkDescriptorSetLayout setLayout() const { return set_layout_; }
-  uint32_t bindingCount() const { return binding_count_; }
+  uint32_t bindingCount() const { return binding_count_ + uniform_count_; }
+  uint32_t storageBufferCount() const { return binding_count_; }
   uint32_t pushConstantBytes() const { return push_bytes_; }
   GpuContext::Impl& context() const { return ctx_; }
 
  private:
   void release();  // destroys what was created so far (also on a failed construction)
   GpuContext::Impl& ctx_;
-  uint32_t binding_count_;
+  uint32_t binding_count_;  // storage buffers
   uint32_t push_bytes_;
+  uint32_t uniform_count_;
   VkShaderModule module_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
   VkPipelineLayout layout_ = VK_NULL_HANDLE;
   VkPipeline pipeline_ = VK_NULL_HANDLE;
 };
 
-// One descriptor set binding `buffers[i]` to binding i of `kernel`.
+// A range of a buffer to bind; bytes = 0 means up to the buffer's end.
+struct BufferRange {
+  const Buffer* buffer = nullptr;
+  std::size_t offset = 0, bytes = 0;
+};
+
+// One descriptor set binding `buffers[i]` to binding i of `kernel` (whole buffers, or
+// ranges: a uniform buffer's range may be at most the device's maxUniformBufferRange).
 class Bindings {
  public:
   Bindings(const Kernel& kernel, const std::vector<const Buffer*>& buffers);
+  Bindings(const Kernel& kernel, const std::vector<BufferRange>& ranges);
   ~Bindings();
   Bindings(const Bindings&) = delete;
   Bindings& operator=(const Bindings&) = delete;

@@ -2,18 +2,25 @@
 
 #include <algorithm>
 #include <cstring>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "carve_spv.h"
 #include "compact_spv.h"
+#include "gpu/context_impl.hpp"
 #include "hulltrack/error.hpp"
 #include "scan_spv.h"
 
 namespace hulltrack::detail {
 namespace {
 
+// Push constants of shaders/carve.comp, in its order.
 struct CarveParams {
-  uint32_t candidate_count, camera_count, word_count;
+  uint32_t candidate_count, invocation_count, lut_first, piece_first, piece_pixels, first_pass,
+      last_pass;
 };
+constexpr uint32_t kWordsPerInvocation = 4;  // of 32 candidates each
 struct ScanParams {
   uint32_t word_count;
 };
@@ -24,10 +31,47 @@ struct CompactParams {
 
 constexpr uint32_t kCarveGroup = 64, kCompactGroup = 64;
 
+// A piece of a mask is one uniform buffer of shaders/carve.comp (uvec4 mask_bits[4096]):
+// 64 KiB, one bit per pixel. A 640x480 mask is one piece; larger ones take several
+// passes.
+constexpr std::size_t kPieceBytes = 65536, kPiecePixels = kPieceBytes * 8;
 uint32_t groups(uint32_t n, uint32_t size) { return (n + size - 1) / size; }
 
-// The LUT with each camera's entries padded to whole runs of 32 candidates (the padding
-// is never read as a voxel), for the carve pass's 16-byte loads of 4 pixels.
+// Bit i of word k of `dst` = (src[32 k + i] != 0), for n bytes of src; the last word's
+// missing bits are 0.
+void packBits(const uint8_t* src, std::size_t n, uint32_t* dst) {
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  const __m128i zero = _mm_setzero_si128();
+  for (; i + 32 <= n; i += 32) {
+    const int lo = _mm_movemask_epi8(
+        _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src + i)), zero));
+    const int hi = _mm_movemask_epi8(
+        _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(src + i + 16)), zero));
+    dst[i / 32] = ~(uint32_t(lo) | uint32_t(hi) << 16);
+  }
+#endif
+  for (; i < n; i += 32) {
+    uint32_t word = 0;
+    for (std::size_t b = 0; b < 32 && i + b < n; ++b) word |= uint32_t(src[i + b] != 0) << b;
+    dst[i / 32] = word;
+  }
+}
+
+std::vector<std::size_t> pieceCounts(const std::vector<cv::Size>& sizes) {
+  std::vector<std::size_t> n;
+  for (const cv::Size& s : sizes) n.push_back((std::size_t(s.area()) + kPiecePixels - 1) / kPiecePixels);
+  return n;
+}
+
+std::size_t totalPieces(const std::vector<cv::Size>& sizes) {
+  std::size_t n = 0;
+  for (std::size_t k : pieceCounts(sizes)) n += k;
+  return n;
+}
+
+// The LUT with each camera's entries padded to `stride` (whole invocations of the carve
+// pass; the padding is never a voxel), for the carve pass's 16-byte loads of 4 pixels.
 std::vector<uint32_t> paddedLut(const VoxelLut& lut, std::size_t stride) {
   const std::size_t k = lut.candidates().size();
   std::vector<uint32_t> padded(lut.cameraCount() * stride, VoxelLut::kNotSeen);
@@ -44,49 +88,78 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
       candidate_count_(uint32_t(lut.candidates().size())),
       camera_count_(uint32_t(lut.cameraCount())),
       word_count_((candidate_count_ + 31) / 32),
+      padded_words_((word_count_ + kWordsPerInvocation - 1) / kWordsPerInvocation *
+                    kWordsPerInvocation),
       sizes_(lut.imageSizes()),
       lut_([&] {
-        const auto padded = paddedLut(lut, std::size_t(word_count_) * 32);
+        const auto padded = paddedLut(lut, std::size_t(padded_words_) * 32);
         return gpu::makeDeviceBuffer(context, padded.data(), padded.size() * 4);
       }()),
       candidates_(gpu::makeDeviceBuffer(context, lut.candidates().data(), candidate_count_ * 4)),
-      occupancy_(context, word_count_ * 4, gpu::MemoryUse::DeviceOnly),
-      counts_(context, word_count_ * 4, gpu::MemoryUse::DeviceOnly),
+      mask_bits_(context, totalPieces(sizes_) * kPieceBytes, gpu::MemoryUse::Upload),
+      occupancy_(context, padded_words_ * 4, gpu::MemoryUse::DeviceOnly),
+      counts_(context, padded_words_ * 4, gpu::MemoryUse::DeviceOnly),
       offsets_(context, word_count_ * 4, gpu::MemoryUse::DeviceOnly),
       total_(context, 4, gpu::MemoryUse::Readback),
       // Worst case every candidate is occupied. The list is written straight into
       // host-visible memory so that reading it back costs only the voxels there are.
       out_indices_(context, candidate_count_ * 4, gpu::MemoryUse::Readback),
       out_positions_(context, candidate_count_ * 12, gpu::MemoryUse::Readback),
-      carve_(context, carve_spv, 5, sizeof(CarveParams)),
+      carve_(context, carve_spv, 3, sizeof(CarveParams), 1),
       scan_(context, scan_spv, 3, sizeof(ScanParams)),
       compact_(context, compact_spv, 5, sizeof(CompactParams)),
       scan_bindings_(scan_, {&counts_, &offsets_, &total_}),
       compact_bindings_(compact_,
-                        {&occupancy_, &offsets_, candidates_.get(), &out_indices_, &out_positions_}) {}
+                        {&occupancy_, &offsets_, candidates_.get(), &out_indices_, &out_positions_}) {
+  if (context_.impl().properties.limits.maxUniformBufferRange < kPieceBytes)
+    throw Error("GpuCarveStage: the device's uniform buffers hold " +
+                std::to_string(context_.impl().properties.limits.maxUniformBufferRange) +
+                " bytes, carving needs " + std::to_string(kPieceBytes));
+  const std::vector<std::size_t> counts = pieceCounts(sizes_);
+  std::size_t offset = 0;
+  for (std::size_t c = 0; c < sizes_.size(); ++c)
+    for (std::size_t k = 0; k < counts[c]; ++k, offset += kPieceBytes) {
+      const std::size_t first = k * kPiecePixels;
+      pieces_.push_back({uint32_t(c), uint32_t(first),
+                         uint32_t(std::min(kPiecePixels, std::size_t(sizes_[c].area()) - first)),
+                         offset});
+    }
+  for (const Piece& p : pieces_)
+    carve_bindings_.push_back(std::make_unique<gpu::Bindings>(
+        carve_, std::vector<gpu::BufferRange>{
+                    {lut_.get()}, {&occupancy_}, {&counts_}, {&mask_bits_, p.offset, kPieceBytes}}));
+  std::memset(mask_bits_.mapped(), 0, mask_bits_.size());
+  mask_bits_.flushHostWrites();
+}
 
-void GpuCarveStage::bindMasks(const gpu::Buffer& masks, const std::vector<std::size_t>& offsets) {
-  if (offsets.size() != camera_count_)
-    throw Error("GpuCarveStage: " + std::to_string(offsets.size()) + " mask offsets for " +
+void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
+  if (masks.size() != camera_count_)
+    throw Error("GpuCarveStage: " + std::to_string(masks.size()) + " masks for " +
                 std::to_string(camera_count_) + " cameras");
-  std::vector<uint32_t> words(offsets.size());
-  for (std::size_t c = 0; c < offsets.size(); ++c) {
-    if (offsets[c] % 4 || offsets[c] + std::size_t(sizes_[c].area()) > masks.size())
+  for (std::size_t c = 0; c < masks.size(); ++c)
+    if (masks[c].type() != CV_8UC1 || masks[c].size() != sizes_[c] || !masks[c].isContinuous())
       throw Error("GpuCarveStage: mask of camera " + std::to_string(c) +
-                  " is misaligned or outside the mask buffer");
-    words[c] = uint32_t(offsets[c]);
-  }
-  mask_offsets_ = gpu::makeDeviceBuffer(context_, words.data(), words.size() * 4);
-  carve_bindings_ = std::make_unique<gpu::Bindings>(
-      carve_, std::vector<const gpu::Buffer*>{lut_.get(), &masks, mask_offsets_.get(),
-                                              &occupancy_, &counts_});
+                  " is not a continuous 8-bit image of the camera's size");
+  for (const Piece& p : pieces_)
+    packBits(masks[p.camera].data + p.first, p.pixels,
+             reinterpret_cast<uint32_t*>(mask_bits_.as<uint8_t>() + p.offset));
+  mask_bits_.flushHostWrites();
 }
 
 void GpuCarveStage::record(gpu::Sequence& seq) const {
-  if (!carve_bindings_) throw Error("GpuCarveStage::record: bindMasks() was not called");
-  const CarveParams carve{candidate_count_, camera_count_, word_count_};
-  seq.dispatch(carve_, *carve_bindings_, &carve, sizeof carve, groups(word_count_, kCarveGroup));
-  seq.barrier();
+  const uint32_t invocations = padded_words_ / kWordsPerInvocation;
+  for (std::size_t i = 0; i < pieces_.size(); ++i) {
+    const Piece& p = pieces_[i];
+    const CarveParams carve{candidate_count_,
+                            invocations,
+                            p.camera * padded_words_ * 8,  // 32 candidates = 8 uvec4 per word
+                            p.first,
+                            p.pixels,
+                            i == 0,
+                            i + 1 == pieces_.size()};
+    seq.dispatch(carve_, *carve_bindings_[i], &carve, sizeof carve, groups(invocations, kCarveGroup));
+    seq.barrier();
+  }
   const ScanParams scan{word_count_};
   seq.dispatch(scan_, scan_bindings_, &scan, sizeof scan, 1);
   seq.barrier();
@@ -119,32 +192,13 @@ void GpuCarveStage::read(VoxelList& out) const {
 }
 
 void GpuCarveStage::carve(const std::vector<cv::Mat>& masks, VoxelList& out) {
-  if (masks.size() != camera_count_)
-    throw Error("GpuCarveStage::carve: " + std::to_string(masks.size()) + " masks for " +
-                std::to_string(camera_count_) + " cameras");
-  if (!own_masks_) {
-    std::vector<std::size_t> offsets;
-    std::size_t bytes = 0;
-    for (const cv::Size& s : sizes_) {
-      offsets.push_back(bytes);
-      bytes += (std::size_t(s.area()) + 3) & ~std::size_t(3);
-    }
-    own_masks_ = std::make_unique<gpu::Buffer>(context_, bytes, gpu::MemoryUse::Upload);
-    bindMasks(*own_masks_, offsets);
+  setMasks(masks);
+  if (!own_sequence_) {
     own_sequence_ = std::make_unique<gpu::Sequence>(context_);
     own_sequence_->begin();
     record(*own_sequence_);
     own_sequence_->end();
   }
-  std::size_t at = 0;
-  for (std::size_t c = 0; c < masks.size(); ++c) {
-    if (masks[c].type() != CV_8UC1 || masks[c].size() != sizes_[c] || !masks[c].isContinuous())
-      throw Error("GpuCarveStage::carve: mask of camera " + std::to_string(c) +
-                  " is not a continuous 8-bit image of the camera's size");
-    std::memcpy(own_masks_->as<uint8_t>() + at, masks[c].data, sizes_[c].area());
-    at += (std::size_t(sizes_[c].area()) + 3) & ~std::size_t(3);
-  }
-  own_masks_->flushHostWrites();
   own_sequence_->run();
   read(out);
 }

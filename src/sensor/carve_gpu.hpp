@@ -1,8 +1,9 @@
 #pragma once
-// The GPU carving stage: the voxel LUT lives on the device; each frame records
-// carve -> scan -> compact over a mask buffer, and the compacted list (grid indices and
-// world centres, in grid order) lands in host-visible memory. The CPU twin is
-// carveHull() in hull.hpp; both give the same list on the same masks.
+// The GPU carving stage: the voxel LUT lives on the device; each frame the host packs
+// the masks into bits (setMasks), and the recorded carve -> scan -> compact turns them
+// into the compacted list (grid indices and world centres, in grid order) in
+// host-visible memory. The CPU twin is carveHull() in hull.hpp; both give the same list
+// on the same masks.
 #include <memory>
 #include <vector>
 
@@ -17,33 +18,41 @@ class GpuCarveStage {
  public:
   GpuCarveStage(GpuContext& context, const VoxelLut& lut);
 
-  // The masks to carve from: camera c's mask (1 byte per pixel, non-zero = foreground,
-  // rows contiguous) starts at byte mask_offsets[c] of `masks`. Offsets must be multiples
-  // of 4. Call again when the mask buffer changes.
-  void bindMasks(const gpu::Buffer& masks, const std::vector<std::size_t>& mask_offsets);
-  // Records carve, scan and compact, with barriers, into `seq`.
+  // The masks to carve from (CV_8U, continuous, each camera's size; non-zero =
+  // foreground), packed on the host into one bit per pixel in host-visible memory, which
+  // the carve passes read as uniform buffers (see shaders/carve.comp). Call before each
+  // replay of the recorded work.
+  void setMasks(const std::vector<cv::Mat>& masks);
+  // Records the carve passes, scan and compact, with barriers, into `seq`.
   void record(gpu::Sequence& seq) const;
   // After the recorded work has run: the occupied voxels.
   std::size_t occupiedCount() const;
   void read(VoxelList& out) const;
 
-  // Uploads the masks of a frame, runs the whole stage and reads the list back: for
-  // tests and one-off use (the Sensor records into its own frame sequence instead).
+  // setMasks, runs the whole stage and reads the list back: for tests and one-off use
+  // (the Sensor records into its own frame sequence instead).
   void carve(const std::vector<cv::Mat>& masks, VoxelList& out);
 
  private:
   GpuContext& context_;
   const VoxelGrid grid_;
   const uint32_t candidate_count_, camera_count_, word_count_;
+  const uint32_t padded_words_;  // word_count_ rounded up to whole carve invocations
   std::vector<cv::Size> sizes_;
-  std::unique_ptr<gpu::Buffer> lut_, candidates_, mask_offsets_;
+  // The pieces of the masks (one uniform buffer each): camera, first pixel, pixel count,
+  // bytes into mask_bits_.
+  struct Piece {
+    uint32_t camera, first, pixels;
+    std::size_t offset;
+  };
+  std::vector<Piece> pieces_;
+  std::unique_ptr<gpu::Buffer> lut_, candidates_;
+  gpu::Buffer mask_bits_;  // host-visible; each piece a whole uniform-buffer range
   gpu::Buffer occupancy_, counts_, offsets_, total_, out_indices_, out_positions_;
   gpu::Kernel carve_, scan_, compact_;
-  std::unique_ptr<gpu::Bindings> carve_bindings_;
+  std::vector<std::unique_ptr<gpu::Bindings>> carve_bindings_;  // per piece
   gpu::Bindings scan_bindings_, compact_bindings_;
-  // For carve(): an upload buffer of the masks and a sequence recorded on first use.
-  std::unique_ptr<gpu::Buffer> own_masks_;
-  std::unique_ptr<gpu::Sequence> own_sequence_;
+  std::unique_ptr<gpu::Sequence> own_sequence_;  // for carve(), recorded on first use
 };
 
 }  // namespace hulltrack::detail

@@ -140,9 +140,6 @@ struct GpuSensor final : Sensor::Impl {
     if (!upload.deviceLocal())
       device_frames = std::make_unique<gpu::Buffer>(*gpu, background.frameBytes(),
                                                     gpu::MemoryUse::DeviceOnly);
-    std::vector<std::size_t> offsets;
-    for (std::size_t c = 0; c < r.size(); ++c) offsets.push_back(background.maskOffset(c));
-    carve.bindMasks(masks, offsets);
     // Pixels outside the regions are never written by the background stage: they must
     // start as background.
     std::memset(masks.mapped(), 0, masks.size());
@@ -208,6 +205,7 @@ struct GpuSensor final : Sensor::Impl {
       masks.flushHostWrites();
     }
     times.cleanup_ms = msSince(t);
+    carve.setMasks(frame.masks);
     second.run();
     times.carve_ms = msSince(t);
     carve.read(frame.voxels);
