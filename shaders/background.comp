@@ -4,41 +4,40 @@
 // is the integer / fixed-point recipe of include/hulltrack/background.hpp, step for step,
 // so both twins give bit-identical masks and models.
 //
-// One invocation classifies 4 consecutive pixels: it reads their 12 bytes of BGR8 as 3
-// words and writes their 4 mask bytes as one word, so no two invocations touch the same
-// word and no 8-bit storage extension is needed. Invocation i takes the i-th group of 4
-// pixels of the camera's list: all groups, or only those a voxel can see (the sensor's
-// region), so that pixels outside the capture volume's image cost nothing.
+// One invocation classifies 4 consecutive pixels of one camera: it reads their 12 bytes
+// of BGR8 as 3 words and writes their 4 mask bytes as one word, so no two invocations
+// touch the same word and no 8-bit storage extension is needed. All cameras go in one
+// dispatch: every camera is padded to whole groups of 4 pixels in the frames, masks and
+// models alike, so that a group's index across all cameras locates all of its data.
+// Invocation i takes the i-th entry of the list of groups to classify: all groups, or
+// only those a voxel can see (the sensor's region), so that pixels outside the capture
+// volume's image cost nothing.
 layout(local_size_x = 256) in;
 
-// All cameras' frames, BGR8 packed, rows contiguous; this camera from word frame_word.
+// All cameras' frames, BGR8 packed, rows contiguous: group g is words 3g..3g+2.
 layout(std430, binding = 0) readonly buffer Frames { uint frame_words[]; };
-// All cameras' masks, 1 byte per pixel (0 or 255); this camera from word mask_word.
+// All cameras' masks, 1 byte per pixel (0 or 255): group g is word g.
 layout(std430, binding = 1) writeonly buffer Masks { uint mask_words[]; };
-// Per pixel 2 words: M_B | M_G << 16, M_R (8.8 fixed point), so 2 uvec4 per 4 pixels;
-// this camera from pixel 4 model_group. Read and written (the adaptive update).
+// Per pixel 2 words: M_B | M_G << 16, M_R (8.8 fixed point), so group g is uvec4s 2g and
+// 2g + 1. Read and written (the adaptive update).
 layout(std430, binding = 2) buffer Means { uvec4 means[]; };
 // Per pixel 3 words of Q15 int16 pairs: L00 | L10 << 16, L20 | L11 << 16, L21 | L22 << 16,
-// so 3 uvec4 per 4 pixels. The model is padded to whole groups of 4 pixels per camera,
-// so each invocation reads and writes its model with 16-byte loads and stores (lavapipe
-// turns every load of a lane into its own memory access; fewer, wider ones are faster).
+// so group g is uvec4s 3g..3g+2: each invocation reads and writes its model with 16-byte
+// loads and stores (on lavapipe every load is a loop over the SIMD lanes; fewer, wider
+// ones are faster).
 layout(std430, binding = 3) readonly buffer Whitening { uvec4 whitening[]; };
-// All cameras' lists of the groups of 4 pixels to classify (group g = pixels 4g..4g+3 of
-// the camera), increasing; this camera's from entry group_first.
+// The groups of 4 pixels to classify, all cameras', increasing: g | (n - 1) << 30, where
+// n (1 to 4) is how many of the group's pixels are the camera's (the last group of a
+// camera whose pixel count is no multiple of 4 has fewer).
 layout(std430, binding = 4) readonly buffer Groups { uint groups[]; };
 
 layout(push_constant) uniform Params {
-  uint pixel_count;   // this camera's width * height
-  uint frame_word;    // first word of this camera's frame in frame_words
-  uint mask_word;     // first word of this camera's mask in mask_words
-  uint model_group;   // first group of 4 pixels of this camera's model
   uint detect_shadows;
   uint shadow_lo_q10;
   uint shadow_hi_q10;
   uint shadow_chroma_q10;
   uint rate_q12;
-  uint group_count;   // entries of this camera's group list
-  uint group_first;   // its first entry in groups
+  uint group_count;  // entries of groups
 };
 
 int lowHalf(uint w) { return int(w << 16) >> 16; }  // sign-extended int16
@@ -82,33 +81,30 @@ uint classifyPixel(ivec3 colour, inout uint m_lo, inout uint m_hi, uint w0, uint
 
 void main() {
   if (gl_GlobalInvocationID.x >= group_count) return;
-  const uint group = groups[group_first + gl_GlobalInvocationID.x];
-  const uint first = group * 4u;
-  const uint n = min(4u, pixel_count - first);
-  // The 3n bytes of these pixels are bytes 12 group .. 12 group + 3n - 1 of the frame:
-  // words 3 group + k for 4k < 3n (never past the camera's frame).
-  const uint base = frame_word + group * 3u;
-  const uint w0 = frame_words[base];
-  const uint w1 = n >= 2u ? frame_words[base + 1u] : 0u;
-  const uint w2 = n >= 3u ? frame_words[base + 2u] : 0u;
+  const uint entry = groups[gl_GlobalInvocationID.x];
+  const uint group = entry & 0x3FFFFFFFu;
+  const uint n = (entry >> 30u) + 1u;
+  // The 3n bytes of these pixels are bytes 0 .. 3n - 1 of words 3 group .. 3 group + 2
+  // (the words past them are the camera's padding).
+  const uint w0 = frame_words[group * 3u], w1 = frame_words[group * 3u + 1u],
+             w2 = frame_words[group * 3u + 2u];
   // Pixel i is bytes 3i, 3i + 1, 3i + 2 of w0 w1 w2 (little-endian).
   const ivec3 p0 = ivec3(w0 & 0xFFu, (w0 >> 8) & 0xFFu, (w0 >> 16) & 0xFFu);
-  // Pixels past the camera's end (n < 4) are black, so their zero padding in the model
-  // stays zero (the bytes after the frame are not the camera's).
+  // Pixels past the camera's end (n < 4) are black and classified against the model's
+  // zero padding, so they stay background and the padding stays zero; they are dropped
+  // from the mask word.
   const ivec3 p1 = n >= 2u ? ivec3(w0 >> 24, w1 & 0xFFu, (w1 >> 8) & 0xFFu) : ivec3(0);
   const ivec3 p2 = n >= 3u ? ivec3((w1 >> 16) & 0xFFu, w1 >> 24, w2 & 0xFFu) : ivec3(0);
   const ivec3 p3 = n >= 4u ? ivec3((w2 >> 8) & 0xFFu, (w2 >> 16) & 0xFFu, w2 >> 24) : ivec3(0);
-  // Pixels past the camera's end are classified against the model's zero padding (and
-  // stay background, so the padding stays zero) and dropped from the mask word.
-  const uint g = model_group + group;
-  uvec4 ma = means[g * 2u], mb = means[g * 2u + 1u];
-  const uvec4 wa = whitening[g * 3u], wb = whitening[g * 3u + 1u], wc = whitening[g * 3u + 2u];
+  uvec4 ma = means[group * 2u], mb = means[group * 2u + 1u];
+  const uvec4 wa = whitening[group * 3u], wb = whitening[group * 3u + 1u],
+              wc = whitening[group * 3u + 2u];
   uint mask = classifyPixel(p0, ma.x, ma.y, wa.x, wa.y, wa.z);
   mask |= classifyPixel(p1, ma.z, ma.w, wa.w, wb.x, wb.y) << 8;
   mask |= classifyPixel(p2, mb.x, mb.y, wb.z, wb.w, wc.x) << 16;
   mask |= classifyPixel(p3, mb.z, mb.w, wc.y, wc.z, wc.w) << 24;
   if (n < 4u) mask &= (1u << (8u * n)) - 1u;
-  means[g * 2u] = ma;
-  means[g * 2u + 1u] = mb;
-  mask_words[mask_word + group] = mask;
+  means[group * 2u] = ma;
+  means[group * 2u + 1u] = mb;
+  mask_words[group] = mask;
 }

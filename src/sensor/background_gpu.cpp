@@ -12,9 +12,8 @@ namespace {
 
 // Push constants of shaders/background.comp, in its order.
 struct Params {
-  uint32_t pixel_count, frame_word, mask_word, model_group;
   uint32_t detect_shadows, shadow_lo_q10, shadow_hi_q10, shadow_chroma_q10, rate_q12;
-  uint32_t group_count, group_first;
+  uint32_t group_count;
 };
 
 constexpr uint32_t kGroupSize = 256;  // local_size_x: invocations of 4 pixels each
@@ -86,25 +85,28 @@ GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size
       whitening_(context, total_model_pixels_ * kWhiteningWords * 4, gpu::MemoryUse::DeviceOnly),
       groups_(context, total_model_pixels_ / 4 * sizeof(uint32_t), gpu::MemoryUse::DeviceOnly),
       kernel_(context, background_spv, 5, sizeof(Params)) {
+  // Every camera padded to whole groups of 4 pixels in frames, masks and models alike, so
+  // that the shader finds all of a group's data from its index alone.
   std::size_t pixels = 0;
   for (const cv::Size& s : sizes_) {
-    const std::size_t area = std::size_t(s.area());
-    frame_offsets_.push_back(frame_bytes_);
-    mask_offsets_.push_back(mask_bytes_);
+    frame_offsets_.push_back(pixels * 3);
+    mask_offsets_.push_back(pixels);
     model_pixels_.push_back(pixels);
-    // Rounded to whole words so that every camera starts on a word of its own.
-    frame_bytes_ += roundUp4(area * 3);
-    mask_bytes_ += roundUp4(area);
-    pixels += roundUp4(area);
+    pixels += roundUp4(std::size_t(s.area()));
   }
+  frame_bytes_ = pixels * 3;
+  mask_bytes_ = pixels;
   // Every group of every camera until setRegion() says otherwise.
-  std::vector<uint32_t> all(total_model_pixels_ / 4);
   for (std::size_t c = 0; c < sizes_.size(); ++c) {
-    const std::size_t groups = roundUp4(std::size_t(sizes_[c].area())) / 4;
-    for (std::size_t g = 0; g < groups; ++g) all[model_pixels_[c] / 4 + g] = uint32_t(g);
-    group_counts_.push_back(uint32_t(groups));
+    const std::size_t area = std::size_t(sizes_[c].area());
+    std::vector<uint32_t>& list = lists_.emplace_back();
+    for (std::size_t g = 0; g * 4 < area; ++g) list.push_back(groupEntry(c, g));
   }
-  upload(context_, all.data(), all.size() * sizeof(uint32_t), groups_, 0);
+}
+
+uint32_t GpuBackgroundStage::groupEntry(std::size_t camera, std::size_t group) const {
+  const std::size_t n = std::min<std::size_t>(4, std::size_t(sizes_[camera].area()) - group * 4);
+  return uint32_t(model_pixels_[camera] / 4 + group) | uint32_t(n - 1) << 30;
 }
 
 void GpuBackgroundStage::setRegion(std::size_t camera, const cv::Mat& region) {
@@ -117,16 +119,13 @@ void GpuBackgroundStage::setRegion(std::size_t camera, const cv::Mat& region) {
                 "'s region is not an 8-bit mask of " + sizeText(sizes_[camera]));
   const cv::Mat flat = region.isContinuous() ? region : region.clone();
   const std::size_t area = std::size_t(sizes_[camera].area());
-  std::vector<uint32_t> list;
+  std::vector<uint32_t>& list = lists_[camera];
+  list.clear();
   for (std::size_t g = 0; g * 4 < area; ++g) {
     bool any = false;
     for (std::size_t p = g * 4; p < std::min(g * 4 + 4, area) && !any; ++p) any = flat.data[p] != 0;
-    if (any) list.push_back(uint32_t(g));
+    if (any) list.push_back(groupEntry(camera, g));
   }
-  if (!list.empty())
-    upload(context_, list.data(), list.size() * sizeof(uint32_t), groups_,
-           model_pixels_[camera] / 4 * sizeof(uint32_t));
-  group_counts_[camera] = uint32_t(list.size());
 }
 
 void GpuBackgroundStage::learn(std::size_t camera, const std::vector<cv::Mat>& frames) {
@@ -188,24 +187,16 @@ void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, g
                 std::to_string(mask_bytes_));
   const gpu::Bindings& bindings = bindingsFor(frames, masks);
   const BackgroundFixedPoint fp = toFixedPoint(options_);
-  // The cameras write disjoint words of the masks and models, so their dispatches need
-  // no barrier between them.
-  for (std::size_t c = 0; c < sizes_.size(); ++c) {
-    const uint32_t pixels = uint32_t(sizes_[c].area());
-    const Params params{pixels,
-                        uint32_t(frame_offsets_[c] / 4),
-                        uint32_t(mask_offsets_[c] / 4),
-                        uint32_t(model_pixels_[c] / 4),
-                        fp.detect_shadows,
-                        fp.shadow_lo_q10,
-                        fp.shadow_hi_q10,
-                        fp.shadow_chroma_q10,
-                        fp.rate_q12,
-                        group_counts_[c],
-                        uint32_t(model_pixels_[c] / 4)};
-    if (group_counts_[c] == 0) continue;  // a region no voxel is seen in
+  // One dispatch for all cameras (each dispatch costs lavapipe a round of its thread
+  // pool): their lists, one after the other.
+  std::vector<uint32_t> all;
+  for (const std::vector<uint32_t>& list : lists_) all.insert(all.end(), list.begin(), list.end());
+  if (!all.empty()) {
+    upload(context_, all.data(), all.size() * sizeof(uint32_t), groups_, 0);
+    const Params params{fp.detect_shadows,    fp.shadow_lo_q10, fp.shadow_hi_q10,
+                        fp.shadow_chroma_q10, fp.rate_q12,      uint32_t(all.size())};
     seq.dispatch(kernel_, bindings, &params, sizeof params,
-                 (group_counts_[c] + kGroupSize - 1) / kGroupSize);
+                 uint32_t((all.size() + kGroupSize - 1) / kGroupSize));
   }
   seq.barrier();
   recorded_ = true;

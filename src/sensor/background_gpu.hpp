@@ -42,7 +42,7 @@ class GpuBackgroundStage {
   // afterwards, or for a region of the wrong size or type.
   void setRegion(std::size_t camera, const cv::Mat& region);
 
-  // Records into `seq` one dispatch per camera: reads `frames` (camera i's BGR8 pixels,
+  // Records into `seq` one dispatch for all cameras: reads `frames` (camera i's BGR8 pixels,
   // 3 bytes each, rows contiguous with no padding, from byte frameOffset(i)) and writes
   // `masks` (camera i's, 1 byte per pixel, 0 or 255, from byte maskOffset(i)), updating
   // the models (adaptive). The caller makes the frames visible first (a barrier after
@@ -52,7 +52,8 @@ class GpuBackgroundStage {
   // the recording's replays.
   void record(gpu::Sequence& seq, const gpu::Buffer& frames, gpu::Buffer& masks);
 
-  // Byte offsets (multiples of 4) and total sizes of the frame and mask layouts.
+  // Byte offsets (multiples of 4) and total sizes of the frame and mask layouts: every
+  // camera padded to whole groups of 4 pixels (12 frame bytes, 4 mask bytes).
   std::size_t frameOffset(std::size_t camera) const { return frame_offsets_.at(camera); }
   std::size_t maskOffset(std::size_t camera) const { return mask_offsets_.at(camera); }
   std::size_t frameBytes() const { return frame_bytes_; }
@@ -72,6 +73,8 @@ class GpuBackgroundStage {
 
  private:
   const gpu::Bindings& bindingsFor(const gpu::Buffer& frames, const gpu::Buffer& masks);
+  // Camera `camera`'s group `group` of 4 pixels as an entry of the shader's list.
+  uint32_t groupEntry(std::size_t camera, std::size_t group) const;
 
   GpuContext& context_;
   BackgroundOptions options_;
@@ -82,10 +85,10 @@ class GpuBackgroundStage {
   // Models of all cameras, camera c from pixel model_pixels_[c] (a multiple of 4).
   gpu::Buffer means_;      // 2 words per pixel
   gpu::Buffer whitening_;  // 3 words per pixel
-  // Per camera the groups of 4 pixels to classify, camera c's from entry model_pixels_[c]
-  // / 4 (room for all of them); group_counts_[c] entries used.
+  // The groups of 4 pixels to classify, per camera (entries as the shader's), and on the
+  // device all cameras' one after the other (room for every group).
+  std::vector<std::vector<uint32_t>> lists_;
   gpu::Buffer groups_;
-  std::vector<uint32_t> group_counts_;
   bool recorded_ = false;
   gpu::Kernel kernel_;
   // One descriptor set per (frames, masks) pair seen by record(); kept for the stage's
