@@ -120,9 +120,16 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
   for (std::size_t c = 0; c < sizes_.size(); ++c)
     for (std::size_t k = 0; k < counts[c]; ++k, offset += kPieceBytes) {
       const std::size_t first = k * kPiecePixels;
-      pieces_.push_back({uint32_t(c), uint32_t(first),
-                         uint32_t(std::min(kPiecePixels, std::size_t(sizes_[c].area()) - first)),
-                         offset});
+      const uint32_t pixels = uint32_t(std::min(kPiecePixels, std::size_t(sizes_[c].area()) - first));
+      // Only the pixels between the piece's first and last LUT pixel are ever read.
+      uint32_t lo = pixels, hi = 0;
+      const uint32_t* lut_pixels = lut.pixels().data() + c * candidate_count_;
+      for (std::size_t j = 0; j < candidate_count_; ++j) {
+        const uint32_t p = lut_pixels[j] - uint32_t(first);  // not seen / before: wraps
+        if (p < pixels) lo = std::min(lo, p), hi = std::max(hi, p + 1);
+      }
+      if (lo >= hi) lo = hi = 0;
+      pieces_.push_back({uint32_t(c), uint32_t(first), pixels, offset, lo / 32 * 32, hi});
     }
   for (const Piece& p : pieces_)
     carve_bindings_.push_back(std::make_unique<gpu::Bindings>(
@@ -141,8 +148,8 @@ void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
       throw Error("GpuCarveStage: mask of camera " + std::to_string(c) +
                   " is not a continuous 8-bit image of the camera's size");
   for (const Piece& p : pieces_)
-    packBits(masks[p.camera].data + p.first, p.pixels,
-             reinterpret_cast<uint32_t*>(mask_bits_.as<uint8_t>() + p.offset));
+    packBits(masks[p.camera].data + p.first + p.read_first, p.read_end - p.read_first,
+             reinterpret_cast<uint32_t*>(mask_bits_.as<uint8_t>() + p.offset) + p.read_first / 32);
   mask_bits_.flushHostWrites();
 }
 

@@ -40,10 +40,12 @@ class GpuCarveStage {
   const uint32_t padded_words_;  // word_count_ rounded up to whole carve invocations
   std::vector<cv::Size> sizes_;
   // The pieces of the masks (one uniform buffer each): camera, first pixel, pixel count,
-  // bytes into mask_bits_.
+  // bytes into mask_bits_, and the pixels [read_first, read_end) of the piece that the
+  // LUT holds (read_first a multiple of 32), the only ones setMasks packs.
   struct Piece {
     uint32_t camera, first, pixels;
     std::size_t offset;
+    uint32_t read_first, read_end;
   };
   std::vector<Piece> pieces_;
   std::unique_ptr<gpu::Buffer> lut_, candidates_;
