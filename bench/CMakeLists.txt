@@ -7,3 +7,12 @@ foreach(src IN LISTS HULLTRACK_BENCH_SOURCES)
   target_compile_definitions(${name} PRIVATE
     HULLTRACK_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 endforeach()
+
+# bench_floor times the background shader against what any shader must do on the device
+# (read the frames, write the masks); its shaders live in bench/shaders.
+hulltrack_embed_shaders(TARGET bench_floor SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/floor_read_write.comp
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/floor_read_write16.comp
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/floor_model_io.comp
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/background16.comp
+  ${PROJECT_SOURCE_DIR}/shaders/background.comp)
