@@ -33,16 +33,20 @@ struct TrackerOptions {
   // once no point of the body moved more than convergenceDistance in an iteration.
   int maxIterations = 10;
   double convergenceDistance = 2e-4;  // m
-  // Voxels farther than this from every segment surface exert no pull (the paper's
-  // maximum distance beyond which voxels are taken to be erroneous). A frame starts
-  // with a longer reach, initialAssociationDistance, shrunk linearly to this one over
-  // the first three iterations: far data then catches a limb that moved fast, while the
-  // converged fit ignores the hull's phantom wedges (voxels no body part fills, 5-10 cm
-  // out where an arm meets the torso or the legs cross), which pulled arms and feet
-  // aside at 0.12 m (standard scene, the other defaults as here: mean joint error 3.05
-  // -> 2.75 cm at two-inch, 2.87 -> 2.53 cm at one-inch; 0.06 m loses frames at
-  // two-inch, where a boundary voxel is already up to 5 cm inside the surface).
-  double maxAssociationDistance = 0.08;      // m
+  // Voxels farther than this plus half a voxel from every segment surface exert no pull
+  // (the paper's maximum distance beyond which voxels are taken to be erroneous; half a
+  // voxel is how far a boundary voxel centre strays either side of the surface moved in
+  // by half a voxel, so the tolerance left for the model's misfit is the same at every
+  // voxel size). A frame starts with a longer reach, initialAssociationDistance (not
+  // less than the converged one), shrunk linearly to the converged one over the first
+  // three iterations: far data then catches a limb that moved fast, while the converged
+  // fit ignores the hull's phantom wedges (voxels no body part fills, 5-10 cm out where
+  // an arm meets the torso or the legs cross), which pull arms and feet aside. Standard
+  // scene, the other defaults as here, mean joint error: a flat 0.12 m 3.05 cm at
+  // two-inch, 2.87 cm at one-inch; a flat 0.08 m 2.75 / 2.53 cm; 0.035 m + half a voxel
+  // (0.060 / 0.048 m) 2.54 / 2.17 cm. Flat, two-inch was best at 0.06 m and one-inch at
+  // 0.045 m; 0.045 m lost accuracy at two-inch (3.16 cm) and 0.03 m at one-inch (2.87).
+  double maxAssociationDistance = 0.035;     // m, plus half the voxel size
   double initialAssociationDistance = 0.12;  // m, >= maxAssociationDistance
   // A segment's inertia uses at least this many voxels of mass, so that one or two
   // stray voxels cannot fling a segment whose own data is missing (the paper sets the

@@ -94,13 +94,16 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
     s.fully_seen[seg] = detail::surfaceArea(s.model.segment(seg).shape) / (voxel_size * voxel_size);
   const bool second_order = opt.solver == TrackerOptions::Solver::GaussNewton;
   const Pose frame_start = s.pose;
+  // The converged reach is the model's misfit tolerance plus half a voxel, the spread of
+  // boundary voxel centres about the surface moved in by half a voxel (see below).
+  const double final_reach = opt.maxAssociationDistance + 0.5 * voxel_size;
+  const double initial_reach = std::max(opt.initialAssociationDistance, final_reach);
   for (int iteration = 0; iteration < opt.maxIterations; ++iteration) {
     forwardKinematics(s.model, s.pose, s.data);
     // Boundary voxel centres lie between 0 and one voxel inside the true surface, half a
     // voxel on average; measuring to the surface moved in by that removes the bias.
     const double blend = std::max(0.0, 1.0 - iteration / 3.0);
-    const double reach = opt.maxAssociationDistance +
-                         blend * (opt.initialAssociationDistance - opt.maxAssociationDistance);
+    const double reach = final_reach + blend * (initial_reach - final_reach);
     s.associator.run(s.model, s.data, s.frame, float(reach), float(0.5 * voxel_size), second_order,
                      s.sums);
     for (int seg = 0; seg < kSegmentCount; ++seg)
