@@ -79,9 +79,11 @@ struct TrackerOptions {
   // the limbs capsules), so real poses overlap them by centimetres: a hand resting at
   // the hip sits inside the slab. At 0.02 m the guard refused such poses and, with
   // them, the steps of the limb that led there (standard scene, mean joint error 2.85
-  // -> 2.75 cm at two-inch and 2.64 -> 2.53 cm at one-inch from 0.02 to 0.04 m).
+  // -> 2.75 cm at two-inch and 2.64 -> 2.53 cm at one-inch from 0.02 to 0.04 m; with
+  // the voxel-scaled association reach, 2.54 -> 2.39 and 2.17 -> 2.05 cm from 0.04 to
+  // 0.05 m, where it levels off: 0.07 m gave 2.38 and 2.05 cm).
   bool selfCollision = true;
-  double collisionTolerance = 0.04;
+  double collisionTolerance = 0.05;
   // Voxel buffers are sized for this many voxels up front; a larger frame grows them
   // once (the only allocation outside construction).
   int expectedVoxelCount = 60000;
