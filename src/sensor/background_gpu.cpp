@@ -61,17 +61,22 @@ void upload(GpuContext& context, const void* data, std::size_t bytes, const gpu:
   seq.run();
 }
 
+// Whether group `g` of 4 pixels (4g..4g+3, fewer at the end) of a continuous 8-bit mask
+// of `area` pixels holds a non-zero pixel: the unit in which regions are classified.
+bool groupHasPixel(const uint8_t* mask, std::size_t area, std::size_t g) {
+  const std::size_t end = std::min(4 * g + 4, area);
+  return std::any_of(mask + 4 * g, mask + end, [](uint8_t v) { return v != 0; });
+}
+
 }  // namespace
 
 void widenToPixelGroups(cv::Mat& region) {
   if (region.type() != CV_8UC1 || !region.isContinuous())
     throw Error("widenToPixelGroups: the region is not a continuous 8-bit mask");
   const std::size_t area = region.total();
-  for (std::size_t g = 0; g < area; g += 4) {
-    const std::size_t end = std::min(g + 4, area);
-    if (std::any_of(region.data + g, region.data + end, [](uint8_t v) { return v != 0; }))
-      std::fill(region.data + g, region.data + end, uint8_t(255));
-  }
+  for (std::size_t g = 0; 4 * g < area; ++g)
+    if (groupHasPixel(region.data, area, g))
+      std::fill(region.data + 4 * g, region.data + std::min(4 * g + 4, area), uint8_t(255));
 }
 
 GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size> sizes,
@@ -79,23 +84,19 @@ GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size
     : context_(context),
       options_(validated(options)),
       sizes_(std::move(sizes)),
-      total_model_pixels_(modelPixelTotal(sizes_)),
+      total_pixels_(modelPixelTotal(sizes_)),
       learned_(sizes_.size(), false),
-      means_(context, total_model_pixels_ * kMeanWords * 4, gpu::MemoryUse::DeviceOnly),
-      whitening_(context, total_model_pixels_ * kWhiteningWords * 4, gpu::MemoryUse::DeviceOnly),
-      groups_(context, total_model_pixels_ / 4 * sizeof(uint32_t), gpu::MemoryUse::DeviceOnly),
+      means_(context, total_pixels_ * kMeanWords * 4, gpu::MemoryUse::DeviceOnly),
+      whitening_(context, total_pixels_ * kWhiteningWords * 4, gpu::MemoryUse::DeviceOnly),
+      groups_(context, total_pixels_ / 4 * sizeof(uint32_t), gpu::MemoryUse::DeviceOnly),
       kernel_(context, background_spv, 5, sizeof(Params)) {
   // Every camera padded to whole groups of 4 pixels in frames, masks and models alike, so
   // that the shader finds all of a group's data from its index alone.
   std::size_t pixels = 0;
   for (const cv::Size& s : sizes_) {
-    frame_offsets_.push_back(pixels * 3);
-    mask_offsets_.push_back(pixels);
-    model_pixels_.push_back(pixels);
+    first_pixel_.push_back(pixels);
     pixels += roundUp4(std::size_t(s.area()));
   }
-  frame_bytes_ = pixels * 3;
-  mask_bytes_ = pixels;
   // Every group of every camera until setRegion() says otherwise.
   for (std::size_t c = 0; c < sizes_.size(); ++c) {
     const std::size_t area = std::size_t(sizes_[c].area());
@@ -106,7 +107,7 @@ GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size
 
 uint32_t GpuBackgroundStage::groupEntry(std::size_t camera, std::size_t group) const {
   const std::size_t n = std::min<std::size_t>(4, std::size_t(sizes_[camera].area()) - group * 4);
-  return uint32_t(model_pixels_[camera] / 4 + group) | uint32_t(n - 1) << 30;
+  return uint32_t(first_pixel_[camera] / 4 + group) | uint32_t(n - 1) << 30;
 }
 
 void GpuBackgroundStage::setRegion(std::size_t camera, const cv::Mat& region) {
@@ -121,11 +122,8 @@ void GpuBackgroundStage::setRegion(std::size_t camera, const cv::Mat& region) {
   const std::size_t area = std::size_t(sizes_[camera].area());
   std::vector<uint32_t>& list = lists_[camera];
   list.clear();
-  for (std::size_t g = 0; g * 4 < area; ++g) {
-    bool any = false;
-    for (std::size_t p = g * 4; p < std::min(g * 4 + 4, area) && !any; ++p) any = flat.data[p] != 0;
-    if (any) list.push_back(groupEntry(camera, g));
-  }
+  for (std::size_t g = 0; g * 4 < area; ++g)
+    if (groupHasPixel(flat.data, area, g)) list.push_back(groupEntry(camera, g));
 }
 
 void GpuBackgroundStage::learn(std::size_t camera, const std::vector<cv::Mat>& frames) {
@@ -159,9 +157,9 @@ void GpuBackgroundStage::learn(std::size_t camera, const std::vector<cv::Mat>& f
       std::memcpy(&whitening[p * 3], w, 12);
     }
   }
-  upload(context_, means.data(), means.size() * 4, means_, model_pixels_[camera] * kMeanWords * 4);
+  upload(context_, means.data(), means.size() * 4, means_, first_pixel_[camera] * kMeanWords * 4);
   upload(context_, whitening.data(), whitening.size() * 4, whitening_,
-         model_pixels_[camera] * kWhiteningWords * 4);
+         first_pixel_[camera] * kWhiteningWords * 4);
   learned_[camera] = true;
 }
 
@@ -179,14 +177,14 @@ void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, g
   for (std::size_t c = 0; c < sizes_.size(); ++c)
     if (!learned_[c])
       throw Error("GpuBackgroundStage::record: " + cameraText(c) + " has not learnt a background");
-  if (frames.size() < frame_bytes_)
+  if (frames.size() < frameBytes())
     throw Error("GpuBackgroundStage::record: the frame buffer holds " +
                 std::to_string(frames.size()) + " bytes, the cameras need " +
-                std::to_string(frame_bytes_));
-  if (masks.size() < mask_bytes_)
+                std::to_string(frameBytes()));
+  if (masks.size() < maskBytes())
     throw Error("GpuBackgroundStage::record: the mask buffer holds " +
                 std::to_string(masks.size()) + " bytes, the cameras need " +
-                std::to_string(mask_bytes_));
+                std::to_string(maskBytes()));
   const gpu::Bindings& bindings = bindingsFor(frames, masks);
   const BackgroundFixedPoint fp = toFixedPoint(options_);
   // One dispatch for all cameras (each dispatch costs lavapipe a round of its thread
@@ -219,10 +217,10 @@ std::vector<cv::Mat> GpuBackgroundStage::classify(const std::vector<cv::Mat>& fr
                   sizeText(sizes_[c]));
   }
   if (!own_sequence_) {
-    own_frames_ = std::make_unique<gpu::Buffer>(context_, frame_bytes_, gpu::MemoryUse::Upload);
-    own_masks_ = std::make_unique<gpu::Buffer>(context_, mask_bytes_, gpu::MemoryUse::Readback);
+    own_frames_ = std::make_unique<gpu::Buffer>(context_, frameBytes(), gpu::MemoryUse::Upload);
+    own_masks_ = std::make_unique<gpu::Buffer>(context_, maskBytes(), gpu::MemoryUse::Readback);
     // Pixels outside a region are never written: they read as background.
-    std::memset(own_masks_->mapped(), 0, mask_bytes_);
+    std::memset(own_masks_->mapped(), 0, maskBytes());
     own_masks_->flushHostWrites();
     auto seq = std::make_unique<gpu::Sequence>(context_);
     seq->begin();
@@ -231,7 +229,7 @@ std::vector<cv::Mat> GpuBackgroundStage::classify(const std::vector<cv::Mat>& fr
     own_sequence_ = std::move(seq);
   }
   for (std::size_t c = 0; c < frames.size(); ++c) {
-    uint8_t* dst = own_frames_->as<uint8_t>() + frame_offsets_[c];
+    uint8_t* dst = own_frames_->as<uint8_t>() + frameOffset(c);
     const std::size_t row = std::size_t(sizes_[c].width) * 3;
     for (int y = 0; y < sizes_[c].height; ++y)  // frames may be ROIs with padded rows
       std::memcpy(dst + y * row, frames[c].ptr<uint8_t>(y), row);
@@ -242,7 +240,7 @@ std::vector<cv::Mat> GpuBackgroundStage::classify(const std::vector<cv::Mat>& fr
   std::vector<cv::Mat> masks;
   for (std::size_t c = 0; c < frames.size(); ++c)
     masks.push_back(
-        cv::Mat(sizes_[c], CV_8U, own_masks_->as<uint8_t>() + mask_offsets_[c]).clone());
+        cv::Mat(sizes_[c], CV_8U, own_masks_->as<uint8_t>() + maskOffset(c)).clone());
   return masks;
 }
 
@@ -254,7 +252,7 @@ cv::Mat GpuBackgroundStage::means(std::size_t camera) {
   gpu::Buffer readback(context_, area * kMeanWords * 4, gpu::MemoryUse::Readback);
   gpu::Sequence seq(context_);
   seq.begin();
-  seq.copy(means_, readback, readback.size(), model_pixels_[camera] * kMeanWords * 4, 0);
+  seq.copy(means_, readback, readback.size(), first_pixel_[camera] * kMeanWords * 4, 0);
   seq.barrier();
   seq.end();
   seq.run();

@@ -54,10 +54,10 @@ class GpuBackgroundStage {
 
   // Byte offsets (multiples of 4) and total sizes of the frame and mask layouts: every
   // camera padded to whole groups of 4 pixels (12 frame bytes, 4 mask bytes).
-  std::size_t frameOffset(std::size_t camera) const { return frame_offsets_.at(camera); }
-  std::size_t maskOffset(std::size_t camera) const { return mask_offsets_.at(camera); }
-  std::size_t frameBytes() const { return frame_bytes_; }
-  std::size_t maskBytes() const { return mask_bytes_; }
+  std::size_t frameOffset(std::size_t camera) const { return 3 * first_pixel_.at(camera); }
+  std::size_t maskOffset(std::size_t camera) const { return first_pixel_.at(camera); }
+  std::size_t frameBytes() const { return 3 * total_pixels_; }
+  std::size_t maskBytes() const { return total_pixels_; }
   std::size_t cameraCount() const { return sizes_.size(); }
   const std::vector<cv::Size>& sizes() const { return sizes_; }
   bool learned(std::size_t camera) const { return learned_.at(camera); }
@@ -79,10 +79,12 @@ class GpuBackgroundStage {
   GpuContext& context_;
   BackgroundOptions options_;
   std::vector<cv::Size> sizes_;
-  std::vector<std::size_t> frame_offsets_, mask_offsets_, model_pixels_;
-  std::size_t frame_bytes_ = 0, mask_bytes_ = 0, total_model_pixels_ = 0;
+  // Camera c's first pixel in the frames, masks and models, all laid out alike (each
+  // camera padded to whole groups of 4 pixels), and the padded pixels of all cameras.
+  std::vector<std::size_t> first_pixel_;
+  std::size_t total_pixels_ = 0;
   std::vector<bool> learned_;
-  // Models of all cameras, camera c from pixel model_pixels_[c] (a multiple of 4).
+  // Models of all cameras, camera c from pixel first_pixel_[c] (a multiple of 4).
   gpu::Buffer means_;      // 2 words per pixel
   gpu::Buffer whitening_;  // 3 words per pixel
   // The groups of 4 pixels to classify, per camera (entries as the shader's), and on the
