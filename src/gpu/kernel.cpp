@@ -9,7 +9,7 @@ Kernel::Kernel(GpuContext& context, std::span<const uint32_t> spirv,
                uint32_t storage_buffer_count, uint32_t push_constant_bytes,
                uint32_t uniform_buffer_count)
     : ctx_(context.impl()),
-      binding_count_(storage_buffer_count),
+      storage_count_(storage_buffer_count),
       push_bytes_(push_constant_bytes),
       uniform_count_(uniform_buffer_count) {
   if (push_constant_bytes > ctx_.properties.limits.maxPushConstantsSize)

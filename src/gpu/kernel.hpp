@@ -24,15 +24,15 @@ class Kernel {
   VkPipeline pipeline() const { return pipeline_; }
   VkPipelineLayout layout() const { return layout_; }
   VkDescriptorSetLayout setLayout() const { return set_layout_; }
-  uint32_t bindingCount() const { return binding_count_ + uniform_count_; }
-  uint32_t storageBufferCount() const { return binding_count_; }
+  uint32_t bindingCount() const { return storage_count_ + uniform_count_; }
+  uint32_t storageBufferCount() const { return storage_count_; }
   uint32_t pushConstantBytes() const { return push_bytes_; }
   GpuContext::Impl& context() const { return ctx_; }
 
  private:
   void release();  // destroys what was created so far (also on a failed construction)
   GpuContext::Impl& ctx_;
-  uint32_t binding_count_;  // storage buffers
+  uint32_t storage_count_;
   uint32_t push_bytes_;
   uint32_t uniform_count_;
   VkShaderModule module_ = VK_NULL_HANDLE;

@@ -60,8 +60,6 @@ struct Tracker::Impl {
   detail::Associator associator;
   detail::AllSegmentSums sums;
   detail::AllSegmentJacobians jacobians;
-  // Boundary voxels each segment shows when nothing hides it (this frame's voxel size).
-  std::array<double, kSegmentCount> fully_seen{};
 };
 
 Tracker::Tracker(const BodyModel& model, const Pose& initial, const TrackerOptions& options) {
@@ -90,8 +88,6 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
     return summary;
   }
   summary.surfaceVoxels = s.frame.prepare(voxels, voxel_size);
-  for (int seg = 0; seg < kSegmentCount; ++seg)
-    s.fully_seen[seg] = detail::surfaceArea(s.model.segment(seg).shape) / (voxel_size * voxel_size);
   const bool second_order = opt.solver == TrackerOptions::Solver::GaussNewton;
   const Pose frame_start = s.pose;
   // The converged reach is the model's misfit tolerance plus half a voxel, the spread of
@@ -114,17 +110,25 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
     // still swings fast and a hold makes it lag (on the standard walk, where the legs
     // cross near frame 95, 4 frames had a mean joint error over 7 cm with the legs held,
     // 1 without).
-    std::array<double, kSegmentCount> hidden_mass{};
-    for (int seg : {int(Segment::RightUpperArm), int(Segment::RightForearm),
-                    int(Segment::LeftUpperArm), int(Segment::LeftForearm)})
-      hidden_mass[seg] =
-          std::max(0.0, opt.hiddenSegmentFraction * s.fully_seen[seg] - s.sums[seg].count);
-    const PoseTangent dq =
-        second_order ? detail::gaussNewtonStep(s.model, s.data, s.sums, s.jacobians, opt.damping,
-                                               opt.minimumSegmentMass, hidden_mass,
-                                               difference(s.model, s.pose, frame_start))
-                     : detail::forceDynamicsStep(s.model, s.data, s.sums, s.jacobians, opt.stepGain,
-                                                 opt.minimumSegmentMass);
+    PoseTangent dq;
+    if (second_order) {
+      // A segment in full view shows its surface area over a voxel face's in boundary
+      // voxels.
+      std::array<double, kSegmentCount> hidden_mass{};
+      for (int seg : {int(Segment::RightUpperArm), int(Segment::RightForearm),
+                      int(Segment::LeftUpperArm), int(Segment::LeftForearm)}) {
+        const double fully_seen =
+            detail::surfaceArea(s.model.segment(seg).shape) / (voxel_size * voxel_size);
+        hidden_mass[seg] =
+            std::max(0.0, opt.hiddenSegmentFraction * fully_seen - s.sums[seg].count);
+      }
+      dq = detail::gaussNewtonStep(s.model, s.data, s.sums, s.jacobians, opt.damping,
+                                   opt.minimumSegmentMass, hidden_mass,
+                                   difference(s.model, s.pose, frame_start));
+    } else {
+      dq = detail::forceDynamicsStep(s.model, s.data, s.sums, s.jacobians, opt.stepGain,
+                                     opt.minimumSegmentMass);
+    }
     summary.iterations = iteration + 1;
     if (!dq.allFinite()) {
       summary.flags |= kTrackNonFiniteStep;
