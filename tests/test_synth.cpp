@@ -116,6 +116,17 @@ SynthOptions quickOptions() {
   return o;
 }
 
+// The quick options with utrecht4's real empty room behind each camera (by name), two
+// of its frames as the empty scene.
+SynthOptions overUtrechtRoom(const Rig& rig) {
+  SynthOptions o = quickOptions();
+  o.empty_scene_frames = 2;
+  for (const Camera& cam : rig.cameras)
+    o.background_paths.push_back(
+        (test::dataRoot() / "utrecht4" / cam.name / "background.avi").string());
+  return o;
+}
+
 const Bvh& cmuMotion() {
   static const Bvh bvh = readBvh(test::dataRoot() / "mocap" / "cmu_131_01_metres.bvh");
   return bvh;
@@ -344,10 +355,7 @@ TEST(Synth, RendersOverRealBackgroundsInAZDownRig) {
   }
   const Rig rig = loadDataset(dir / "utrecht.json").rig;
   EXPECT_EQ(rigUp(rig), Eigen::Vector3d(0, 0, -1));
-  SynthOptions o = quickOptions();
-  o.empty_scene_frames = 2;
-  for (const Camera& cam : rig.cameras)
-    o.background_paths.push_back((utrecht / cam.name / "background.avi").string());
+  const SynthOptions o = overUtrechtRoom(rig);
   const Bvh& bvh = cmuMotion();
   const SyntheticScene scene(bvh, recogniseJointRoles(bvh), rig, o);
   const FrameTruth t = scene.truth(50);
@@ -384,12 +392,8 @@ TEST(Synth, RendersOverRealBackgroundsInAZDownRig) {
 // centre-cropped to 640x480 (their own noise and lighting kept); smaller frames are refused.
 TEST(Synth, LargerRealBackgroundsAreCentreCroppedSmallerRefused) {
   HULLTRACK_SKIP_WITHOUT_DATA();
-  const auto utrecht = test::dataRoot() / "utrecht4";
   const Rig rig = makeBenchRig(4);
-  SynthOptions o = quickOptions();
-  o.empty_scene_frames = 2;
-  for (const Camera& cam : rig.cameras)
-    o.background_paths.push_back((utrecht / cam.name / "background.avi").string());
+  const SynthOptions o = overUtrechtRoom(rig);
   const Bvh& bvh = cmuMotion();
   const SyntheticScene scene(bvh, recogniseJointRoles(bvh), rig, o);
   std::vector<cv::Mat> empty;
