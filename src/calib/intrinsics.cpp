@@ -129,10 +129,12 @@ CalibrationRun runCalibration(const BoardSpec& board, cv::Size size,
 // (Triggs et al., "Bundle Adjustment - A Modern Synthesis", 2000, section 6.1), so that an
 // iteration costs O(views) where cv::calibrateCamera's dense normal equations cost
 // O(views^2) and more (40 views take it 0.5 s, 100 views 10-20 s). Starts from `K`, `dist`
-// (a calibrateCamera solution) and every view's pose from cv::solvePnP with them.
-// Returns the RMS reprojection error and overwrites K, dist, per_view_rms.
+// (a calibrateCamera solution) and every view's pose through them (`start[v]`, from
+// solveBoardPose). Returns the RMS reprojection error and overwrites K, dist,
+// per_view_rms.
 double refineOverViews(const BoardSpec& board, const std::vector<const BoardDetection*>& views,
-                       cv::Mat& K, cv::Mat& dist, std::vector<double>& per_view_rms) {
+                       const std::vector<BoardPose>& start, cv::Mat& K, cv::Mat& dist,
+                       std::vector<double>& per_view_rms) {
   constexpr int kIntrinsics = 9, kPose = 6;
   struct View {
     std::vector<cv::Point3d> object;
@@ -154,12 +156,10 @@ double refineOverViews(const BoardSpec& board, const std::vector<const BoardDete
       data[v].object.push_back(board.corner(views[v]->ids[i]));
       data[v].image.emplace_back(views[v]->pixels[i]);
     }
-    cv::Mat rvec, tvec;
-    cv::solvePnP(data[v].object, data[v].image, K, dist, rvec, tvec, false, cv::SOLVEPNP_IPPE);
-    cv::solvePnPRefineLM(data[v].object, data[v].image, K, dist, rvec, tvec);
+    const cv::Mat rvec = internal::rodrigues(start[v].camera.R);
     for (int k = 0; k < 3; ++k) {
       data[v].pose[k] = rvec.at<double>(k);
-      data[v].pose[3 + k] = tvec.at<double>(k);
+      data[v].pose[3 + k] = start[v].camera.t[k];
     }
   }
   // Residuals (and, when asked, their Jacobians) of one view through cv::projectPoints,
@@ -301,11 +301,17 @@ IntrinsicsResult calibrateIntrinsics(const BoardSpec& board, cv::Size image_size
     const double threshold = std::max(3 * used_rms[used_rms.size() / 2], 0.5);
     const Camera so_far = intrinsicsOf(run, image_size);
     std::vector<const BoardDetection*> all;
-    for (const BoardDetection* v : usable)
-      if (solveBoardPose(board, so_far, *v).rms_px <= threshold) all.push_back(v);
+    std::vector<BoardPose> poses;  // the refinement's start
+    for (const BoardDetection* v : usable) {
+      BoardPose pose = solveBoardPose(board, so_far, *v);
+      if (pose.rms_px > threshold) continue;
+      all.push_back(v);
+      poses.push_back(std::move(pose));
+    }
     if (all.size() > chosen.size()) {
       CalibrationRun refined = run;
-      refined.rms = refineOverViews(board, all, refined.K, refined.dist, refined.per_view_rms);
+      refined.rms =
+          refineOverViews(board, all, poses, refined.K, refined.dist, refined.per_view_rms);
       if (std::isfinite(refined.rms)) {
         run = refined;
         chosen = all;
