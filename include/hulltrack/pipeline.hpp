@@ -77,7 +77,7 @@ struct PipelineOptions {
   double acquisition_voxel_size = kOneInch;
   SensorOptions sensor;
   AcquisitionOptions acquisition;
-  // Levenberg-Marquardt by default: on the standard scene it follows the walk (2.75 cm
+  // Levenberg-Marquardt by default: on the standard scene it follows the walk (2.39 cm
   // mean joint error at two-inch over the 165 frames, none lost) where the paper's force
   // dynamics, as tuned today, loses it (about 30 cm, most frames lost).
   TrackerOptions tracker = [] {

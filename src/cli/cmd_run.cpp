@@ -257,7 +257,9 @@ int runCommand(const RunArgs& a) {
   PipelineCallbacks callbacks;
   callbacks.progress = std::ref(progress);
   const Rig& rig = source->rig();
-  VoxelList last_voxels;
+  // The last frame's voxel centres, for voxels.ply (copied into the same storage each
+  // frame; the grid indices are not needed).
+  std::vector<Eigen::Vector3f> last_voxels;
   int last_voxels_frame = -1;
   std::vector<fs::path> written;
   callbacks.frame = [&](const PipelineFrame& f, const SensorFrame& sensed) {
@@ -280,7 +282,7 @@ int runCommand(const RunArgs& a) {
       }
     }
     if (write) {
-      last_voxels = sensed.voxels;
+      last_voxels.assign(sensed.voxels.positions.begin(), sensed.voxels.positions.end());
       last_voxels_frame = f.index;
     }
   };
@@ -292,7 +294,7 @@ int runCommand(const RunArgs& a) {
   if (write) {
     writeOutputs(result, a, out, source_name, evaluation);
     // The last frame's hull always: the voxel output a run without a body still has.
-    if (last_voxels_frame >= 0) writePly(out / "voxels.ply", last_voxels.positions);
+    if (last_voxels_frame >= 0) writePly(out / "voxels.ply", last_voxels);
   }
   printSummary(result);
   fmt::print("{}\n", result.acquisitionReport());
