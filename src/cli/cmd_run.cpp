@@ -295,6 +295,8 @@ int runCommand(const RunArgs& a) {
     writeOutputs(result, a, out, source_name, evaluation);
     // The last frame's hull always: the voxel output a run without a body still has.
     if (last_voxels_frame >= 0) writePly(out / "voxels.ply", last_voxels);
+    // The built-in scene's truth, so that `hulltrack eval` can compare it again later.
+    if (builtin) writeJointFile(*truth, out / "truth.json");
   }
   printSummary(result);
   fmt::print("{}\n", result.acquisitionReport());
@@ -305,8 +307,9 @@ int runCommand(const RunArgs& a) {
                100 * evaluation->lost_threshold_m);
   }
   if (write)
-    fmt::print("wrote joints.json, joints.csv{}, report.json{}{} and voxels.ply (frame {}) to {}\n",
+    fmt::print("wrote joints.json, joints.csv{}, report.json{}{}{} and voxels.ply (frame {}) to {}\n",
                result.acquired() ? ", motion.bvh" : "", evaluation ? ", eval.json" : "",
+               builtin ? ", truth.json" : "",
                written.empty() ? "" : fmt::format(" and {} overlay/PLY files", written.size()),
                last_voxels_frame, out.string());
   if (!result.error.empty()) {
@@ -332,7 +335,7 @@ void addRunCommand(CLI::App& app) {
       "tracking. Without DATASET: the built-in standard scene, evaluated against its truth.\n"
       "Writes into --out: joints.json and joints.csv (the format hulltrack eval reads), "
       "motion.bvh, report.json, voxels.ply (last frame), voxels_N.ply (--ply), "
-      "overlays/CAM_N.png (--overlays), eval.json (when the dataset has a truth).\n"
+      "overlays/CAM_N.png (--overlays), eval.json (when the dataset has a truth), truth.json (the built-in scene's truth).\n"
       "Exit codes: 0 tracked; 1 bad input; 2 no initialisation pose in the frames (voxel "
       "outputs written, no skeleton); 3 stopped early (a camera dropped out; the frames "
       "before are written).");
