@@ -33,13 +33,13 @@ BodyModel measuredBody() {
   s[int(Segment::LeftForearm)].placement.z() = -s[int(Segment::LeftUpperArm)].length;
   s[int(Segment::RightShin)].placement.z() = -s[int(Segment::RightThigh)].length;
   s[int(Segment::LeftShin)].placement.z() = -s[int(Segment::LeftThigh)].length;
-  SegmentDescription& torso = s[int(Segment::Torso)];
-  torso.shape.coreHalfExtent.y() += 0.012;
+  // A broader trunk (torso and chest), the shoulders on its sides.
+  const SegmentShape& trunk = s[int(Segment::Chest)].shape;
+  for (Segment seg : {Segment::Torso, Segment::Chest}) s[int(seg)].shape.coreHalfExtent.y() += 0.012;
   for (Segment seg : {Segment::RightUpperArm, Segment::LeftUpperArm}) {
     SegmentDescription& d = s[int(seg)];
     const double side = d.placement.y() < 0 ? -1 : 1;
-    d.placement.y() =
-        side * (torso.shape.coreHalfExtent.y() + torso.shape.radius + 0.5 * d.shape.radius);
+    d.placement.y() = side * (trunk.coreHalfExtent.y() + trunk.radius + 0.5 * d.shape.radius);
   }
   return BodyModel(s);
 }

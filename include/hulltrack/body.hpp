@@ -1,18 +1,25 @@
 #pragma once
-// The articulated body of the paper's Section 3 (its Figure 2): ten rigid segments and
-// 25 degrees of freedom, split the way Pinocchio splits Model and Data:
+// The articulated body of the paper's Section 3 (its Figure 2), with the trunk in two
+// pieces: eleven rigid segments and 26 degrees of freedom, split the way Pinocchio
+// splits Model and Data:
 //   BodyModel  immutable description (tree, joint placements, limits, shapes, names),
 //   Pose       the per-frame state (a point on the configuration manifold),
 //   BodyData   the buffers forwardKinematics() fills (frames, joint centres).
-// Steps are taken in the 25-dim tangent space through integrate(), never by adding to
-// angles: ball joints and the torso rotate by the exponential map, so no pose is a
-// singularity (the paper's claim; see tests/test_body.cpp).
+// The paper's torso is one rigid body (25 DOF). Here the chest turns on the lower trunk
+// about the spine (a hinge at the waist, the 26th DOF): a walking person's shoulders
+// counter-rotate against the pelvis by up to 25 degrees (CMU 131_01), 7 cm at a
+// shoulder. A chest whose range is empty (lower = upper = 0) is the paper's rigid
+// torso: the solvers then leave its DOF alone (see lockedDof()).
+// Steps are taken in the tangent space through integrate(), never by adding to angles:
+// ball joints and the torso rotate by the exponential map, so no pose is a singularity
+// (the paper's claim; see tests/test_body.cpp).
 //
 // Conventions: world frame right-handed, Z up, metres, radians. Every segment frame
 // reads world = origin + rotation * local. In the neutral pose (all rotations identity,
 // all hinge angles 0) the body stands erect facing +X of its torso frame, Y to its left,
 // arms hanging down, legs straight. Limb frames have their origin at the proximal joint
-// and the limb along local -Z (distal joint at (0,0,-length)); torso and head point +Z.
+// and the limb along local -Z (distal joint at (0,0,-length)); torso, chest and head
+// point +Z.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <array>
@@ -25,7 +32,8 @@
 namespace hulltrack {
 
 enum class Segment : int {
-  Torso,
+  Torso,  // the root: pelvis and lower trunk, origin midway between the hip joints
+  Chest,  // the upper trunk, on the torso at the waist; carries the head and the arms
   Head,
   RightUpperArm,
   RightForearm,
@@ -36,18 +44,24 @@ enum class Segment : int {
   LeftThigh,
   LeftShin,
 };
-inline constexpr int kSegmentCount = 10;
+inline constexpr int kSegmentCount = 11;
 inline constexpr std::array<std::string_view, kSegmentCount> kSegmentNames = {
-    "torso",        "head",        "right_upper_arm", "right_forearm", "left_upper_arm",
-    "left_forearm", "right_thigh", "right_shin",      "left_thigh",    "left_shin"};
+    "torso",          "chest",       "head",        "right_upper_arm",
+    "right_forearm",  "left_upper_arm", "left_forearm", "right_thigh",
+    "right_shin",     "left_thigh",  "left_shin"};
+// The first of the four limbs' segments (upper arm or thigh, then forearm or shin, each
+// limb's two segments in a row: right arm, left arm, right leg, left leg).
+inline constexpr int kFirstLimbSegment = int(Segment::RightUpperArm);
 
-// Dimension of the tangent space (the paper's 25 DOF). Layout, by segment order:
+// Dimension of the tangent space (the paper's 25 DOF and the chest's twist). Layout, by
+// segment order:
 //   [0,3)  torso translation, world frame      [3,6)  torso rotation, world frame
-//   [6,9)  neck (head), head-local rotation vector
-//   [9,12) right shoulder, [12] right elbow, [13,16) left shoulder, [16] left elbow,
-//   [17,20) right hip, [20] right knee, [21,24) left hip, [24] left knee.
+//   [6]    chest twist about the spine (the torso's z axis)
+//   [7,10) neck (head), head-local rotation vector
+//   [10,13) right shoulder, [13] right elbow, [14,17) left shoulder, [17] left elbow,
+//   [18,21) right hip, [21] right knee, [22,25) left hip, [25] left knee.
 // Each limb's four DOF are contiguous (shoulder then elbow, hip then knee).
-inline constexpr int kPoseDof = 25;
+inline constexpr int kPoseDof = 26;
 using PoseTangent = Eigen::Matrix<double, kPoseDof, 1>;
 
 enum class JointType { Free, Ball, Hinge };
@@ -66,8 +80,9 @@ struct SegmentDescription {
   Segment segment = Segment::Torso;
   int parent = -1;  // segment index; -1 for the torso (the root)
   JointType joint = JointType::Free;
-  // Proximal joint position in the parent's frame (shoulders, hips and neck are fixed
-  // points of the torso frame; elbows and knees the parents' distal joints).
+  // Proximal joint position in the parent's frame (hips and the waist are fixed points
+  // of the torso frame, shoulders and neck of the chest's; elbows and knees the
+  // parents' distal joints).
   Eigen::Vector3d placement = Eigen::Vector3d::Zero();
   Eigen::Vector3d hingeAxis = Eigen::Vector3d::UnitY();  // segment frame, unit (Hinge)
   // Joint limits, radians. Ball: (swing about x, swing about y, twist about z) from the
@@ -95,6 +110,23 @@ class BodyModel {
  private:
   std::array<SegmentDescription, kSegmentCount> segments_;
 };
+
+// Cuts a one-piece trunk in two: `segments` describe the trunk as the torso's shape and
+// the head's and arms' placements in the torso frame (the chest's entries are
+// ignored). The chest gets the part of the torso's core above the waist, a fraction
+// `waist_fraction` of the core's height up from its bottom, and its hinge there on the
+// core's axis; the head and the arms are re-based onto it. The union of the two shapes
+// is the one-piece trunk, so in the neutral pose the body is unchanged. A `rigid` trunk
+// gets a chest without range: the paper's torso.
+void splitTrunk(std::array<SegmentDescription, kSegmentCount>& segments, double waist_fraction,
+                bool rigid);
+// The waist, as a fraction of the trunk's core height up from its bottom: about the
+// navel (L3), below which the lumbar spine turns little.
+inline constexpr double kWaistFraction = 1.0 / 3.0;
+
+// True for a tangent coordinate whose joint cannot move (a hinge with an empty range):
+// solvers leave it at zero.
+bool lockedDof(const BodyModel& model, int dof);
 
 // Plausible adult proportions (Drillis-Contini segment ratios as tabulated by Winter,
 // "Biomechanics and Motor Control of Human Movement") scaled to `height` metres, with

@@ -148,6 +148,8 @@ struct AcquisitionOptions {
   double minStature = 1.2, maxStature = 2.2;
   // Largest angle between an arm and the horizontal, and a leg and the vertical, rad.
   double maxArmElevation = 0.45, maxLegTilt = 0.45;
+  // The paper's rigid 25-DOF torso: a chest that cannot move on it (see body.hpp).
+  bool rigidTorso = false;
   bool isValid(std::string* why) const;
 };
 

@@ -110,6 +110,29 @@ Axis principalAxis(const Points& points) {
   return a;
 }
 
+// Axis of a near-vertical limb cut out of the body by two horizontal planes (the legs:
+// 0.1 H to 0.45 H): the regression line of the horizontal position on the height, whose
+// direction is the covariance's z column (cov(x, z), cov(y, z), var(z)). Not the major
+// principal axis: a limb tilted by theta and cut horizontally has horizontal layers that
+// are ellipses r / cos(theta) long in the tilt's direction, and their spread about each
+// layer's centre (r^2 / 4 across the limb, which no axis through the layer centres
+// removes) enters the full covariance off the limb's axis, turning its major axis away
+// from the limb towards the horizontal by about (r^2 / 4) tan(theta) / var(along) radians.
+// For the splayed legs of the initialisation pose that over-states the splay by about half
+// a degree, and the hip, found where the axis reaches pelvis height 0.4 m above the legs'
+// centroid, lands inwards by a few millimetres. The layer centres themselves lie on the
+// limb's centre line, so a line fitted through them (what the regression is: within a
+// layer z is constant, only the layers' means enter cov(x, z)) has no such bias.
+Axis verticalAxis(const Points& points) {
+  Axis a;
+  for (const auto& p : points) a.centroid += p;
+  a.centroid /= double(points.size());
+  Eigen::Vector3d cov_z = Eigen::Vector3d::Zero();
+  for (const auto& p : points) cov_z += (p - a.centroid) * (p.z() - a.centroid.z());
+  a.direction = cov_z.normalized();
+  return a;
+}
+
 // A voxel covers [t - vs/2, t + vs/2] along a limb's axis; counting the fraction of
 // that interval inside a band (rather than whole voxels) keeps counts from jumping by
 // a whole layer when the limb is aligned with the grid.
@@ -324,7 +347,7 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
         return refuse(std::string("arms are not extended to the sides (") + side_name[s] +
                       " arm points elsewhere)");
       if (leg[s].size() < 30) return refuse("legs are not apart");
-      leg_axis[s] = principalAxis(leg[s]);
+      leg_axis[s] = verticalAxis(leg[s]);
       if (leg_axis[s].direction.z() > 0) leg_axis[s].direction = -leg_axis[s].direction;
       if (std::acos(std::min(1.0, -leg_axis[s].direction.z())) > options.maxLegTilt)
         return refuse(std::string("legs are not apart (") + side_name[s] + " leg is not upright)");
@@ -471,15 +494,46 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
 
   // Fill the model: limits and topology from the default, geometry measured. The torso
   // frame has its origin midway between the two measured hip centres; hips, shoulders,
-  // neck and the torso's shape sit where they were measured relative to it (a person's
-  // shoulders are rarely right above the hips, nor the chest centred on them).
+  // neck and the trunk's shape sit where they were measured relative to it (a person's
+  // shoulders are rarely right above the hips, nor the chest centred on them); then
+  // the trunk is cut at the waist into torso and chest.
   const double core_height = torso_top - torso_r - pelvis_z;
   if (!(core_height > 0.1 * h)) return refuse("torso is implausibly short");
   const Eigen::Vector3d pelvis_local = 0.5 * (hip_point[0] + hip_point[1]);
+  // The trunk's lean: its section's centre moves forward by `slope` per metre up the
+  // torso band (least squares over the band's voxels). A person standing at ease leans
+  // by several degrees (the standard scene's by 7, backwards), and an upright slab
+  // around a leaning trunk is fitted by tilting the whole model, which carries the
+  // shoulders and neck 2-3 cm off the places measured for them. So the torso frame is
+  // the body frame turned about y by the lean: its z runs along the trunk.
+  double mean_z = 0, mean_x = 0;
+  for (const auto& p : band) {
+    mean_z += p.z();
+    mean_x += p.x();
+  }
+  mean_z /= double(band.size());
+  mean_x /= double(band.size());
+  double zz = 0, zx = 0;
+  for (const auto& p : band) {
+    zz += (p.z() - mean_z) * (p.z() - mean_z);
+    zx += (p.z() - mean_z) * (p.x() - mean_x);
+  }
+  const double lean = std::atan(std::clamp(zz > 0 ? zx / zz : 0.0, -0.35, 0.35));
+  const Eigen::Matrix3d body_from_torso =
+      Eigen::AngleAxisd(lean, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  // Body-frame point -> torso frame.
+  auto inTorso = [&](const Eigen::Vector3d& p) {
+    return Eigen::Vector3d(body_from_torso.transpose() * (p - pelvis_local));
+  };
+  auto trunkAxisAt = [&](double z) {
+    return Eigen::Vector3d(mean_x + std::tan(lean) * (z - mean_z), torso_xy.y(), z);
+  };
   SegmentDescription& torso = seg[int(Segment::Torso)];
-  torso.shape.coreCentre = {torso_xy.x() - pelvis_local.x(), torso_xy.y() - pelvis_local.y(),
-                            core_height / 2};
-  torso.shape.coreHalfExtent = {0, std::max(torso_w - torso_r, 0.0), core_height / 2};
+  const Eigen::Vector3d core_bottom = inTorso(trunkAxisAt(pelvis_z));
+  const Eigen::Vector3d core_top = inTorso(trunkAxisAt(pelvis_z + core_height));
+  torso.shape.coreCentre = 0.5 * (core_bottom + core_top);
+  torso.shape.coreHalfExtent = {0, std::max(torso_w - torso_r, 0.0),
+                                0.5 * (core_top - core_bottom).norm()};
   torso.shape.radius = torso_r;
   // Neck: the head and neck turn about the cervicothoracic junction (C7/T1), at the
   // height of the shoulder joints; the head's core is measured from there.
@@ -488,8 +542,7 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   head_xy /= double(head.size());
   const double neck_z = 0.5 * (shoulder_point[0].z() + shoulder_point[1].z());
   SegmentDescription& hd = seg[int(Segment::Head)];
-  hd.placement = {head_xy.x() - pelvis_local.x(), head_xy.y() - pelvis_local.y(),
-                  neck_z - pelvis_local.z()};
+  hd.placement = inTorso({head_xy.x(), head_xy.y(), neck_z});
   const double head_core_top = head_top - r_head - neck_z;
   const double head_core_bottom = std::min(torso_top - neck_z + 0.5 * r_head, head_core_top);
   hd.shape.coreCentre = {0, 0, 0.5 * (head_core_top + head_core_bottom)};
@@ -516,11 +569,12 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     limb(fa, fore_len[s], r_fore);
     limb(th, thigh_len, r_thigh);
     limb(sh, shin_len, r_shin);
-    seg[int(ua)].placement = shoulder - pelvis_local;
+    seg[int(ua)].placement = inTorso(shoulder);
     seg[int(fa)].placement = {0, 0, -upper_len[s]};
-    seg[int(th)].placement = hip - pelvis_local;
+    seg[int(th)].placement = inTorso(hip);
     seg[int(sh)].placement = {0, 0, -thigh_len};
   }
+  splitTrunk(seg, kWaistFraction, options.rigidTorso);
   AcquisitionResult result;
   try {
     result.model.emplace(seg);
@@ -528,14 +582,17 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     return refuse(std::string("measured body is inconsistent: ") + e.what());
   }
 
-  // Initial pose: torso at the pelvis in the body frame; limbs along their axes.
+  // Initial pose: torso at the pelvis, leaning with the trunk; limbs along their axes,
+  // the head upright.
   Pose& pose = result.pose;
+  const Eigen::Matrix3d torso_from_body = body_from_torso.transpose();
   pose.torsoPosition = body_origin + world_from_body * pelvis_local;
-  pose.torsoRotation = Eigen::Quaterniond(world_from_body);
-  pose.jointRotation[int(Segment::RightUpperArm)] = swingTo(arm_dir[0]);
-  pose.jointRotation[int(Segment::LeftUpperArm)] = swingTo(arm_dir[1]);
-  pose.jointRotation[int(Segment::RightThigh)] = swingTo(leg_axis[0].direction);
-  pose.jointRotation[int(Segment::LeftThigh)] = swingTo(leg_axis[1].direction);
+  pose.torsoRotation = Eigen::Quaterniond(world_from_body * body_from_torso);
+  pose.jointRotation[int(Segment::Head)] = Eigen::Quaterniond(torso_from_body);
+  pose.jointRotation[int(Segment::RightUpperArm)] = swingTo(torso_from_body * arm_dir[0]);
+  pose.jointRotation[int(Segment::LeftUpperArm)] = swingTo(torso_from_body * arm_dir[1]);
+  pose.jointRotation[int(Segment::RightThigh)] = swingTo(torso_from_body * leg_axis[0].direction);
+  pose.jointRotation[int(Segment::LeftThigh)] = swingTo(torso_from_body * leg_axis[1].direction);
   clampToLimits(*result.model, &pose);
   return result;
 }

@@ -8,10 +8,12 @@
 namespace hulltrack {
 namespace {
 
-constexpr int kExpectedParent[kSegmentCount] = {-1, 0, 0, 2, 0, 4, 0, 6, 0, 8};
+// Torso; chest on the torso; head and arms on the chest; legs on the torso.
+constexpr int kExpectedParent[kSegmentCount] = {-1, 0, 1, 1, 3, 1, 5, 0, 7, 0, 9};
 constexpr JointType kExpectedJoint[kSegmentCount] = {
-    JointType::Free,  JointType::Ball, JointType::Ball,  JointType::Hinge, JointType::Ball,
-    JointType::Hinge, JointType::Ball, JointType::Hinge, JointType::Ball,  JointType::Hinge};
+    JointType::Free,  JointType::Hinge, JointType::Ball,  JointType::Ball,
+    JointType::Hinge, JointType::Ball,  JointType::Hinge, JointType::Ball,
+    JointType::Hinge, JointType::Ball,  JointType::Hinge};
 
 int dofCountOf(JointType type) {
   switch (type) {
@@ -54,7 +56,46 @@ BodyModel::BodyModel(const std::array<SegmentDescription, kSegmentCount>& segmen
     }
     if (s.length < 0) throw Error("BodyModel: segment " + name + " has a negative length");
   }
-  if (offset != kPoseDof) throw Error("BodyModel: DOF layout does not add up to 25");
+  if (offset != kPoseDof)
+    throw Error("BodyModel: DOF layout does not add up to " + std::to_string(kPoseDof));
+}
+
+bool lockedDof(const BodyModel& model, int dof) {
+  for (const SegmentDescription& s : model.segments())
+    if (dof >= s.dofOffset && dof < s.dofOffset + s.dofCount)
+      return s.joint == JointType::Hinge && s.lower.x() == s.upper.x();
+  return false;
+}
+
+void splitTrunk(std::array<SegmentDescription, kSegmentCount>& segments, double waist_fraction,
+                bool rigid) {
+  if (!(waist_fraction > 0 && waist_fraction < 1))
+    throw Error("splitTrunk: the waist must lie inside the trunk (fraction in (0, 1))");
+  SegmentDescription& torso = segments[int(Segment::Torso)];
+  SegmentDescription& chest = segments[int(Segment::Chest)];
+  const SegmentShape trunk = torso.shape;
+  const double height = 2 * trunk.coreHalfExtent.z();
+  const double bottom = trunk.coreCentre.z() - trunk.coreHalfExtent.z();
+  const double lower_height = waist_fraction * height, upper_height = height - lower_height;
+  // The hinge on the core's axis, so that a twist turns the chest's section in place.
+  // Axial rotation of the trunk is about 35 degrees either way in the thoracic spine and
+  // 5 in the lumbar (standard ranges of motion). Bending and leaning the chest on the
+  // torso as well (a ball joint, 28 DOF) was tried and fitted no better: 2.29 cm against
+  // 2.25 on the standard scene at two-inch, 1.80 against 1.79 at one-inch, with the
+  // sideways lean wandering where the hull cannot see it.
+  chest.placement = {trunk.coreCentre.x(), trunk.coreCentre.y(), bottom + lower_height};
+  chest.hingeAxis = Eigen::Vector3d::UnitZ();
+  chest.lower = Eigen::Vector3d::Constant(rigid ? 0.0 : -0.7);
+  chest.upper = Eigen::Vector3d::Constant(rigid ? 0.0 : 0.7);
+  chest.length = 0;
+  chest.shape.radius = trunk.radius;
+  chest.shape.coreCentre = {0, 0, upper_height / 2};
+  chest.shape.coreHalfExtent = {trunk.coreHalfExtent.x(), trunk.coreHalfExtent.y(),
+                                upper_height / 2};
+  torso.shape.coreCentre.z() = bottom + lower_height / 2;
+  torso.shape.coreHalfExtent.z() = lower_height / 2;
+  for (Segment s : {Segment::Head, Segment::RightUpperArm, Segment::LeftUpperArm})
+    segments[int(s)].placement -= chest.placement;
 }
 
 double BodyModel::stature() const {
@@ -111,7 +152,8 @@ BodyModel defaultBodyModel(double height) {
   head.shape.coreCentre = {0, 0, (head_core_top + head_core_bottom) / 2};
   head.shape.coreHalfExtent = {0, 0, (head_core_top - head_core_bottom) / 2};
   head.shape.radius = r_head;
-  // Lateral bend, nod (flexion forward = negative swing about y), axial turn.
+  // Lateral bend, nod (flexion forward = negative swing about y), axial turn (of the
+  // head on the chest).
   head.lower = {-0.7, -1.0, -1.3};
   head.upper = {0.7, 0.8, 1.3};
 
@@ -153,6 +195,7 @@ BodyModel defaultBodyModel(double height) {
     lower_leg.lower = Eigen::Vector3d::Constant(-0.05);
     lower_leg.upper = Eigen::Vector3d::Constant(2.5);
   }
+  splitTrunk(s, kWaistFraction, false);
   return BodyModel(s);
 }
 

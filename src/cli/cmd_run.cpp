@@ -33,7 +33,7 @@ struct RunArgs {
   std::string facing, motion, background = "grey", solver = "lm", box;
   double noise = 0;
   int background_frames = 0;
-  bool cpu = false, quick = false, quiet = false, shadows = false;
+  bool cpu = false, quick = false, quiet = false, shadows = false, rigid_torso = false;
 };
 
 // "all", or a comma-separated list of frame numbers and A:B ranges (B exclusive).
@@ -75,7 +75,7 @@ constexpr unsigned kSuspectFlags =
     kTrackNoVoxels | kTrackSegmentWithoutVoxels | kTrackNonFiniteStep | kTrackBadVoxelSize;
 
 nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
-                          const std::string& solver) {
+                          const std::string& solver, bool rigid_torso) {
   nlohmann::json j;
   j["hulltrack_run"] = 1;
   j["source"] = source;
@@ -83,6 +83,7 @@ nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
   j["voxel_size_m"] = r.voxel_size;
   j["voxel_size"] = voxelSizeName(r.voxel_size);
   j["solver"] = solver;
+  j["rigid_torso"] = rigid_torso;
   j["grid"] = {r.grid.nx, r.grid.ny, r.grid.nz};
   j["frames"] = {{"first", r.first_frame},
                  {"end", r.end_frame},
@@ -133,7 +134,7 @@ void writeOutputs(const PipelineResult& r, const RunArgs& a, const fs::path& dir
     const double units = a.bvh_units == "cm" ? 100.0 : 1.0;
     writeBvh(resultBvh(r, units), dir / "motion.bvh");
   }
-  nlohmann::json report = reportJson(r, source, a.solver);
+  nlohmann::json report = reportJson(r, source, a.solver, a.rigid_torso);
   if (evaluation) {
     writeEvaluationJson(*evaluation, dir / "eval.json");
     report["evaluation"] = {{"mean_m", evaluation->mean_m},
@@ -226,6 +227,7 @@ int runCommand(const RunArgs& a) {
   }
   if (!a.box.empty()) std::tie(options.volume_min, options.volume_max) = parseBox(a.box);
   if (!a.facing.empty()) options.acquisition.facing = parseDirection(a.facing);
+  options.acquisition.rigidTorso = a.rigid_torso;
   if (a.solver == "force") {
     options.tracker.solver = TrackerOptions::Solver::ForceDynamics;
   } else if (a.solver != "lm") {
@@ -377,6 +379,9 @@ void addRunCommand(CLI::App& app) {
                   "Tracker solver: force (the paper's force dynamics) or lm (Levenberg-Marquardt "
                   "on the same residuals)")
       ->capture_default_str();
+  cmd->add_flag("--rigid-torso", a->rigid_torso,
+                "The paper's one-piece torso (25 DOF) instead of a chest that turns on it "
+                "about the spine (26 DOF)");
   cmd->add_option("--box", a->box,
                   "Capture volume x0,y0,z0,x1,y1,z1 in metres (default: the dataset's, or the "
                   "bench box [-1,1]x[-1,1]x[0,2])");

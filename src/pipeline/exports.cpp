@@ -34,31 +34,34 @@ std::vector<ExportJoint> exportSkeleton(const BodyModel& model) {
   auto placement = [&](Segment s) { return model.segment(s).placement; };
   auto distal = [&](Segment s) { return Eigen::Vector3d(0, 0, -model.segment(s).length); };
   const int hips = add("Hips", -1, int(Segment::Torso), Eigen::Vector3d::Zero());
-  // A limb: its root joint on the hips, the middle joint, the end joint at the lower
+  // A limb: its root joint on the hips or the spine, the middle joint, the end joint at the lower
   // segment's far end and a stub past it (the model has no feet or hands: the stub gives
   // the last joint a bone to show).
-  auto addLimb = [&](Segment upper, Segment lower, const std::string& root,
+  auto addLimb = [&](int on, Segment upper, Segment lower, const std::string& root,
                      const std::string& middle, const std::string& end,
                      const Eigen::Vector3d& stub) {
-    const int r = add(root, hips, int(upper), placement(upper));
+    const int r = add(root, on, int(upper), placement(upper));
     const int m = add(middle, r, int(lower), placement(lower));
     const int e = add(end, m, -1, distal(lower));
     add(end + "_End", e, -1, stub, true);
   };
-  // Legs, then neck and head, then arms: the order of the BVH's joints and channels.
+  // Legs, then the spine (the chest) with neck, head and arms: the order of the BVH's
+  // joints and channels.
   const Eigen::Vector3d foot(0.10, 0, 0), hand(0, 0, -0.08);
-  addLimb(Segment::LeftThigh, Segment::LeftShin, "LeftHip", "LeftKnee", "LeftAnkle", foot);
-  addLimb(Segment::RightThigh, Segment::RightShin, "RightHip", "RightKnee", "RightAnkle", foot);
+  addLimb(hips, Segment::LeftThigh, Segment::LeftShin, "LeftHip", "LeftKnee", "LeftAnkle", foot);
+  addLimb(hips, Segment::RightThigh, Segment::RightShin, "RightHip", "RightKnee", "RightAnkle",
+          foot);
+  const int spine = add("Spine", hips, int(Segment::Chest), placement(Segment::Chest));
   const SegmentShape& head_shape = model.segment(Segment::Head).shape;
-  const int neck = add("Neck", hips, int(Segment::Head), placement(Segment::Head));
+  const int neck = add("Neck", spine, int(Segment::Head), placement(Segment::Head));
   // recogniseJointRoles() puts the head's centre midway between "Head" and the end of its
   // chain: Head sits `reach` below the head shape's core centre and its end `reach` above.
   const Eigen::Vector3d reach(0, 0, std::max(0.03, head_shape.radius));
   const int head = add("Head", neck, -1, head_shape.coreCentre - reach);
   add("Head_End", head, -1, 2 * reach, true);
-  addLimb(Segment::LeftUpperArm, Segment::LeftForearm, "LeftShoulder", "LeftElbow",
+  addLimb(spine, Segment::LeftUpperArm, Segment::LeftForearm, "LeftShoulder", "LeftElbow",
           "LeftWrist", hand);
-  addLimb(Segment::RightUpperArm, Segment::RightForearm, "RightShoulder", "RightElbow",
+  addLimb(spine, Segment::RightUpperArm, Segment::RightForearm, "RightShoulder", "RightElbow",
           "RightWrist", hand);
   return joints;
 }
@@ -165,7 +168,7 @@ cv::Mat drawModelOverlay(const cv::Mat& mask, const Camera& camera, const BodyMo
   BodyData data;
   forwardKinematics(model, pose, data);
   static const std::array<cv::Scalar, kSegmentCount> colours = {
-      cv::Scalar(60, 200, 255),  cv::Scalar(255, 255, 255), cv::Scalar(60, 60, 255),
+      cv::Scalar(60, 200, 255),  cv::Scalar(90, 220, 255),  cv::Scalar(255, 255, 255), cv::Scalar(60, 60, 255),
       cv::Scalar(120, 120, 255), cv::Scalar(255, 90, 60),   cv::Scalar(255, 170, 120),
       cv::Scalar(60, 60, 255),   cv::Scalar(120, 120, 255), cv::Scalar(255, 90, 60),
       cv::Scalar(255, 170, 120)};

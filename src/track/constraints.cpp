@@ -7,7 +7,9 @@ namespace hulltrack::detail {
 namespace {
 
 // The limb (0 right arm, 1 left arm, 2 right leg, 3 left leg) a segment belongs to.
-int limbOf(int segment) { return segment >= 2 ? (segment - 2) / 2 : -1; }
+int limbOf(int segment) {
+  return segment >= kFirstLimbSegment ? (segment - kFirstLimbSegment) / 2 : -1;
+}
 
 struct GuardedPair {
   Segment moving;  // a capsule limb segment
@@ -15,6 +17,7 @@ struct GuardedPair {
 };
 constexpr GuardedPair kPairs[] = {
     {Segment::RightForearm, Segment::Torso},        {Segment::LeftForearm, Segment::Torso},
+    {Segment::RightForearm, Segment::Chest},        {Segment::LeftForearm, Segment::Chest},
     {Segment::RightForearm, Segment::LeftForearm},  {Segment::RightForearm, Segment::LeftUpperArm},
     {Segment::LeftForearm, Segment::RightUpperArm}, {Segment::RightShin, Segment::LeftShin},
     {Segment::RightShin, Segment::LeftThigh},       {Segment::LeftShin, Segment::RightThigh},
@@ -36,8 +39,14 @@ double overlap(const BodyModel& model, const BodyData& data, Segment a, Segment 
   return worst;
 }
 
+// The chest, the head and the arms turn with the chest's twist; the torso and the legs
+// do not.
+bool turnsWithChest(int segment) {
+  return segment != int(Segment::Torso) && limbOf(segment) < 2;
+}
+
 void restoreLimb(const BodyModel& model, int limb, const Pose& before, Pose* after) {
-  for (int s = 2 + 2 * limb; s < 4 + 2 * limb; ++s) {
+  for (int s = kFirstLimbSegment + 2 * limb; s < kFirstLimbSegment + 2 * limb + 2; ++s) {
     if (model.segment(s).joint == JointType::Ball)
       after->jointRotation[s] = before.jointRotation[s];
     else
@@ -100,6 +109,9 @@ bool preventSelfCollision(const BodyModel& model, const Pose& before, const Trac
         restored[limb] = true;
       }
     }
+    // A pair on either side of the waist also moved apart or together by the twist.
+    if (turnsWithChest(int(p.moving)) != turnsWithChest(int(p.other)))
+      after->hingeAngle[int(Segment::Chest)] = before.hingeAngle[int(Segment::Chest)];
     any = true;
   }
   return any;

@@ -2,6 +2,7 @@
 // adjustments d = a t^2/2, theta = alpha t^2/2, with the virtual time folded into gain.
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <initializer_list>
 
 #include "body/rotation.hpp"
 #include "track/solvers.hpp"
@@ -14,15 +15,40 @@ constexpr int kLimbs[4][2] = {{int(Segment::RightUpperArm), int(Segment::RightFo
                               {int(Segment::RightThigh), int(Segment::RightShin)},
                               {int(Segment::LeftThigh), int(Segment::LeftShin)}};
 
-// Limb-DOF block (3 x 4) of the Jacobian of a world point rigidly on segment s.
-Eigen::Matrix<double, 3, 4> limbPointJacobian(const SegmentJacobian& twist,
-                                              const Eigen::Vector3d& lever, int first_dof) {
-  Eigen::Matrix<double, 3, 4> j;
-  for (int c = 0; c < 4; ++c) {
-    const Eigen::Vector3d w = twist.block<3, 1>(3, first_dof + c);
-    j.col(c) = twist.block<3, 1>(0, first_dof + c) + w.cross(lever);
+// tau = J^T f and alpha = M^-1 tau over the `count` DOF from `first_dof` that move the
+// given segments (the paper's 3.2.2, see below): M the joint-space inertia of those
+// segments, masses = voxel counts placed at the voxels' centroids, plus their rotational
+// inertia. Returns alpha (zero when no voxel pulls).
+template <int N>
+Eigen::Matrix<double, N, 1> jointSpaceAcceleration(const BodyModel& model, const BodyData& data,
+                                                   const AllSegmentSums& sums,
+                                                   const AllSegmentJacobians& jacobians,
+                                                   std::initializer_list<int> segments,
+                                                   int first_dof, double minimum_mass) {
+  using Block = Eigen::Matrix<double, 3, N>;
+  Eigen::Matrix<double, N, 1> tau = Eigen::Matrix<double, N, 1>::Zero();
+  Eigen::Matrix<double, N, N> inertia = Eigen::Matrix<double, N, N>::Zero();
+  for (int s : segments) {
+    const SegmentSums& seg = sums[s];
+    if (seg.count == 0) continue;
+    const Eigen::Matrix3d& r = data.rotation[s];
+    const double m = std::max(double(seg.count), minimum_mass);
+    const Block jv = jacobians[s].template block<3, N>(0, first_dof);
+    const Block jw = jacobians[s].template block<3, N>(3, first_dof);
+    tau += jv.transpose() * (r * seg.force) + jw.transpose() * (r * seg.moment);
+    // Jacobian of the voxels' centroid, rigidly on segment s.
+    const Eigen::Vector3d lever = r * (seg.pointSum / seg.count);
+    Block jc;
+    for (int c = 0; c < N; ++c) jc.col(c) = jv.col(c) + jw.col(c).cross(lever);
+    const Eigen::Matrix3d rot_inertia =
+        m * r * unitInertia(model.segment(s).shape).asDiagonal() * r.transpose();
+    inertia += m * jc.transpose() * jc + jw.transpose() * rot_inertia * jw;
   }
-  return j;
+  if (tau.isZero(0)) return tau;
+  // A segment without voxels adds no inertia; a small multiple of the identity keeps M
+  // invertible, and since such a segment also adds no torque its joint stays put.
+  inertia.diagonal().array() += 1e-6 * inertia.trace() + 1e-9;
+  return inertia.ldlt().solve(tau);
 }
 
 }  // namespace
@@ -31,6 +57,17 @@ Eigen::Vector3d unitInertia(const SegmentShape& shape) {
   const Eigen::Vector3d size = 2.0 * (shape.coreHalfExtent.array() + shape.radius).matrix();
   const Eigen::Vector3d sq = size.cwiseProduct(size);
   return Eigen::Vector3d(sq.y() + sq.z(), sq.x() + sq.z(), sq.x() + sq.y()) / 12.0;
+}
+
+SegmentShape trunkShape(const BodyModel& model) {
+  const SegmentShape& lower = model.segment(Segment::Torso).shape;
+  const SegmentShape& upper = model.segment(Segment::Chest).shape;
+  SegmentShape trunk = lower;
+  const double bottom = lower.coreCentre.z() - lower.coreHalfExtent.z();
+  const double top = model.segment(Segment::Chest).placement.z() + 2 * upper.coreHalfExtent.z();
+  trunk.coreCentre.z() = 0.5 * (bottom + top);
+  trunk.coreHalfExtent.z() = 0.5 * (top - bottom);
+  return trunk;
 }
 
 double surfaceArea(const SegmentShape& shape) {
@@ -46,24 +83,35 @@ PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
                               double gain, double minimum_mass) {
   PoseTangent dq = PoseTangent::Zero();
 
-  // 3.2.1 Torso: a = F / m with m the number of voxels on it; alpha = I^-1 tau with tau
-  // the torques about the voxels' centroid and I the (diagonal, body-frame) inertia of
-  // the torso model. The rotation turns the torso about that centroid.
-  if (const SegmentSums& t = sums[0]; t.count > 0) {
+  // 3.2.1 Torso: the trunk (torso and chest) as the paper's one rigid body: a = F / m with
+  // m the number of voxels on it; alpha = I^-1 tau with tau the torques about the
+  // voxels' centroid and I the (diagonal, body-frame) inertia of the trunk. The rotation
+  // turns the trunk about that centroid. Sums are taken in the world frame about the
+  // torso's origin.
+  const SegmentSums& t = sums[int(Segment::Torso)];
+  const SegmentSums& c = sums[int(Segment::Chest)];
+  if (const int count = t.count + c.count; count > 0) {
     const Eigen::Matrix3d& r = data.rotation[0];
     const Eigen::Vector3d& o = data.origin[0];
-    const double m = std::max(double(t.count), minimum_mass);
-    const Eigen::Vector3d force = r * t.force;
-    const Eigen::Vector3d centroid = o + r * (t.pointSum / t.count);
-    const Eigen::Vector3d torque = r * t.moment + (o - centroid).cross(force);
-    const Eigen::Vector3d inertia = m * unitInertia(model.segment(0).shape);
+    Eigen::Vector3d force = r * t.force, moment = r * t.moment, points = r * t.pointSum;
+    if (c.count > 0) {
+      const Eigen::Matrix3d& rc = data.rotation[int(Segment::Chest)];
+      const Eigen::Vector3d lever = data.origin[int(Segment::Chest)] - o;
+      const Eigen::Vector3d chest_force = rc * c.force;
+      force += chest_force;
+      moment += rc * c.moment + lever.cross(chest_force);
+      points += rc * c.pointSum + c.count * lever;
+    }
+    const double m = std::max(double(count), minimum_mass);
+    const Eigen::Vector3d centroid = o + points / count;
+    const Eigen::Vector3d torque = moment + (o - centroid).cross(force);
+    const Eigen::Vector3d inertia = m * unitInertia(trunkShape(model));
     const Eigen::Vector3d alpha = r * (r.transpose() * torque).cwiseQuotient(inertia);
     const Eigen::Vector3d theta = gain * alpha;
     const Eigen::Vector3d d = gain * force / m;
     dq.segment<3>(0) = d + (expMap(theta) * (o - centroid) + centroid - o);
     dq.segment<3>(3) = theta;
   }
-
   // 3.2.2 Limbs: tau = J^T f over the limb's 4 DOF and alpha = M^-1 tau, with M the
   // joint-space inertia of the limb (segment masses = voxel counts placed at the voxels'
   // centroids, plus their rotational inertia); Coriolis, centrifugal and gravity terms
@@ -76,27 +124,18 @@ PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
   // keeps the torque about every joint exactly: tau = J_v(o)^T F + J_w^T M_o.
   for (const auto& limb : kLimbs) {
     const int first_dof = model.segment(limb[0]).dofOffset;
-    Eigen::Vector4d tau = Eigen::Vector4d::Zero();
-    Eigen::Matrix4d inertia = Eigen::Matrix4d::Zero();
-    for (int s : limb) {
-      const SegmentSums& seg = sums[s];
-      if (seg.count == 0) continue;
-      const Eigen::Matrix3d& r = data.rotation[s];
-      const double m = std::max(double(seg.count), minimum_mass);
-      const Eigen::Matrix<double, 3, 4> jv = jacobians[s].block<3, 4>(0, first_dof);
-      const Eigen::Matrix<double, 3, 4> jw = jacobians[s].block<3, 4>(3, first_dof);
-      tau += jv.transpose() * (r * seg.force) + jw.transpose() * (r * seg.moment);
-      const Eigen::Matrix<double, 3, 4> jc =
-          limbPointJacobian(jacobians[s], r * (seg.pointSum / seg.count), first_dof);
-      const Eigen::Matrix3d rot_inertia =
-          m * r * unitInertia(model.segment(s).shape).asDiagonal() * r.transpose();
-      inertia += m * jc.transpose() * jc + jw.transpose() * rot_inertia * jw;
-    }
-    if (tau.isZero(0)) continue;
-    // A segment without voxels adds no inertia; a small multiple of the identity keeps M
-    // invertible, and since such a segment also adds no torque its joint stays put.
-    inertia.diagonal().array() += 1e-6 * inertia.trace() + 1e-9;
-    dq.segment<4>(first_dof) = gain * inertia.ldlt().solve(tau);
+    dq.segment<4>(first_dof) = gain * jointSpaceAcceleration<4>(model, data, sums, jacobians,
+                                                                {limb[0], limb[1]}, first_dof,
+                                                                minimum_mass);
+  }
+  // The chest's twist likewise, the hinge carrying the chest, the head and both arms.
+  if (const int dof = model.segment(Segment::Chest).dofOffset; !lockedDof(model, dof)) {
+    dq[dof] = gain * jointSpaceAcceleration<1>(
+                         model, data, sums, jacobians,
+                         {int(Segment::Chest), int(Segment::Head), int(Segment::RightUpperArm),
+                          int(Segment::RightForearm), int(Segment::LeftUpperArm),
+                          int(Segment::LeftForearm)},
+                         dof, minimum_mass)[0];
   }
 
   // 3.2.3 Head: alpha = I^-1 tau with torques and inertia about the base of the head.

@@ -2,7 +2,7 @@
 // torso step is already Gauss-Newton for point-to-point pulls when I is the voxels'
 // inertia; here the residual is the signed distance itself (point-to-plane, as in ICP),
 // whose Hessian sum J^T n n^T J does not stiffen directions the surface does not
-// constrain, and all 25 DOF are solved together so that limbs also pull on the torso.
+// constrain, and all DOF are solved together so that limbs also pull on the torso.
 #include <Eigen/Cholesky>
 
 #include "track/solvers.hpp"
@@ -80,6 +80,13 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
     gradient.noalias() += local.transpose() * sums[s].gradient;
     if (s > 0 && hidden_mass[s] > 0)
       holdHidden(model, s, local, hidden_mass[s] * unit_floor, to_frame_start, hessian, gradient);
+  }
+  // A locked joint (the paper's rigid torso: a chest without range) takes no step.
+  for (int dof = 0; dof < kPoseDof; ++dof) {
+    if (!lockedDof(model, dof)) continue;
+    hessian.row(dof).setZero();
+    hessian.col(dof).setZero();
+    gradient(dof) = 0;
   }
   const double scale = hessian.trace() / kPoseDof;
   if (!(scale > 0)) return PoseTangent::Zero();

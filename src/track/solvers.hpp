@@ -14,6 +14,9 @@ using AllSegmentJacobians = std::array<SegmentJacobian, kSegmentCount>;
 // segment frame (the shape taken as a solid box of its outer dimensions).
 Eigen::Vector3d unitInertia(const SegmentShape& shape);
 
+// The one-piece trunk that splitTrunk() cut into torso and chest, in the torso frame.
+SegmentShape trunkShape(const BodyModel& model);
+
 // Area of a segment's surface (swept-sphere box), m^2.
 double surfaceArea(const SegmentShape& shape);
 
@@ -23,7 +26,7 @@ PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
                               double gain, double minimum_mass);
 
 // argmin of the sum of squared signed distances, linearised, with damping
-// `damping` * diag(H): all 25 DOF coupled. Each segment also gets the stiffness of
+// `damping` * diag(H): all DOF coupled; locked DOF (lockedDof()) stay at zero. Each segment also gets the stiffness of
 // minimum_mass voxels spread over it, the counterpart of the force dynamics' floor.
 // hidden_mass[s] > 0 adds as many virtual voxels that pull segment s (s > 0) back to
 // where the frame started relative to its parent, `to_frame_start` being the tangent
