@@ -92,6 +92,45 @@ TEST(Acquisition, RecoversSegmentLengthsFromSampledTPose) {
   }
 }
 
+// A person standing with the trunk leaning back (the standard scene's subject: 7
+// degrees): the acquired torso frame leans with it, and no joint lands more than 1 cm
+// farther from the truth than with the trunk upright (the ankles sit 2.6 cm high on this
+// body either way: the model's malleolus-height convention).
+TEST(Acquisition, MeasuresTheTrunksLean) {
+  const BodyModel truth = measuredBody();
+  const double yaw = 0.5;
+  std::array<double, kTableOneJointCount> upright{};
+  for (double lean : {0.0, -0.12}) {
+    std::mt19937 rng(8);
+    Pose pose = tPose(truth, yaw, 0.06, 0.14);
+    const Eigen::Quaterniond tilt(Eigen::AngleAxisd(lean, Eigen::Vector3d::UnitY()));
+    pose.torsoRotation = pose.torsoRotation * tilt;
+    // Legs and head stay as they were in the world: the trunk alone leans.
+    for (Segment s : {Segment::RightThigh, Segment::LeftThigh, Segment::Head})
+      pose.jointRotation[int(s)] = tilt.conjugate() * pose.jointRotation[int(s)];
+    AcquisitionOptions options;
+    options.facing = Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0);
+    const AcquisitionResult result =
+        acquireBody(test::sampledVoxels(truth, pose, rng), kOneInch, options);
+    ASSERT_TRUE(result) << result.reason;
+    const Eigen::Vector3d got = result.pose.torsoRotation * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d want = pose.torsoRotation * Eigen::Vector3d::UnitZ();
+    EXPECT_LT(std::acos(std::min(1.0, got.dot(want))), 0.03) << lean;
+    BodyData a, b;
+    forwardKinematics(*result.model, result.pose, a);
+    forwardKinematics(truth, pose, b);
+    for (int j = 0; j < kTableOneJointCount; ++j) {
+      const double error = (a.jointCentre[j] - b.jointCentre[j]).norm();
+      if (lean == 0) {
+        upright[j] = error;
+        EXPECT_LT(error, 0.03) << kJointNames[j];
+      } else {
+        EXPECT_LT(error, upright[j] + 0.01) << kJointNames[j];
+      }
+    }
+  }
+}
+
 TEST(Acquisition, RefusesVoxelsNotInTheInitialisationPose) {
   const BodyModel truth = measuredBody();
   std::mt19937 rng(6);

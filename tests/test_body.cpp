@@ -2,6 +2,7 @@
 // analytic Jacobians against finite differences taken through integrate().
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "hulltrack/body.hpp"
@@ -51,6 +52,55 @@ TEST(BodyModel, RejectsBrokenTree) {
   segments = defaultBodyModel().segments();
   segments[5].shape.radius = 0;
   EXPECT_THROW(BodyModel{segments}, Error);
+}
+
+// The trunk in two pieces: the torso's and the chest's shapes together are the one-piece
+// trunk; the chest's hinge turns the shoulders (and head) about the spine and nothing
+// below the waist; a rigid split locks it.
+TEST(BodyModel, ChestTurnsOnTheTorsoAboutTheSpine) {
+  const BodyModel model = defaultBodyModel();
+  const SegmentDescription& torso = model.segment(Segment::Torso);
+  const SegmentDescription& chest = model.segment(Segment::Chest);
+  SegmentShape trunk = torso.shape;
+  const double bottom = torso.shape.coreCentre.z() - torso.shape.coreHalfExtent.z();
+  const double top = chest.placement.z() + 2 * chest.shape.coreHalfExtent.z();
+  trunk.coreCentre.z() = 0.5 * (bottom + top);
+  trunk.coreHalfExtent.z() = 0.5 * (top - bottom);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.4, 0.4);
+  for (int i = 0; i < 500; ++i) {
+    const Eigen::Vector3d p(u(rng), u(rng), 0.3 + u(rng));  // torso frame
+    const double pieces = std::min(signedDistance(torso.shape, p),
+                                   signedDistance(chest.shape, p - chest.placement));
+    EXPECT_NEAR(pieces, signedDistance(trunk, p), 1e-12);
+  }
+
+  Pose turned;
+  turned.hingeAngle[int(Segment::Chest)] = 0.3;
+  BodyData a, b;
+  forwardKinematics(model, Pose(), a);
+  forwardKinematics(model, turned, b);
+  for (Joint j : {Joint::RightHip, Joint::LeftHip, Joint::Pelvis, Joint::LeftAnkle})
+    EXPECT_LT((a.jointCentre[int(j)] - b.jointCentre[int(j)]).norm(), 1e-12);
+  const Eigen::Vector3d axis = a.origin[int(Segment::Chest)];
+  for (Joint j : {Joint::RightShoulder, Joint::LeftShoulder, Joint::LeftWrist}) {
+    const Eigen::Vector3d from = a.jointCentre[int(j)] - axis, to = b.jointCentre[int(j)] - axis;
+    EXPECT_NEAR(to.z(), from.z(), 1e-12);
+    EXPECT_NEAR(std::atan2(to.y(), to.x()) - std::atan2(from.y(), from.x()), 0.3, 1e-9);
+  }
+
+  const int dof = chest.dofOffset;
+  EXPECT_EQ(dof, 6);
+  EXPECT_FALSE(lockedDof(model, dof));
+  std::array<SegmentDescription, kSegmentCount> segments = defaultBodyModel().segments();
+  SegmentDescription& rigid_chest = segments[int(Segment::Chest)];
+  rigid_chest.lower.setZero();
+  rigid_chest.upper.setZero();
+  const BodyModel rigid(segments);
+  EXPECT_TRUE(lockedDof(rigid, dof));
+  for (int other = 0; other < kPoseDof; ++other)
+    if (other != dof) EXPECT_FALSE(lockedDof(rigid, other)) << other;
+  EXPECT_THROW(splitTrunk(segments, 1.2, false), Error);
 }
 
 TEST(BodyPose, IntegrateDifferenceRoundTrip) {

@@ -146,6 +146,45 @@ TEST(CliRun, SceneMotionBoxBackgroundAndSolverReachTheRun) {
   EXPECT_GT(report["evaluation"]["frames"].get<int>(), 0);
 }
 
+// The paper's one-piece torso (--rigid-torso) against the default chest that turns on it:
+// both track the quick clip; the rigid run's BVH keeps its Spine still, the default's
+// turns it. The built-in scene's truth.json is what `hulltrack eval` compares with.
+TEST(CliRun, RigidTorsoIsThePapersModelAndTheDefaultTurnsTheChest) {
+  const fs::path dir = test::tempDir();
+  std::string log;
+  double spine_range[2] = {0, 0};
+  for (int rigid = 0; rigid < 2; ++rigid) {
+    const fs::path out = dir / (rigid ? "rigid" : "chest");
+    ASSERT_EQ(test::runCli(std::string("run --quick --quiet ") + (rigid ? "--rigid-torso " : "") +
+                               "--out " + out.string(),
+                           &log),
+              0)
+        << log;
+    const auto report = nlohmann::json::parse(std::ifstream(out / "report.json"));
+    EXPECT_EQ(report["rigid_torso"], bool(rigid));
+    EXPECT_EQ(report["frames"]["tracked"], report["frames"]["processed"]);
+    EXPECT_EQ(report["evaluation"]["lost_frames"], 0);
+    EXPECT_LT(report["evaluation"]["mean_m"].get<double>(), 0.045);
+    const Bvh bvh = readBvh(out / "motion.bvh");
+    const int spine = bvh.indexOf("Spine");
+    ASSERT_GE(spine, 0);
+    const int column = bvh.joints[spine].first_channel;  // Zrotation Xrotation Yrotation
+    spine_range[rigid] = bvh.motion.middleCols(column, 3).cwiseAbs().maxCoeff();
+    // The truth written beside the result gives `hulltrack eval` the run's own figure.
+    ASSERT_EQ(test::runCli("eval " + (out / "joints.json").string() + " --truth " +
+                               (out / "truth.json").string() + " --no-plots --out " +
+                               (out / "eval").string(),
+                           &log),
+              0)
+        << log;
+    const auto eval = nlohmann::json::parse(std::ifstream(out / "eval" / "eval.json"));
+    // (joint files hold micrometres)
+    EXPECT_NEAR(eval["mean_m"].get<double>(), report["evaluation"]["mean_m"].get<double>(), 1e-6);
+  }
+  EXPECT_LT(spine_range[1], 1e-9);
+  EXPECT_GT(spine_range[0], 2.0);  // degrees
+}
+
 // Realistic imagery through the real background subtraction: sensor noise, the body's
 // shadow, and utrecht4's real empty room (its floor, lighting and noise) behind the bench
 // rig, centre-cropped to 640x480.

@@ -101,6 +101,35 @@ TEST(TrackGaussNewton, ReturnsFromPerturbationToUnderOneCentimetre) {
 }
 
 // A gait cycle at 30 frames per second, tracked frame to frame from the first pose.
+// A trunk turned at the waist (the walk's counter-rotation of the shoulders): both solvers
+// turn the chest towards it; with the chest locked (the paper's rigid torso) it stays 0.
+TEST(TrackGaussNewton, FindsTheChestsTwistAndALockedChestStays) {
+  std::array<SegmentDescription, kSegmentCount> segments = defaultBodyModel().segments();
+  const BodyModel model(segments);
+  segments[int(Segment::Chest)].lower.setZero();
+  segments[int(Segment::Chest)].upper.setZero();
+  const BodyModel rigid(segments);
+  std::mt19937 rng(12);
+  Pose truth = test::walkingPose(model, 0.9);
+  truth.hingeAngle[int(Segment::Chest)] = 0.25;
+  const auto voxels = test::sampledVoxels(model, truth, rng);
+  Pose start = truth;
+  start.hingeAngle[int(Segment::Chest)] = 0;
+  for (auto solver : {TrackerOptions::Solver::GaussNewton, TrackerOptions::Solver::ForceDynamics}) {
+    TrackerOptions options;
+    options.solver = solver;
+    Tracker tracker(model, start, options);
+    for (int f = 0; f < 10; ++f) tracker.track(voxels, kOneInch);
+    // Force dynamics turns the chest with the inertia of both arms and the head on it,
+    // and gets there more slowly (0.18 after 10 frames, Levenberg-Marquardt 0.23).
+    const bool lm = solver == TrackerOptions::Solver::GaussNewton;
+    EXPECT_NEAR(tracker.pose().hingeAngle[int(Segment::Chest)], 0.25, lm ? 0.03 : 0.09) << lm;
+    Tracker locked(rigid, start, options);
+    for (int f = 0; f < 5; ++f) locked.track(voxels, kOneInch);
+    EXPECT_EQ(locked.pose().hingeAngle[int(Segment::Chest)], 0.0) << lm;
+  }
+}
+
 TEST(TrackForceDynamics, FollowsAWalkFrameToFrame) {
   const BodyModel model = defaultBodyModel(1.75);
   std::mt19937 rng(2);

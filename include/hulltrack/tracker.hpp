@@ -24,7 +24,7 @@ struct TrackerOptions {
     // centroid; limbs tau = J^T F with one resultant per segment, alpha = M^-1 tau;
     // head alpha = I^-1 tau about the neck; adjustments a t^2/2 and alpha t^2/2.
     ForceDynamics,
-    // Levenberg-Marquardt on the same point-to-surface residuals and Jacobians, all 25
+    // Levenberg-Marquardt on the same point-to-surface residuals and Jacobians, all
     // DOF at once: the limbs' pull reaches the torso and steps are second order.
     GaussNewton,
   };

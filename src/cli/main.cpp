@@ -8,7 +8,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "hulltrack: real-time markerless human motion capture from calibrated cameras.\n"
       "Silhouettes and the visual hull run as Vulkan compute shaders (Mesa lavapipe when\n"
-      "there is no GPU); the 25-DOF force-dynamics tracker runs on the CPU."};
+      "there is no GPU); the articulated-body tracker runs on the CPU."};
   app.require_subcommand(1);
   app.set_version_flag("--version", "hulltrack 0.1.0");
   hulltrack::cli::addRigCommand(app);
