@@ -35,7 +35,8 @@ BodyModel measuredBody() {
   s[int(Segment::LeftShin)].placement.z() = -s[int(Segment::LeftThigh)].length;
   // A broader trunk (torso and chest), the shoulders on its sides.
   const SegmentShape& trunk = s[int(Segment::Chest)].shape;
-  for (Segment seg : {Segment::Torso, Segment::Chest}) s[int(seg)].shape.coreHalfExtent.y() += 0.012;
+  for (Segment seg : {Segment::Torso, Segment::Chest})
+    s[int(seg)].shape.coreHalfExtent.y() += 0.012;
   for (Segment seg : {Segment::RightUpperArm, Segment::LeftUpperArm}) {
     SegmentDescription& d = s[int(seg)];
     const double side = d.placement.y() < 0 ? -1 : 1;

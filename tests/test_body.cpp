@@ -70,8 +70,8 @@ TEST(BodyModel, ChestTurnsOnTheTorsoAboutTheSpine) {
   std::uniform_real_distribution<double> u(-0.4, 0.4);
   for (int i = 0; i < 500; ++i) {
     const Eigen::Vector3d p(u(rng), u(rng), 0.3 + u(rng));  // torso frame
-    const double pieces = std::min(signedDistance(torso.shape, p),
-                                   signedDistance(chest.shape, p - chest.placement));
+    const double pieces =
+        std::min(signedDistance(torso.shape, p), signedDistance(chest.shape, p - chest.placement));
     EXPECT_NEAR(pieces, signedDistance(trunk, p), 1e-12);
   }
 

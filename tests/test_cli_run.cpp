@@ -136,9 +136,8 @@ TEST(CliRun, SceneMotionBoxBackgroundAndSolverReachTheRun) {
   EXPECT_EQ(report["evaluation"]["lost_frames"], 0);
 
   // The paper's force dynamics on the same clip: it runs and tracks every frame.
-  ASSERT_EQ(test::runCli("run --quick --quiet --solver force --out " + (dir / "force").string(),
-                         &log),
-            0)
+  ASSERT_EQ(
+      test::runCli("run --quick --quiet --solver force --out " + (dir / "force").string(), &log), 0)
       << log;
   report = nlohmann::json::parse(std::ifstream(dir / "force" / "report.json"));
   EXPECT_EQ(report["solver"], "force");
@@ -210,11 +209,11 @@ TEST(CliRun, CameraDroppingOutExitsWith3AndKeepsTheFramesBefore) {
   ASSERT_TRUE(fs::remove(dir / "data" / "cam4" / "000010.png"));
   const Eigen::Vector3d facing = sceneFacing(*makeStandardScene(true));
   std::string log;
-  const int rc = test::runCli(
-      "run " + (dir / "data" / "manifest.json").string() + " --frames 0:15 --quiet --out " +
-          (dir / "out").string() +
-          fmt::format(" --facing {},{},{}", facing.x(), facing.y(), facing.z()),
-      &log);
+  const int rc =
+      test::runCli("run " + (dir / "data" / "manifest.json").string() +
+                       " --frames 0:15 --quiet --out " + (dir / "out").string() +
+                       fmt::format(" --facing {},{},{}", facing.x(), facing.y(), facing.z()),
+                   &log);
   EXPECT_EQ(rc, 3) << log;  // documented: stopped early
   EXPECT_NE(log.find("stopped early"), std::string::npos) << log;
   EXPECT_NE(log.find("frame 10"), std::string::npos) << log;

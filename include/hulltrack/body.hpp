@@ -46,9 +46,9 @@ enum class Segment : int {
 };
 inline constexpr int kSegmentCount = 11;
 inline constexpr std::array<std::string_view, kSegmentCount> kSegmentNames = {
-    "torso",          "chest",       "head",        "right_upper_arm",
-    "right_forearm",  "left_upper_arm", "left_forearm", "right_thigh",
-    "right_shin",     "left_thigh",  "left_shin"};
+    "torso",         "chest",          "head",         "right_upper_arm",
+    "right_forearm", "left_upper_arm", "left_forearm", "right_thigh",
+    "right_shin",    "left_thigh",     "left_shin"};
 // The first of the four limbs' segments (upper arm or thigh, then forearm or shin, each
 // limb's two segments in a row: right arm, left arm, right leg, left leg).
 inline constexpr int kFirstLimbSegment = int(Segment::RightUpperArm);

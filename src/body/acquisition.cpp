@@ -110,9 +110,9 @@ Axis principalAxis(const Points& points) {
   return a;
 }
 
-// Axis of a near-vertical limb cut out of the body by two horizontal planes (the legs:
-// 0.1 H to 0.45 H): the regression line of the horizontal position on the height, whose
-// direction is the covariance's z column (cov(x, z), cov(y, z), var(z)). Not the major
+// Axis of a near-vertical part cut out of the body by two horizontal planes (the legs:
+// 0.1 H to 0.45 H; the torso band): the regression line of the horizontal position on the height,
+// whose direction is the covariance's z column (cov(x, z), cov(y, z), var(z)). Not the major
 // principal axis: a limb tilted by theta and cut horizontally has horizontal layers that
 // are ellipses r / cos(theta) long in the tilt's direction, and their spread about each
 // layer's centre (r^2 / 4 across the limb, which no axis through the layer centres
@@ -500,25 +500,14 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   const double core_height = torso_top - torso_r - pelvis_z;
   if (!(core_height > 0.1 * h)) return refuse("torso is implausibly short");
   const Eigen::Vector3d pelvis_local = 0.5 * (hip_point[0] + hip_point[1]);
-  // The trunk's lean: its section's centre moves forward by `slope` per metre up the
-  // torso band (least squares over the band's voxels). A person standing at ease leans
-  // by several degrees (the standard scene's by 7, backwards), and an upright slab
-  // around a leaning trunk is fitted by tilting the whole model, which carries the
-  // shoulders and neck 2-3 cm off the places measured for them. So the torso frame is
-  // the body frame turned about y by the lean: its z runs along the trunk.
-  double mean_z = 0, mean_x = 0;
-  for (const auto& p : band) {
-    mean_z += p.z();
-    mean_x += p.x();
-  }
-  mean_z /= double(band.size());
-  mean_x /= double(band.size());
-  double zz = 0, zx = 0;
-  for (const auto& p : band) {
-    zz += (p.z() - mean_z) * (p.z() - mean_z);
-    zx += (p.z() - mean_z) * (p.x() - mean_x);
-  }
-  const double lean = std::atan(std::clamp(zz > 0 ? zx / zz : 0.0, -0.35, 0.35));
+  // The trunk's lean: the line through the torso band's section centres (verticalAxis),
+  // seen from the side. A person standing at ease leans by several degrees (the standard
+  // scene's by 7, backwards), and an upright slab around a leaning trunk is fitted by
+  // tilting the whole model, which carries the shoulders and neck 2-3 cm off the places
+  // measured for them. So the torso frame is the body frame turned about y by the lean:
+  // its z runs along the trunk.
+  const Axis trunk = verticalAxis(band);
+  const double lean = std::atan(std::clamp(trunk.direction.x() / trunk.direction.z(), -0.35, 0.35));
   const Eigen::Matrix3d body_from_torso =
       Eigen::AngleAxisd(lean, Eigen::Vector3d::UnitY()).toRotationMatrix();
   // Body-frame point -> torso frame.
@@ -526,7 +515,8 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     return Eigen::Vector3d(body_from_torso.transpose() * (p - pelvis_local));
   };
   auto trunkAxisAt = [&](double z) {
-    return Eigen::Vector3d(mean_x + std::tan(lean) * (z - mean_z), torso_xy.y(), z);
+    return Eigen::Vector3d(trunk.centroid.x() + std::tan(lean) * (z - trunk.centroid.z()),
+                           torso_xy.y(), z);
   };
   SegmentDescription& torso = seg[int(Segment::Torso)];
   const Eigen::Vector3d core_bottom = inTorso(trunkAxisAt(pelvis_z));

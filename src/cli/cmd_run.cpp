@@ -158,8 +158,7 @@ void printSummary(const PipelineResult& r) {
       "throughput: {:.1f} frames/s end to end; {:.1f} frames/s with reading ({} frames in "
       "{:.2f} s)\n",
       r.pipelineFps(), r.wall_seconds > 0 ? double(r.frames.size()) / r.wall_seconds : 0.0,
-      r.frames.size(),
-      r.wall_seconds);
+      r.frames.size(), r.wall_seconds);
 }
 
 // "x,y,z" in world coordinates.
@@ -309,11 +308,12 @@ int runCommand(const RunArgs& a) {
                100 * evaluation->lost_threshold_m);
   }
   if (write)
-    fmt::print("wrote joints.json, joints.csv{}, report.json{}{}{} and voxels.ply (frame {}) to {}\n",
-               result.acquired() ? ", motion.bvh" : "", evaluation ? ", eval.json" : "",
-               builtin ? ", truth.json" : "",
-               written.empty() ? "" : fmt::format(" and {} overlay/PLY files", written.size()),
-               last_voxels_frame, out.string());
+    fmt::print(
+        "wrote joints.json, joints.csv{}, report.json{}{}{} and voxels.ply (frame {}) to {}\n",
+        result.acquired() ? ", motion.bvh" : "", evaluation ? ", eval.json" : "",
+        builtin ? ", truth.json" : "",
+        written.empty() ? "" : fmt::format(" and {} overlay/PLY files", written.size()),
+        last_voxels_frame, out.string());
   if (!result.error.empty()) {
     fmt::print(stderr, "error: stopped early at {}; the outputs hold the {} frames before it\n",
                result.error, result.frames.size());
@@ -337,7 +337,8 @@ void addRunCommand(CLI::App& app) {
       "tracking. Without DATASET: the built-in standard scene, evaluated against its truth.\n"
       "Writes into --out: joints.json and joints.csv (the format hulltrack eval reads), "
       "motion.bvh, report.json, voxels.ply (last frame), voxels_N.ply (--ply), "
-      "overlays/CAM_N.png (--overlays), eval.json (when the dataset has a truth), truth.json (the built-in scene's truth).\n"
+      "overlays/CAM_N.png (--overlays), eval.json (when the dataset has a truth), truth.json (the "
+      "built-in scene's truth).\n"
       "Exit codes: 0 tracked; 1 bad input; 2 no initialisation pose in the frames (voxel "
       "outputs written, no skeleton); 3 stopped early (a camera dropped out; the frames "
       "before are written).");

@@ -168,10 +168,10 @@ cv::Mat drawModelOverlay(const cv::Mat& mask, const Camera& camera, const BodyMo
   BodyData data;
   forwardKinematics(model, pose, data);
   static const std::array<cv::Scalar, kSegmentCount> colours = {
-      cv::Scalar(60, 200, 255),  cv::Scalar(90, 220, 255),  cv::Scalar(255, 255, 255), cv::Scalar(60, 60, 255),
-      cv::Scalar(120, 120, 255), cv::Scalar(255, 90, 60),   cv::Scalar(255, 170, 120),
+      cv::Scalar(60, 200, 255),  cv::Scalar(90, 220, 255),  cv::Scalar(255, 255, 255),
       cv::Scalar(60, 60, 255),   cv::Scalar(120, 120, 255), cv::Scalar(255, 90, 60),
-      cv::Scalar(255, 170, 120)};
+      cv::Scalar(255, 170, 120), cv::Scalar(60, 60, 255),   cv::Scalar(120, 120, 255),
+      cv::Scalar(255, 90, 60),   cv::Scalar(255, 170, 120)};
   auto pixel = [&](const Eigen::Vector3d& world) -> std::optional<cv::Point> {
     const auto p = camera.project(world);
     if (!p || !p->allFinite() || p->cwiseAbs().maxCoeff() > 1e5) return std::nullopt;

@@ -124,18 +124,18 @@ PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
   // keeps the torque about every joint exactly: tau = J_v(o)^T F + J_w^T M_o.
   for (const auto& limb : kLimbs) {
     const int first_dof = model.segment(limb[0]).dofOffset;
-    dq.segment<4>(first_dof) = gain * jointSpaceAcceleration<4>(model, data, sums, jacobians,
-                                                                {limb[0], limb[1]}, first_dof,
-                                                                minimum_mass);
+    dq.segment<4>(first_dof) =
+        gain * jointSpaceAcceleration<4>(model, data, sums, jacobians, {limb[0], limb[1]},
+                                         first_dof, minimum_mass);
   }
   // The chest's twist likewise, the hinge carrying the chest, the head and both arms.
   if (const int dof = model.segment(Segment::Chest).dofOffset; !lockedDof(model, dof)) {
-    dq[dof] = gain * jointSpaceAcceleration<1>(
-                         model, data, sums, jacobians,
-                         {int(Segment::Chest), int(Segment::Head), int(Segment::RightUpperArm),
-                          int(Segment::RightForearm), int(Segment::LeftUpperArm),
-                          int(Segment::LeftForearm)},
-                         dof, minimum_mass)[0];
+    dq[dof] =
+        gain * jointSpaceAcceleration<1>(model, data, sums, jacobians,
+                                         {int(Segment::Chest), int(Segment::Head),
+                                          int(Segment::RightUpperArm), int(Segment::RightForearm),
+                                          int(Segment::LeftUpperArm), int(Segment::LeftForearm)},
+                                         dof, minimum_mass)[0];
   }
 
   // 3.2.3 Head: alpha = I^-1 tau with torques and inertia about the base of the head.

@@ -26,11 +26,11 @@ PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
                               double gain, double minimum_mass);
 
 // argmin of the sum of squared signed distances, linearised, with damping
-// `damping` * diag(H): all DOF coupled; locked DOF (lockedDof()) stay at zero. Each segment also gets the stiffness of
-// minimum_mass voxels spread over it, the counterpart of the force dynamics' floor.
-// hidden_mass[s] > 0 adds as many virtual voxels that pull segment s (s > 0) back to
-// where the frame started relative to its parent, `to_frame_start` being the tangent
-// from the current pose to the frame's first pose.
+// `damping` * diag(H): all DOF coupled; locked DOF (lockedDof()) stay at zero. Each segment also
+// gets the stiffness of minimum_mass voxels spread over it, the counterpart of the force dynamics'
+// floor. hidden_mass[s] > 0 adds as many virtual voxels that pull segment s (s > 0) back to where
+// the frame started relative to its parent, `to_frame_start` being the tangent from the current
+// pose to the frame's first pose.
 PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
                             const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
                             double damping, double minimum_mass,
