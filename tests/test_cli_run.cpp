@@ -199,7 +199,7 @@ TEST(CliRun, RealisticImageryOverARealRoomTracksEveryFrame) {
       << log;
   const auto report = nlohmann::json::parse(std::ifstream(dir / "report.json"));
   EXPECT_EQ(report["evaluation"]["lost_frames"], 0);
-  EXPECT_LT(report["evaluation"]["mean_m"].get<double>(), 0.044);  // 3.9 cm measured
+  EXPECT_LT(report["evaluation"]["mean_m"].get<double>(), 0.036);  // 3.18 cm measured
 }
 
 TEST(CliRun, CameraDroppingOutExitsWith3AndKeepsTheFramesBefore) {

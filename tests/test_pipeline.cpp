@@ -14,16 +14,15 @@ namespace hulltrack {
 namespace {
 
 // What the pipeline reaches today on the quick standard scene at two-inch voxels, perfect
-// silhouettes, Levenberg-Marquardt tracker (measured 2026-12-13 after the association
-// reach became 0.035 m plus half a voxel: mean 3.26 cm, worst joint mean 5.21 cm (right
-// shoulder), no lost frame; before, 3.50 and 4.95 cm, and before the tracker held hidden
-// arms and each arm got its own length 4.13 and 5.9 cm). The mean bound has about 10%
-// headroom; the joint bound only 5%, since the right shoulder got worse on this clip
-// while the full clip improved. The issue asks for 2.0 cm and 3.5 cm per joint; the
-// quick clip blends out of the T-pose in 0.3 s, and the arms' fast swing down is where
-// the tracker still falls behind (see the printed table).
-constexpr double kMeanBound = 0.036;
-constexpr double kJointBound = 0.055;
+// silhouettes, Levenberg-Marquardt tracker (measured 2026-12-13 after the chest began to
+// turn on the torso and acquisition measured the trunk's lean: mean 2.76 cm, worst joint
+// mean 4.24 cm (right hand), no lost frame; before, 3.26 and 5.21 cm (right shoulder),
+// and before the tracker held hidden arms and each arm got its own length 4.13 and 5.9
+// cm). Both bounds have about 11% headroom. The issue asks for 2.0 cm and 3.5 cm per
+// joint; the quick clip blends out of the T-pose in 0.3 s, and the arms' fast swing is
+// where the tracker still falls behind (see the printed table).
+constexpr double kMeanBound = 0.031;
+constexpr double kJointBound = 0.047;
 
 class PipelineQuickScene : public ::testing::Test {
  protected:
