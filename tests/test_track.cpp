@@ -3,12 +3,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "hulltrack/error.hpp"
 #include "hulltrack/tracker.hpp"
 #include "test_track_voxels.hpp"
 #include "track/constraints.hpp"
+#include "track/containment.hpp"
 
 namespace hulltrack {
 namespace {
@@ -128,6 +130,54 @@ TEST(TrackGaussNewton, FindsTheChestsTwistAndALockedChestStays) {
     for (int f = 0; f < 5; ++f) locked.track(voxels, kOneInch);
     EXPECT_EQ(locked.pose().hingeAngle[int(Segment::Chest)], 0.0) << lm;
   }
+}
+
+// The hull-containment term: a body inside its hull gets none; a forearm bent off the
+// body into empty space gets pulls whose Gauss-Newton step brings the wrist back towards
+// where the hull has it; the legs get none (see track/containment.hpp).
+TEST(TrackGaussNewton, HullContainmentPullsABentAwayForearmBack) {
+  const BodyModel model = defaultBodyModel(1.75);
+  const Pose truth = test::walkingPose(model, 0.5);
+  detail::VoxelFrame frame;
+  frame.reserve(1);
+  frame.prepare(voxelizeBody(model, truth, kOneInch), kOneInch);
+  BodyData data;
+  detail::ContainmentTerm term;
+  forwardKinematics(model, truth, data);
+  detail::containmentTerm(model, data, frame, 10, term);
+  EXPECT_EQ(term.outside, 0);
+
+  const int forearm = int(Segment::LeftForearm);
+  Pose bent = truth;
+  bent.hingeAngle[forearm] += 1.0;
+  bent.jointRotation[int(Segment::RightThigh)] =
+      bent.jointRotation[int(Segment::RightThigh)] *
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitY()));
+  forwardKinematics(model, bent, data);
+  detail::containmentTerm(model, data, frame, 10, term);
+  EXPECT_GT(term.outside, 2);
+  // Only the bent forearm's own joints (its elbow and the upper arm it hangs on) pull.
+  const int first_leg = model.segment(Segment::RightThigh).dofOffset;
+  EXPECT_EQ(term.gradient.tail(kPoseDof - first_leg).norm(), 0.0);
+  EXPECT_GT(std::abs(term.gradient[model.segment(Segment::LeftForearm).dofOffset]), 0.0);
+  // A few damped steps on the left arm's four DOF (in the tracker the torso's own voxels
+  // hold the rest).
+  const int arm = model.segment(Segment::LeftUpperArm).dofOffset;
+  const double before = test::jointError(model, bent, truth, Joint::LeftWrist);
+  Pose pose = bent;
+  for (int step = 0; step < 5; ++step) {
+    forwardKinematics(model, pose, data);
+    detail::containmentTerm(model, data, frame, 10, term);
+    Eigen::Matrix4d h = term.hessian.block<4, 4>(arm, arm);
+    h.diagonal().array() *= 2;  // Levenberg-Marquardt damping, as the solver's
+    h.diagonal().array() += 1e-9;
+    PoseTangent dq = PoseTangent::Zero();
+    dq.segment<4>(arm) = h.ldlt().solve(term.gradient.segment<4>(arm));
+    pose = integrate(model, pose, dq);
+  }
+  const double after = test::jointError(model, pose, truth, Joint::LeftWrist);
+  EXPECT_LT(after, 0.5 * before) << before << " -> " << after;
+  std::printf("hull containment: left wrist %.1f -> %.1f mm\n", 1e3 * before, 1e3 * after);
 }
 
 TEST(TrackForceDynamics, FollowsAWalkFrameToFrame) {

@@ -77,7 +77,7 @@ struct PipelineOptions {
   double acquisition_voxel_size = kOneInch;
   SensorOptions sensor;
   AcquisitionOptions acquisition;
-  // Levenberg-Marquardt by default: on the standard scene it follows the walk (2.23 cm
+  // Levenberg-Marquardt by default: on the standard scene it follows the walk (2.12 cm
   // mean joint error at two-inch over the 165 frames, none lost) where the paper's force
   // dynamics, as tuned today, loses it (13.0 cm, 50 of the 165 frames lost).
   TrackerOptions tracker = [] {

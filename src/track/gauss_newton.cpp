@@ -44,7 +44,8 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
                             const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
                             double damping, double minimum_mass,
                             const std::array<double, kSegmentCount>& hidden_mass,
-                            const PoseTangent& to_frame_start) {
+                            const PoseTangent& to_frame_start,
+                            const ContainmentTerm* containment) {
   Eigen::Matrix<double, kPoseDof, kPoseDof> hessian =
       Eigen::Matrix<double, kPoseDof, kPoseDof>::Zero();
   PoseTangent gradient = PoseTangent::Zero();
@@ -80,6 +81,10 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
     gradient.noalias() += local.transpose() * sums[s].gradient;
     if (s > 0 && hidden_mass[s] > 0)
       holdHidden(model, s, local, hidden_mass[s] * unit_floor, to_frame_start, hessian, gradient);
+  }
+  if (containment) {
+    hessian += containment->hessian;
+    gradient += containment->gradient;
   }
   // A locked joint (the paper's rigid torso: a chest without range) takes no step.
   for (int dof = 0; dof < kPoseDof; ++dof) {

@@ -5,6 +5,7 @@
 
 #include "hulltrack/body.hpp"
 #include "track/association.hpp"
+#include "track/containment.hpp"
 
 namespace hulltrack::detail {
 
@@ -35,7 +36,8 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
                             const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
                             double damping, double minimum_mass,
                             const std::array<double, kSegmentCount>& hidden_mass,
-                            const PoseTangent& to_frame_start);
+                            const PoseTangent& to_frame_start,
+                            const ContainmentTerm* containment = nullptr);
 
 // Upper bound on how far any surface point moves under a tangent step dq.
 double motionBound(const BodyModel& model, const AllSegmentJacobians& jacobians,

@@ -34,6 +34,8 @@ bool TrackerOptions::isValid(std::string* why) const {
   if (!(collisionTolerance >= 0)) return fail("collisionTolerance must be >= 0");
   if (!(hiddenSegmentFraction >= 0 && hiddenSegmentFraction <= 1))
     return fail("hiddenSegmentFraction must be in [0, 1]");
+  if (!(hullContainmentWeight >= 0 && hullContainmentWeight < 1e6))
+    return fail("hullContainmentWeight must be >= 0");
   if (expectedVoxelCount < 1) return fail("expectedVoxelCount must be positive");
   return true;
 }
@@ -60,6 +62,7 @@ struct Tracker::Impl {
   detail::Associator associator;
   detail::AllSegmentSums sums;
   detail::AllSegmentJacobians jacobians;
+  detail::ContainmentTerm containment;
 };
 
 Tracker::Tracker(const BodyModel& model, const Pose& initial, const TrackerOptions& options) {
@@ -122,9 +125,12 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
         hidden_mass[seg] =
             std::max(0.0, opt.hiddenSegmentFraction * fully_seen - s.sums[seg].count);
       }
-      dq = detail::gaussNewtonStep(s.model, s.data, s.sums, s.jacobians, opt.damping,
-                                   opt.minimumSegmentMass, hidden_mass,
-                                   difference(s.model, s.pose, frame_start));
+      const bool contain = opt.hullContainmentWeight > 0;
+      if (contain)
+        detail::containmentTerm(s.model, s.data, s.frame, opt.hullContainmentWeight, s.containment);
+      dq = detail::gaussNewtonStep(
+          s.model, s.data, s.sums, s.jacobians, opt.damping, opt.minimumSegmentMass, hidden_mass,
+          difference(s.model, s.pose, frame_start), contain ? &s.containment : nullptr);
     } else {
       dq = detail::forceDynamicsStep(s.model, s.data, s.sums, s.jacobians, opt.stepGain,
                                      opt.minimumSegmentMass);

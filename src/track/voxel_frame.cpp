@@ -18,6 +18,9 @@ void VoxelFrame::reserve(int voxel_count) {
 }
 
 int VoxelFrame::prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel_size) {
+  for (int i = 0; i < occupied_; ++i) occupancy_[cell_[i]] = 0;  // the last frame's
+  occupied_ = 0;
+  dims_.setZero();
   size_ = 0;
   const int n = int(voxels.size());
   if (n == 0 || !(voxel_size > 0)) return 0;
@@ -36,6 +39,10 @@ int VoxelFrame::prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel
   const size_t cells = size_t(dims.x()) * dims.y() * dims.z();
   if (cells > occupancy_.size()) occupancy_.assign(cells, 0);
   const int sx = 1, sy = dims.x(), sz = dims.x() * dims.y();
+  dims_ = dims;
+  voxel_size_ = voxel_size;
+  origin_ = origin + float(voxel_size) * (lo - Eigen::Vector3i::Constant(2)).cast<float>();
+  occupied_ = n;
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3i c =
         Eigen::Vector3i(((voxels[i] - origin) * inv).array().round().cast<int>()) - lo +
@@ -51,7 +58,6 @@ int VoxelFrame::prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel
     auto open = [&](int step) { return !(occupancy_[c + step] | occupancy_[c + 2 * step]); };
     if (open(sx) || open(-sx) || open(sy) || open(-sy) || open(sz) || open(-sz)) keep_[kept++] = i;
   }
-  for (int i = 0; i < n; ++i) occupancy_[cell_[i]] = 0;  // leave the grid clean
   // Counting sort of the kept voxels by z layer.
   const int layers = dims.z();
   bucket_.assign(size_t(layers) + 1, 0);
@@ -66,6 +72,28 @@ int VoxelFrame::prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel
   }
   size_ = kept;
   return kept;
+}
+
+bool VoxelFrame::nearestOccupied(const Eigen::Vector3d& p, int reach,
+                                 Eigen::Vector3d* centre) const {
+  if (dims_.x() == 0) return false;
+  const Eigen::Vector3i c =
+      ((p.cast<float>() - origin_) / float(voxel_size_)).array().round().cast<int>();
+  const Eigen::Vector3i lo = (c.array() - reach).max(0);
+  const Eigen::Vector3i hi = (c.array() + reach).min(dims_.array() - 1);
+  double best = 1e30;
+  for (int z = lo.z(); z <= hi.z(); ++z)
+    for (int y = lo.y(); y <= hi.y(); ++y)
+      for (int x = lo.x(); x <= hi.x(); ++x) {
+        if (!occupancy_[size_t(x) + size_t(dims_.x()) * (y + size_t(dims_.y()) * z)]) continue;
+        const Eigen::Vector3d q = origin_.cast<double>() + voxel_size_ * Eigen::Vector3d(x, y, z);
+        const double d = (q - p).squaredNorm();
+        if (d < best) {
+          best = d;
+          *centre = q;
+        }
+      }
+  return best < 1e30;
 }
 
 void VoxelFrame::zRange(float z_lo, float z_hi, int* begin, int* end) const {

@@ -26,14 +26,25 @@ class VoxelFrame {
   const float* z() const { return z_.data(); }
   // Index range [begin, end) of voxels with z in [z_lo, z_hi].
   void zRange(float z_lo, float z_hi, int* begin, int* end) const;
+  // Occupancy of the whole frame (every voxel, not only the boundary): the centre of an
+  // occupied cell nearest to `p` among the cells at most `reach` cells away along each
+  // axis from p's cell; false when there is none.
+  bool nearestOccupied(const Eigen::Vector3d& p, int reach, Eigen::Vector3d* centre) const;
+  double voxelSize() const { return voxel_size_; }
 
  private:
   int size_ = 0;
   std::vector<float> x_, y_, z_;
-  std::vector<int> cell_;                // per input voxel: its linear grid cell
-  std::vector<int> keep_;                // boundary voxel indices (into the input)
-  std::vector<int> bucket_;              // counting sort by z layer
-  std::vector<std::uint8_t> occupancy_;  // dense grid over the voxels' box; kept all zero
+  std::vector<int> cell_;    // per input voxel: its linear grid cell
+  std::vector<int> keep_;    // boundary voxel indices (into the input)
+  std::vector<int> bucket_;  // counting sort by z layer
+  // Dense grid over the voxels' box plus two empty layers, 1 = occupied; this frame's
+  // cells are cleared at the next prepare().
+  std::vector<std::uint8_t> occupancy_;
+  int occupied_ = 0;                                  // entries of cell_ set in occupancy_
+  Eigen::Vector3f origin_ = Eigen::Vector3f::Zero();  // world centre of cell (0, 0, 0)
+  Eigen::Vector3i dims_ = Eigen::Vector3i::Zero();
+  double voxel_size_ = 0;
 };
 
 }  // namespace hulltrack::detail

@@ -1,0 +1,37 @@
+#pragma once
+// The body lies inside its visual hull. Voxel springs pull the model's surface towards
+// the voxels near it, but nothing pulls back a part of the model that has moved out of
+// the hull into empty space: a forearm that the hull has merged with the torso keeps
+// only a few voxels of its own (the hidden-arm hold then keeps its elbow angle), and
+// one bent forward off the body is as cheap as the true one lying against it. This term
+// pulls such a part back: points on each arm segment's core (its axis, a radius inside
+// the body) that have no occupied voxel centre within half a voxel's diagonal of them,
+// the farthest a point of an occupied cell lies from its centre, are drawn towards the
+// nearest one.
+//
+// Arms only: legs pass each other at every step, where the nearest voxel of a shin
+// that has moved out of the hull is often the other leg's (on the standard scene, all
+// segments: 2.27 cm mean joint error at two-inch, against 2.12 with the arms only and
+// 2.23 without the term; a foot was pulled into the other leg for 5 frames).
+#include <Eigen/Core>
+
+#include "hulltrack/body.hpp"
+#include "track/voxel_frame.hpp"
+
+namespace hulltrack::detail {
+
+// Gauss-Newton terms in the tangent space: hessian = sum w J^T n n^T J, gradient =
+// sum w e J^T n, for each core point outside the hull, n the direction to its nearest
+// voxel centre and e the distance beyond the tolerance.
+struct ContainmentTerm {
+  Eigen::Matrix<double, kPoseDof, kPoseDof> hessian;
+  PoseTangent gradient;
+  int outside = 0;  // core points with no voxel near them
+};
+
+// Each core point outside counts as `weight` voxel springs. Needs forwardKinematics()
+// and frame.prepare() first.
+void containmentTerm(const BodyModel& model, const BodyData& data, const VoxelFrame& frame,
+                     double weight, ContainmentTerm& out);
+
+}  // namespace hulltrack::detail
