@@ -1,9 +1,12 @@
 // The sensor on the standard bench rig (DESIGN.md): 4 cameras, 640x480, the [-1,1]^2 x
 // [0,2] m box, the person of the standard scene (real motion capture, CMU 131_01, placed
-// in the volume as `hulltrack run` places it) over a uniform background with sensor noise. Per 4-camera frame: upload, background subtraction,
-// cleanup, carving + compaction, readback and the whole sensor, on the Vulkan device
-// (lavapipe on CI) and on the CPU twins in the same run, plus OpenCV's MOG2 on the same
-// four frames as the peer a user would otherwise pick.
+// in the volume as `hulltrack run` places it) over a uniform background with sensor noise. Per
+// 4-camera frame: upload, background subtraction, cleanup, carving + compaction, readback and the
+// whole sensor, on the Vulkan device (lavapipe on CI) and on the CPU twins in the same run, plus
+// OpenCV's MOG2 on the same four frames as the peer a user would otherwise pick. The sensor runs at
+// the image scale the pipeline picks (auto: s = 2 at two-inch on this rig, 1 finer); the *_full
+// rows run two-inch at full resolution (s = 1) beside it. Compare them within one run with
+// --benchmark_enable_random_interleaving --benchmark_repetitions=N.
 //
 // Stage times are reported as counters (milliseconds per frame, averaged over the run);
 // the benchmark's own time is the whole sensor.
@@ -50,10 +53,12 @@ std::shared_ptr<GpuContext> gpu() {
   return ctx;
 }
 
-void BM_Sensor(benchmark::State& state, bool use_gpu, double voxel_size) {
+void BM_Sensor(benchmark::State& state, bool use_gpu, double voxel_size, int image_scale) {
   const BenchScene& s = scene();
   std::shared_ptr<GpuContext> ctx = use_gpu ? gpu() : nullptr;
-  Sensor sensor(s.rig, VoxelGrid::benchVolume(voxel_size), {}, ctx);
+  SensorOptions options;
+  options.image_scale = image_scale;
+  Sensor sensor(s.rig, VoxelGrid::benchVolume(voxel_size), options, ctx);
   for (std::size_t c = 0; c < s.rig.size(); ++c) sensor.learnBackground(c, s.empty[c]);
   sensor.process(s.frame);  // warm-up: first submission, page faults
   SensorTimings sum;
@@ -75,7 +80,8 @@ void BM_Sensor(benchmark::State& state, bool use_gpu, double voxel_size) {
   state.counters["readback_ms"] = sum.readback_ms / n;
   state.counters["voxels"] = double(voxels);
   state.counters["fps"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
-  state.SetLabel(sensor.deviceName());
+  state.counters["image_scale"] = sensor.imageScale();
+  state.SetLabel(sensor.deviceName() + ", image scale " + std::to_string(sensor.imageScale()));
 }
 
 void BM_Mog2FourCameras(benchmark::State& state) {
@@ -93,12 +99,31 @@ void BM_Mog2FourCameras(benchmark::State& state) {
   state.SetLabel("opencv mog2, cpu");
 }
 
-BENCHMARK_CAPTURE(BM_Sensor, gpu_two_inch, true, kTwoInch)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Sensor, gpu_one_inch, true, kOneInch)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Sensor, gpu_half_inch, true, kHalfInch)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Sensor, cpu_two_inch, false, kTwoInch)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Sensor, cpu_one_inch, false, kOneInch)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Sensor, cpu_half_inch, false, kHalfInch)->Unit(benchmark::kMillisecond)->UseRealTime();
+constexpr int kAuto = kAutoImageScale;
+BENCHMARK_CAPTURE(BM_Sensor, gpu_two_inch, true, kTwoInch, kAuto)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Sensor, gpu_two_inch_full, true, kTwoInch, 1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Sensor, gpu_one_inch, true, kOneInch, kAuto)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Sensor, gpu_half_inch, true, kHalfInch, kAuto)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Sensor, cpu_two_inch, false, kTwoInch, kAuto)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Sensor, cpu_two_inch_full, false, kTwoInch, 1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Sensor, cpu_one_inch, false, kOneInch, kAuto)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Sensor, cpu_half_inch, false, kHalfInch, kAuto)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_Mog2FourCameras)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

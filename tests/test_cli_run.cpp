@@ -6,6 +6,7 @@
 
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "hulltrack/evaluation.hpp"
 #include "hulltrack/pipeline.hpp"
@@ -44,11 +45,12 @@ TEST(CliRun, SyntheticDatasetWritesJointsBvhReportOverlaysAndPly) {
   // A dataset does not say which way its person faces in the T-pose: --facing does, here
   // the direction the scene reports for its walker.
   const Eigen::Vector3d facing = sceneFacing(*makeStandardScene(true));
-  const int rc =
-      test::runCli("run " + (dir / "data" / "manifest.json").string() + " --frames 0:15 --out " +
-                       out.string() + " --overlays 0,12 --ply 12 --bvh-units cm --quiet --facing " +
-                       fmt::format("{},{},{}", facing.x(), facing.y(), facing.z()),
-                   &log);
+  const int rc = test::runCli(
+      "run " + (dir / "data" / "manifest.json").string() + " --frames 0:15 --out " + out.string() +
+          " --overlays 0,12 --ply 12 --bvh-units cm --quiet --image-scale auto "
+          "--facing " +
+          fmt::format("{},{},{}", facing.x(), facing.y(), facing.z()),
+      &log);
   ASSERT_EQ(rc, 0) << log;
   for (const char* file :
        {"joints.json", "joints.csv", "motion.bvh", "report.json", "eval.json", "voxels.ply",
@@ -59,6 +61,12 @@ TEST(CliRun, SyntheticDatasetWritesJointsBvhReportOverlaysAndPly) {
   EXPECT_EQ(report["frames"]["tracked"], 15);
   EXPECT_EQ(report["voxels_per_frame"].size(), 15u);
   EXPECT_EQ(report["voxel_size"], "two-inch");
+  // Auto: two-inch voxels are classified at half resolution, the one-inch acquisition
+  // at full resolution; the overlays are drawn on the masks, at the sensor's size.
+  EXPECT_EQ(report["image_scale"], 2);
+  EXPECT_EQ(report["acquisition_image_scale"], 1);
+  EXPECT_NE(log.find("image scale: 2 (320x240 per camera"), std::string::npos) << log;
+  EXPECT_EQ(cv::imread((out / "overlays/cam4_000012.png").string()).size(), cv::Size(320, 240));
   EXPECT_FALSE(report["device"].get<std::string>().empty());
   EXPECT_GT(report["fps"]["pipeline"].get<double>(), 0);
   for (const char* stage : {"upload", "background", "cleanup", "carve", "readback", "tracking"})
@@ -135,12 +143,20 @@ TEST(CliRun, SceneMotionBoxBackgroundAndSolverReachTheRun) {
   EXPECT_LT(report["evaluation"]["mean_m"].get<double>(), 0.05);
   EXPECT_EQ(report["evaluation"]["lost_frames"], 0);
 
-  // The paper's force dynamics on the same clip: it runs and tracks every frame.
-  ASSERT_EQ(test::runCli("run --quick --quiet --solver force --out " + (dir / "force").string(),
+  EXPECT_EQ(report["image_scale"], 1);  // the default: full resolution
+
+  // The paper's force dynamics on the same clip, at half resolution: it runs and tracks
+  // every frame.
+  ASSERT_EQ(test::runCli("run --quick --quiet --solver force --image-scale 2 --out " +
+                             (dir / "force").string(),
                          &log),
             0)
       << log;
   report = nlohmann::json::parse(std::ifstream(dir / "force" / "report.json"));
+  EXPECT_EQ(report["image_scale"], 2);
+  EXPECT_EQ(report["acquisition_image_scale"], 2);  // asked, not auto: both sensors
+  EXPECT_NE(log.find("image scale: 2 (320x240 per camera; --image-scale 2)"), std::string::npos)
+      << log;
   EXPECT_EQ(report["solver"], "force");
   EXPECT_EQ(report["frames"]["tracked"], report["frames"]["processed"]);
   EXPECT_GT(report["evaluation"]["frames"].get<int>(), 0);
@@ -193,6 +209,8 @@ TEST(CliRun, BadArgumentsAreClearErrors) {
   EXPECT_NE(log.find("--bvh-units"), std::string::npos) << log;
   EXPECT_EQ(test::runCli("run --quick --voxel huge", &log), 1);
   EXPECT_NE(log.find("voxel size"), std::string::npos) << log;
+  EXPECT_EQ(test::runCli("run --quick --image-scale 3", &log), 1);
+  EXPECT_NE(log.find("image scale '3'"), std::string::npos) << log;
 }
 
 TEST(CliBench, QuickTwoInchTablesGpuAndCpuAndWritesJson) {
@@ -203,9 +221,17 @@ TEST(CliBench, QuickTwoInchTablesGpuAndCpuAndWritesJson) {
   ASSERT_EQ(rc, 0) << log;
   EXPECT_NE(log.find("two-inch"), std::string::npos) << log;
   const auto report = nlohmann::json::parse(std::ifstream(dir / "bench.json"));
-  ASSERT_EQ(report["results"].size(), 2u);  // GPU pipeline and CPU twins
+  // GPU pipeline and CPU twins at the auto scale (2 at two-inch on the bench rig), then
+  // both at full resolution for comparison.
+  EXPECT_EQ(report["image_scale_option"], "auto");
+  ASSERT_EQ(report["results"].size(), 4u);
   EXPECT_EQ(report["results"][0]["pipeline"], "gpu");
   EXPECT_EQ(report["results"][1]["pipeline"], "cpu");
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(report["results"][i]["image_scale"], i < 2 ? 2 : 1) << i;
+    EXPECT_EQ(report["results"][i]["full_resolution_comparison"], i >= 2) << i;
+  }
+  EXPECT_NE(log.find("scale"), std::string::npos) << log;
   for (const auto& row : report["results"]) {
     EXPECT_TRUE(row["acquired"].get<bool>());
     EXPECT_GT(row["fps"].get<double>(), 0);

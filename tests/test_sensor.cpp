@@ -54,11 +54,14 @@ TEST(Sensor, GpuPipelineEqualsCpuTwinsFrameByFrame) {
     const auto e = emptyScene(rig, rng);
     for (std::size_t c = 0; c < rig.size(); ++c) learning[c].push_back(e[c]);
   }
-  for (int variant = 0; variant < 3; ++variant) {
+  // Variants: defaults; no cleanup; whole images; half resolution (image scale 2: both
+  // twins read the same reduced frames).
+  for (int variant = 0; variant < 4; ++variant) {
     SensorOptions options;
     const bool cleanup = variant != 1;
     options.cleanup_enabled = cleanup;
     options.restrict_to_volume = variant != 2;
+    options.image_scale = variant == 3 ? 2 : 1;
     auto ctx = GpuContext::create({"", true});
     Sensor gpu(rig, VoxelGrid::benchVolume(kTwoInch), options, ctx);
     Sensor cpu(rig, VoxelGrid::benchVolume(kTwoInch), options, nullptr);
@@ -75,9 +78,12 @@ TEST(Sensor, GpuPipelineEqualsCpuTwinsFrameByFrame) {
           {{s, 0, 1.4, 0.15}, {0, s, 0.8, 0.25}, {-0.3, -0.2 + s, 0.3, 0.12}});
       const SensorFrame& g = gpu.process(frames);
       const SensorFrame& c = cpu.process(frames);
-      for (std::size_t k = 0; k < rig.size(); ++k)
+      for (std::size_t k = 0; k < rig.size(); ++k) {
+        ASSERT_EQ(g.masks[k].size(), cv::Size(640, 480) / options.image_scale);
+        ASSERT_EQ(c.masks[k].size(), g.masks[k].size());
         ASSERT_EQ(cv::countNonZero(g.masks[k] != c.masks[k]), 0)
             << "camera " << k << " frame " << frame << " variant " << variant;
+      }
       ASSERT_GT(c.voxels.size(), 200u);
       ASSERT_EQ(g.voxels.indices, c.voxels.indices) << "frame " << frame;
       EXPECT_GT(g.timings.total_ms, 0.0);
@@ -190,6 +196,46 @@ TEST(Sensor, Utrecht4HullAgreesWithTheSilhouettes) {
   }
   std::printf("utrecht4 mean IoU %.3f, %zu voxels\n", sum / 4, result.voxels.size());
   EXPECT_GE(sum / 4, 0.85);
+}
+
+// What half resolution costs the hull on real footage at two-inch voxels: each hull
+// projected into the full-resolution cameras and scored against the full-resolution
+// silhouettes (inside the volume's image), at image scale 1 and 2. Printed for the
+// README; the bound keeps s = 2 within 0.02 of s = 1.
+TEST(Sensor, Utrecht4TwoInchHullAtHalfResolutionScoresAsAtFull) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  const Dataset dataset =
+      loadDataset(std::filesystem::path(HULLTRACK_SOURCE_DIR) / "tests/data/utrecht4.json");
+  const VoxelGrid grid = VoxelGrid::fromBox(*dataset.volume_min, *dataset.volume_max, kTwoInch);
+  DatasetReader reader(dataset);
+  std::vector<cv::Mat> frames;
+  ASSERT_TRUE(reader.read(0, frames));
+  std::vector<std::vector<cv::Mat>> empty;
+  for (std::size_t c = 0; c < dataset.rig.size(); ++c) empty.push_back(reader.emptyScene(c, 0));
+  double mean[2] = {0, 0};
+  std::vector<cv::Mat> silhouettes, footprints;  // of the full-resolution sensor
+  for (const int scale : {1, 2}) {
+    SensorOptions options;
+    options.image_scale = scale;
+    Sensor sensor(dataset.rig, grid, options, nullptr);
+    for (std::size_t c = 0; c < dataset.rig.size(); ++c) sensor.learnBackground(c, empty[c]);
+    const SensorFrame& result = sensor.process(frames);
+    if (scale == 1)
+      for (std::size_t c = 0; c < dataset.rig.size(); ++c) {
+        silhouettes.push_back(result.masks[c].clone());
+        footprints.push_back(volumeFootprint(sensor.lut(), dataset.rig.cameras[c]));
+      }
+    for (std::size_t c = 0; c < dataset.rig.size(); ++c) {
+      const cv::Mat hull = projectHull(result.voxels, kTwoInch, dataset.rig.cameras[c]);
+      const double iou = maskIoU(hull, silhouettes[c] & footprints[c]);
+      std::printf("utrecht4 two-inch scale %d %s IoU %.3f\n", scale,
+                  dataset.rig.cameras[c].name.c_str(), iou);
+      mean[scale - 1] += iou / double(dataset.rig.size());
+    }
+    std::printf("utrecht4 two-inch scale %d mean IoU %.3f, %zu voxels\n", scale, mean[scale - 1],
+                result.voxels.size());
+  }
+  EXPECT_GE(mean[1], mean[0] - 0.02);
 }
 
 }  // namespace

@@ -75,6 +75,12 @@ struct PipelineOptions {
   // acquireBody(): at two-inch voxels a forearm is a line of a dozen voxels, too few to
   // measure a limb from, while tracking at two-inch works. 0 = acquire at voxel_size.
   double acquisition_voxel_size = kOneInch;
+  // sensor.image_scale = kAutoImageScale lets each sensor, the acquisition's at its finer
+  // voxels too, classify at the coarsest resolution its voxels allow (chooseImageScale;
+  // on the bench rig s = 2 at two-inch, 1 at one-inch and finer): 3.5 times the
+  // throughput at two-inch. It is not the default because the built-in scene with
+  // sensor noise (sigma >= 4) then loses the right forearm from frame ~126 on (2.59 cm
+  // mean joint error against 2.23 at full resolution; noise-free 2.07 against 2.23).
   SensorOptions sensor;
   AcquisitionOptions acquisition;
   // Levenberg-Marquardt by default: on the standard scene it follows the walk (2.39 cm
@@ -120,6 +126,8 @@ struct PipelineResult {
   std::string device;  // Sensor::deviceName()
   double voxel_size = 0;
   VoxelGrid grid;
+  int image_scale = 1;                 // Sensor::imageScale() of the tracking sensor
+  int acquisition_image_scale = 0;     // of the acquisition's sensor; 0 when there is none
   int first_frame = 0, end_frame = 0;  // the range asked for (end = source end if known)
   double fps = 30;                     // the source's frame rate
   std::optional<BodyModel> model;
@@ -171,6 +179,9 @@ class Pipeline {
   PipelineResult run(PipelineSource& source, const PipelineCallbacks& callbacks = {});
 
   const Sensor& sensor() const;
+  // The sensor carving at acquisition_voxel_size before the body is acquired, or null
+  // when acquisition uses sensor().
+  const Sensor* acquisitionSensor() const;
   const PipelineOptions& options() const;
   // The body acquired by the run in progress (from its acquisition frame on) or by the
   // last run; null before any acquisition. Lets a frame callback draw the model.

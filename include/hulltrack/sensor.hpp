@@ -2,8 +2,13 @@
 // The RTS^3 sensor (the paper's Section 2): N synchronised camera frames in, N
 // silhouettes and the compacted list of occupied voxels out.
 //
-//   frames (host, BGR8) -> upload -> background subtraction (GPU) -> cleanup (CPU,
-//   contours) -> carving via the voxel LUT + compaction (GPU) -> readback -> VoxelList
+//   frames (host, BGR8) -> reduction by the image scale (CPU) -> upload -> background
+//   subtraction (GPU) -> cleanup (CPU, contours) -> carving via the voxel LUT +
+//   compaction (GPU) -> readback -> VoxelList
+//
+// The sensor runs at 1/s of the cameras' resolution (image_scale.hpp): every stage after
+// the reduction, the masks it returns included, belongs to Sensor::rig(), the input rig's
+// cameras at that scale.
 //
 // Sensor runs those stages as Vulkan compute shaders on a GpuContext, or, when given no
 // context, runs their plain C++ twins (BackgroundModel, cleanupSilhouette, carveHull) on
@@ -16,6 +21,7 @@
 #include "hulltrack/background.hpp"
 #include "hulltrack/gpu.hpp"
 #include "hulltrack/hull.hpp"
+#include "hulltrack/image_scale.hpp"
 #include "hulltrack/rig.hpp"
 
 namespace hulltrack {
@@ -32,13 +38,18 @@ struct SensorOptions {
   bool restrict_to_volume = true;
   // Voxels seen by fewer cameras are left out of the hull; 0 = every camera of the rig.
   int min_cameras = 0;
+  // Classify at 1/image_scale of the cameras' resolution (1, 2 or 4), or kAutoImageScale:
+  // the scale chooseImageScale() picks for the rig and grid. Cleanup's areas are scaled
+  // with it (scaleCleanup), so `cleanup` is given in full-resolution pixels. 1 keeps the
+  // full resolution (hulltrack silhouettes and hull, which show and score the masks).
+  int image_scale = 1;
 
   bool isValid(std::string* why) const;
 };
 
 // Wall-clock milliseconds of each stage of the last frame, measured on the host.
 struct SensorTimings {
-  double upload_ms = 0;      // frames into device-visible memory
+  double upload_ms = 0;      // frames reduced by the image scale, into device-visible memory
   double background_ms = 0;  // background subtraction
   double cleanup_ms = 0;     // hole filling and speck removal
   double carve_ms = 0;       // carving and compaction
@@ -47,8 +58,9 @@ struct SensorTimings {
 };
 
 struct SensorFrame {
-  // One CV_8U mask per camera (255 = foreground), after cleanup. On the GPU path they
-  // view the sensor's own mapped memory: valid until the next process() call.
+  // One CV_8U mask per camera (255 = foreground), after cleanup, of the size of
+  // Sensor::rig()'s camera (the input size / the image scale). On the GPU path they view
+  // the sensor's own mapped memory: valid until the next process() call.
   std::vector<cv::Mat> masks;
   VoxelList voxels;
   SensorTimings timings;
@@ -64,17 +76,23 @@ class Sensor {
   Sensor(const Sensor&) = delete;
   Sensor& operator=(const Sensor&) = delete;
 
-  // Learns camera `camera`'s background from its empty-scene frames (BGR8 of the
-  // camera's image size). Every camera must be learnt before process().
+  // Learns camera `camera`'s background from its empty-scene frames (BGR8 of the input
+  // camera's image size; reduced like every frame). Every camera must be learnt before
+  // process().
   void learnBackground(std::size_t camera, const std::vector<cv::Mat>& empty_frames);
-  // Processes one synchronised frame set, one BGR8 image per camera in rig order.
-  // Throws hulltrack::Error for a missing camera or an image of the wrong size or type.
+  // Processes one synchronised frame set, one BGR8 image per camera in rig order, of
+  // the input rig's sizes. Throws hulltrack::Error for a missing camera or an image of
+  // the wrong size or type.
   const SensorFrame& process(const std::vector<cv::Mat>& frames);
 
   bool usesGpu() const;
   std::string deviceName() const;  // "cpu" for the CPU twins
   const VoxelLut& lut() const;
+  // The rig the masks, the LUT and the regions belong to: the input rig's cameras at
+  // 1/imageScale() resolution (the input rig itself at scale 1).
   const Rig& rig() const;
+  const Rig& inputRig() const;  // the rig the frames come from, as given
+  int imageScale() const;       // 1, 2 or 4: the option, or what auto chose
   // Per camera the pixels classified (CV_8U, non-zero = classified; whole groups of 4
   // pixels in row-major order), or empty when restrict_to_volume is off.
   const std::vector<cv::Mat>& regions() const;

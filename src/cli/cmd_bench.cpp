@@ -1,6 +1,8 @@
 // `hulltrack bench`: end-to-end throughput, frames in host memory to pose out, on the
 // standard bench rig at two-inch, one-inch and half-inch voxels, GPU pipeline and CPU twins
-// in the same run, with the per-stage breakdown.
+// in the same run, with the per-stage breakdown. Where the image scale (auto by default)
+// is not 1, the same voxel size also runs at full resolution, so the gain shows; the rows'
+// passes are interleaved so that a change in the machine's load hits all rows alike.
 #include <fmt/core.h>
 
 #include <fstream>
@@ -17,13 +19,16 @@ namespace hulltrack::cli {
 namespace {
 
 struct BenchArgs {
-  std::string json, device, voxels = "two-inch,one-inch,half-inch";
+  std::string json, device, voxels = "two-inch,one-inch,half-inch", image_scale = "auto";
   bool quick = false, no_cpu = false, quiet = false;
 };
 
 struct BenchRow {
   std::string pipeline;  // "gpu" or "cpu"
   double voxel_size = 0;
+  std::unique_ptr<Pipeline> runner;
+  int image_scale = 1;      // what the row's sensor runs at
+  bool comparison = false;  // a full-resolution row beside a reduced one
   PipelineResult result;
 };
 
@@ -87,26 +92,40 @@ void runBench(const BenchArgs& a) {
     while (std::getline(items, item, ',')) sizes.push_back(parseVoxelSize(item));
   }
   if (sizes.empty()) throw Error("--voxels: no voxel size given");
+  const int asked_scale = parseImageScale(a.image_scale);
   std::vector<BenchRow> rows;
+  auto addRow = [&](double size, bool use_gpu, int scale, bool comparison) {
+    PipelineOptions options;
+    options.voxel_size = size;
+    options.sensor.image_scale = scale;
+    options.acquisition.facing = sceneFacing(*scene);
+    BenchRow row{use_gpu ? "gpu" : "cpu", size, nullptr, 1, comparison, {}};
+    row.runner = std::make_unique<Pipeline>(rig, options, use_gpu ? gpu : nullptr);
+    row.runner->learnBackground(*source);
+    row.image_scale = row.runner->sensor().imageScale();
+    rows.push_back(std::move(row));
+    return rows.back().image_scale;
+  };
   for (const double size : sizes) {
-    for (const bool use_gpu : {true, false}) {
-      if (!use_gpu && a.no_cpu) continue;
-      PipelineOptions options;
-      options.voxel_size = size;
-      options.acquisition.facing = sceneFacing(*scene);
-      Pipeline pipeline(rig, options, use_gpu ? gpu : nullptr);
-      pipeline.learnBackground(*source);
-      ProgressBar progress(!a.quiet,
-                           fmt::format("{} {}", use_gpu ? "gpu" : "cpu", voxelSizeName(size)));
-      PipelineCallbacks callbacks;
-      int done_before = 0;
-      const int frames_per_pass = source->frameCount();
-      callbacks.progress = [&](int done, int) {
-        progress(done_before + done, passes * frames_per_pass);
-      };
-      BenchRow row{use_gpu ? "gpu" : "cpu", size, {}};
-      for (int pass = 0; pass < passes; ++pass, done_before += frames_per_pass) {
-        PipelineResult r = pipeline.run(*source, callbacks);
+    const int scale = addRow(size, true, asked_scale, false);
+    if (!a.no_cpu) addRow(size, false, asked_scale, false);
+    // The full resolution beside a reduced one, so that the gain shows.
+    if (scale != 1) {
+      addRow(size, true, 1, true);
+      if (!a.no_cpu) addRow(size, false, 1, true);
+    }
+  }
+  {
+    ProgressBar progress(!a.quiet, "bench");
+    const int frames_per_pass = source->frameCount();
+    const int total = passes * int(rows.size()) * frames_per_pass;
+    int done_before = 0;
+    PipelineCallbacks callbacks;
+    callbacks.progress = [&](int done, int) { progress(done_before + done, total); };
+    for (int pass = 0; pass < passes; ++pass) {
+      for (BenchRow& row : rows) {
+        PipelineResult r = row.runner->run(*source, callbacks);
+        done_before += frames_per_pass;
         if (!r.error.empty()) throw Error("bench: " + r.error);
         // Timed as tracking only when there is a body to track.
         if (!r.acquired()) throw Error("bench: " + r.acquisitionReport());
@@ -116,19 +135,20 @@ void runBench(const BenchArgs& a) {
           row.result.frames.insert(row.result.frames.end(), r.frames.begin(), r.frames.end());
         }
       }
-      progress.finish();
-      rows.push_back(std::move(row));
     }
+    progress.finish();
   }
 
   fmt::print(
       "\nEnd to end, frames in host memory to pose out: {} cameras {}x{}, {} x {} frames "
-      "of the short standard scene\ndevice: {}\n\n",
+      "of the short standard scene, passes interleaved over the rows\ndevice: {}; "
+      "--image-scale {}\n\n",
       rig.size(), rig.cameras[0].width, rig.cameras[0].height, passes, scene->frameCount(),
-      gpu->device().name);
-  fmt::print("{:<10} {:<5} {:>8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>6} {:>6}\n",
-             "voxels", "path", "fps", "upload", "bgnd", "clean", "carve", "rdback", "track",
-             "total", "voxels", "target", "paper");
+      gpu->device().name, a.image_scale);
+  fmt::print(
+      "{:<10} {:<5} {:>5} {:>8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>6} {:>6}\n",
+      "voxels", "path", "scale", "fps", "upload", "bgnd", "clean", "carve", "rdback", "track",
+      "total", "voxels", "target", "paper");
   std::vector<std::string> shortfalls;
   nlohmann::json report;
   report["hulltrack_bench"] = 1;
@@ -137,6 +157,7 @@ void runBench(const BenchArgs& a) {
   report["image_size"] = {rig.cameras[0].width, rig.cameras[0].height};
   report["frames"] = passes * scene->frameCount();
   report["quick"] = a.quick;
+  report["image_scale_option"] = a.image_scale;
   for (const BenchRow& row : rows) {
     const PipelineResult& r = row.result;
     const StageTimes s = r.meanTimes();
@@ -144,32 +165,36 @@ void runBench(const BenchArgs& a) {
     for (const PipelineFrame& f : r.frames) voxels += f.voxels;
     if (!r.frames.empty()) voxels /= double(r.frames.size());
     const bool gpu_row = row.pipeline == "gpu";
+    const bool comparison = row.comparison;
     const double target = gpu_row ? targetFps(row.voxel_size) : 0;
     const auto [stage, stage_ms] = largestStage(s);
     fmt::print(
-        "{:<10} {:<5} {:>8.1f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} "
-        "{:>8.0f} {:>6} {:>6}\n",
-        voxelSizeName(row.voxel_size), row.pipeline, r.pipelineFps(), s.upload_ms,
-        s.background_ms, s.cleanup_ms, s.carve_ms, s.readback_ms, s.tracking_ms, s.total_ms,
-        voxels, target > 0 ? fmt::format("{:.0f}", target) : "",
-        gpu_row ? paperFps(row.voxel_size) : "");
+        "{:<10} {:<5} {:>5} {:>8.1f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} "
+        "{:>7.2f} {:>8.0f} {:>6} {:>6}\n",
+        voxelSizeName(row.voxel_size), row.pipeline, row.image_scale, r.pipelineFps(), s.upload_ms,
+        s.background_ms, s.cleanup_ms, s.carve_ms, s.readback_ms, s.tracking_ms, s.total_ms, voxels,
+        target > 0 ? fmt::format("{:.0f}", target) : "", gpu_row ? paperFps(row.voxel_size) : "");
     if (target > 0 && r.pipelineFps() < target)
-      shortfalls.push_back(fmt::format(
-          "{} on the GPU: {:.0f} fps, below the target of {:.0f}; {} takes {:.2f} of {:.2f} ms "
-          "per frame ({:.0f}%)",
-          voxelSizeName(row.voxel_size), r.pipelineFps(), target, stage, stage_ms, s.total_ms,
-          100 * stage_ms / std::max(s.total_ms, 1e-9)));
-    report["results"].push_back({{"voxel_size", voxelSizeName(row.voxel_size)},
-                                 {"voxel_size_m", row.voxel_size},
-                                 {"pipeline", row.pipeline},
-                                 {"device", r.device},
-                                 {"frames", r.frames.size()},
-                                 {"acquired", r.acquired()},
-                                 {"fps", r.pipelineFps()},
-                                 {"target_fps", target > 0 ? nlohmann::json(target) : nlohmann::json()},
-                                 {"largest_stage", stage},
-                                 {"voxels_per_frame", voxels},
-                                 {"stage_ms_per_frame", stageJson(s)}});
+      shortfalls.push_back(
+          fmt::format("{} on the GPU at image scale {}: {:.0f} fps, below the target of {:.0f}; {} "
+                      "takes {:.2f} of {:.2f} ms "
+                      "per frame ({:.0f}%)",
+                      voxelSizeName(row.voxel_size), row.image_scale, r.pipelineFps(), target,
+                      stage, stage_ms, s.total_ms, 100 * stage_ms / std::max(s.total_ms, 1e-9)));
+    report["results"].push_back(
+        {{"voxel_size", voxelSizeName(row.voxel_size)},
+         {"voxel_size_m", row.voxel_size},
+         {"pipeline", row.pipeline},
+         {"image_scale", row.image_scale},
+         {"full_resolution_comparison", comparison},
+         {"device", r.device},
+         {"frames", r.frames.size()},
+         {"acquired", r.acquired()},
+         {"fps", r.pipelineFps()},
+         {"target_fps", target > 0 ? nlohmann::json(target) : nlohmann::json()},
+         {"largest_stage", stage},
+         {"voxels_per_frame", voxels},
+         {"stage_ms_per_frame", stageJson(s)}});
   }
   fmt::print(
       "(milliseconds per frame per stage; fps = frames / sum of per-frame totals; paper: "
@@ -194,6 +219,10 @@ void addBenchCommand(CLI::App& app) {
   cmd->add_flag("--quick", a->quick, "One pass over the short standard scene instead of four (CI)");
   cmd->add_option("--json", a->json, "Also write the results as JSON to this file");
   cmd->add_option("--voxels", a->voxels, "Comma-separated voxel sizes to time")
+      ->capture_default_str();
+  cmd->add_option("--image-scale", a->image_scale,
+                  "Classify at 1/N of the cameras' resolution: 1, 2, 4 or auto (per voxel "
+                  "size; a reduced scale also gets full-resolution rows)")
       ->capture_default_str();
   cmd->add_option("--device", a->device, "Vulkan device: name substring or index");
   cmd->add_flag("--no-cpu", a->no_cpu, "Leave out the CPU-twin pipeline");

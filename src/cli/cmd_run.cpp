@@ -30,7 +30,7 @@ constexpr int kExitStoppedEarly = 3;
 
 struct RunArgs {
   std::string dataset, voxel = "two-inch", frames, out, device, overlays, ply, bvh_units = "m";
-  std::string facing, motion, background = "grey", solver = "lm", box;
+  std::string facing, motion, background = "grey", solver = "lm", box, image_scale = "1";
   double noise = 0;
   int background_frames = 0;
   bool cpu = false, quick = false, quiet = false, shadows = false, rigid_torso = false;
@@ -85,6 +85,10 @@ nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
   j["solver"] = solver;
   j["rigid_torso"] = rigid_torso;
   j["grid"] = {r.grid.nx, r.grid.ny, r.grid.nz};
+  // The scale the sensors ran at (what auto chose); the acquisition's is null without one.
+  j["image_scale"] = r.image_scale;
+  j["acquisition_image_scale"] =
+      r.acquisition_image_scale > 0 ? nlohmann::json(r.acquisition_image_scale) : nlohmann::json();
   j["frames"] = {{"first", r.first_frame},
                  {"end", r.end_frame},
                  {"processed", r.frames.size()},
@@ -147,7 +151,7 @@ void writeOutputs(const PipelineResult& r, const RunArgs& a, const fs::path& dir
 
 void printSummary(const PipelineResult& r) {
   const StageTimes s = r.meanTimes();
-  // The device was named when the run started.
+  // The device and the image scales were named when the run started.
   fmt::print("voxels: {} ({} carvable cells)\n", voxelSizeName(r.voxel_size), r.grid.count());
   fmt::print(
       "ms per frame: upload {:.2f}, background {:.2f}, cleanup {:.2f}, carve {:.2f}, readback "
@@ -181,6 +185,7 @@ int runCommand(const RunArgs& a) {
   PipelineOptions options;
   options.voxel_size = parseVoxelSize(a.voxel);
   options.background_frames = a.background_frames;
+  options.sensor.image_scale = parseImageScale(a.image_scale);
 
   // The frames: a dataset, or the built-in standard scene rendered in memory.
   std::optional<Dataset> dataset;
@@ -244,6 +249,16 @@ int runCommand(const RunArgs& a) {
   if (!a.cpu) gpu = GpuContext::create({a.device, false});
   Pipeline pipeline(source->rig(), options, gpu);
   fmt::print("device: {}\n", pipeline.sensor().deviceName());
+  {
+    const Rig& sensed = pipeline.sensor().rig();
+    fmt::print("image scale: {} ({}x{} per camera; --image-scale {})",
+               pipeline.sensor().imageScale(), sensed.cameras[0].width, sensed.cameras[0].height,
+               a.image_scale);
+    if (const Sensor* acquisition = pipeline.acquisitionSensor())
+      fmt::print("; acquisition at {}: {}", voxelSizeName(acquisition->lut().grid().voxel_size),
+                 acquisition->imageScale());
+    fmt::print("\n");
+  }
   pipeline.learnBackground(*source);
 
   const bool write = !builtin || !a.out.empty();
@@ -258,7 +273,8 @@ int runCommand(const RunArgs& a) {
   ProgressBar progress(!a.quiet, "run");
   PipelineCallbacks callbacks;
   callbacks.progress = std::ref(progress);
-  const Rig& rig = source->rig();
+  // The cameras of the masks: the source's at the sensor's image scale.
+  const Rig& rig = pipeline.sensor().rig();
   // The last frame's voxel centres, for voxels.ply (copied into the same storage each
   // frame; the grid indices are not needed).
   std::vector<Eigen::Vector3f> last_voxels;
@@ -347,6 +363,11 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--voxel", a->voxel, "Voxel size: two-inch, one-inch, half-inch or metres")
       ->capture_default_str();
   cmd->add_option("--frames", a->frames, "Frames A:B to process (B exclusive; default all)");
+  cmd->add_option("--image-scale", a->image_scale,
+                  "Classify at 1/N of the cameras' resolution: 1, 2, 4, or auto (the coarsest "
+                  "at which a voxel still spans 2 pixels; each sensor its own: 2 at two-inch "
+                  "on the bench rig)")
+      ->capture_default_str();
   cmd->add_option("--out", a->out,
                   "Output directory (default hulltrack_run for a dataset; the built-in "
                   "scene writes nothing without it)");
@@ -356,7 +377,8 @@ void addRunCommand(CLI::App& app) {
                 "Short run for tests and CI: 1.6 s of the built-in scene, or the first 30 "
                 "frames of a dataset");
   cmd->add_option("--overlays", a->overlays,
-                  "Frames to draw the model over each camera's silhouette: N, A:B, lists, all");
+                  "Frames to draw the model over each camera's silhouette (at the sensor's image "
+                  "scale): N, A:B, lists, all");
   cmd->add_option("--ply", a->ply, "Frames whose voxels to write as voxels_N.ply: N, A:B, lists");
   cmd->add_option("--bvh-units", a->bvh_units, "Units of motion.bvh: m or cm")
       ->capture_default_str();

@@ -9,6 +9,7 @@
 
 #include "hulltrack/error.hpp"
 #include "hulltrack/hull.hpp"
+#include "hulltrack/image_scale.hpp"
 #include "hulltrack/pipeline.hpp"
 #include "hulltrack/rig.hpp"
 #include "hulltrack/synth.hpp"
@@ -27,6 +28,17 @@ double parseVoxelSize(const std::string& text) {
   }
   throw Error("voxel size '" + text +
               "' is not two-inch, one-inch, half-inch or a size in metres between 0.001 and 1");
+}
+
+int parseImageScale(const std::string& text) {
+  if (text == "auto") return kAutoImageScale;
+  for (const int s : kImageScales)
+    if (text == std::to_string(s)) return s;
+  throw Error("image scale '" + text + "' is not auto, 1, 2 or 4");
+}
+
+std::string imageScaleName(int scale) {
+  return scale == kAutoImageScale ? std::string("auto") : std::to_string(scale);
 }
 
 std::pair<Eigen::Vector3d, Eigen::Vector3d> parseBox(const std::string& text) {

@@ -19,6 +19,10 @@ double parseVoxelSize(const std::string& text);
 std::pair<Eigen::Vector3d, Eigen::Vector3d> parseBox(const std::string& text);
 // "A:B" (B exclusive; either side may be empty: ":B", "A:") or a single frame "N".
 std::pair<int, int> parseFrameRange(const std::string& text, int count);
+// --image-scale of run and bench: "auto" (kAutoImageScale), "1", "2" or "4".
+int parseImageScale(const std::string& text);
+// "auto" or the number, for reports of what was asked.
+std::string imageScaleName(int scale);
 // Name of a voxel size for reports: "two-inch", "one-inch", "half-inch" or "0.030 m".
 std::string voxelSizeName(double metres);
 // A synthetic scene's background, --background SPEC of synth and run: "grey", "black",

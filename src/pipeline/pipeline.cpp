@@ -218,6 +218,7 @@ Pipeline::Pipeline(const Rig& rig, const PipelineOptions& options, std::shared_p
 Pipeline::~Pipeline() = default;
 
 const Sensor& Pipeline::sensor() const { return *impl_->sensor; }
+const Sensor* Pipeline::acquisitionSensor() const { return impl_->acquisition_sensor.get(); }
 const PipelineOptions& Pipeline::options() const { return impl_->options; }
 const BodyModel* Pipeline::model() const { return impl_->model ? &*impl_->model : nullptr; }
 
@@ -238,6 +239,9 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
   result.device = impl_->sensor->deviceName();
   result.voxel_size = o.voxel_size;
   result.grid = impl_->grid;
+  result.image_scale = impl_->sensor->imageScale();
+  if (impl_->acquisition_sensor)
+    result.acquisition_image_scale = impl_->acquisition_sensor->imageScale();
   result.fps = source.fps() > 0 ? source.fps() : 30.0;
   result.first_frame = o.first_frame;
   const int count = source.frameCount();

@@ -51,12 +51,43 @@ bool SensorOptions::isValid(std::string* why) const {
     if (why) *why = "min_cameras must be >= 0 (0 = all cameras)";
     return false;
   }
+  if (image_scale != kAutoImageScale && !isImageScale(image_scale)) {
+    if (why)
+      *why =
+          "image_scale must be 1, 2, 4 or kAutoImageScale (0), got " + std::to_string(image_scale);
+    return false;
+  }
   return true;
 }
 
+namespace {
+
+// The scale a sensor runs at: the option, or chooseImageScale()'s for auto.
+int resolveScale(const Rig& rig, const VoxelGrid& grid, int option) {
+  return option == kAutoImageScale ? chooseImageScale(rig, grid) : option;
+}
+
+// The options a sensor at `scale` runs with: cleanup areas in its own pixels.
+SensorOptions atScale(SensorOptions o, int scale) {
+  o.image_scale = scale;
+  o.cleanup = scaleCleanup(o.cleanup, scale);
+  return o;
+}
+
+}  // namespace
+
 struct Sensor::Impl {
-  Impl(const Rig& r, const VoxelGrid& grid, const SensorOptions& o, std::shared_ptr<GpuContext> g)
-      : rig(r), options(o), lut(r, grid, o.min_cameras), gpu(std::move(g)), learnt(r.size(), false) {
+  // `r` is valid (Sensor's constructor checks it before choosing the scale).
+  Impl(const Rig& r, const VoxelGrid& grid, int s, const SensorOptions& o,
+       std::shared_ptr<GpuContext> g)
+      : input(r),
+        scale(s),
+        rig(scaleRig(r, s)),
+        options(atScale(o, s)),
+        lut(rig, grid, o.min_cameras),
+        gpu(std::move(g)),
+        learnt(r.size(), false),
+        reduced(r.size()) {
     if (options.restrict_to_volume)
       for (std::size_t c = 0; c < rig.size(); ++c)
         regions.push_back(sensorRegion(lut, rig.cameras[c], c));
@@ -68,11 +99,11 @@ struct Sensor::Impl {
   virtual void process(const std::vector<cv::Mat>& frames) = 0;
 
   void checkFrames(const std::vector<cv::Mat>& frames) const {
-    if (frames.size() != rig.size())
+    if (frames.size() != input.size())
       throw Error("sensor: got " + std::to_string(frames.size()) + " frames for a rig of " +
-                  std::to_string(rig.size()) + " cameras");
+                  std::to_string(input.size()) + " cameras");
     for (std::size_t c = 0; c < frames.size(); ++c) {
-      const Camera& cam = rig.cameras[c];
+      const Camera& cam = input.cameras[c];
       if (frames[c].empty()) throw Error("sensor: camera '" + cam.name + "' delivered no frame");
       if (frames[c].type() != CV_8UC3)
         throw Error("sensor: camera '" + cam.name + "' frame is not 8-bit BGR");
@@ -84,12 +115,22 @@ struct Sensor::Impl {
     }
   }
 
-  Rig rig;
-  SensorOptions options;
+  // The frames reduced by the image scale (sharing the caller's images at scale 1): both
+  // twins read these, so they see the same pixels.
+  const std::vector<cv::Mat>& reduce(const std::vector<cv::Mat>& frames) {
+    for (std::size_t c = 0; c < frames.size(); ++c) reduceImage(frames[c], scale, reduced[c]);
+    return reduced;
+  }
+
+  Rig input;  // the cameras the frames come from
+  int scale;
+  Rig rig;                // `input` at 1/scale: the masks', LUT's and regions' cameras
+  SensorOptions options;  // cleanup areas at the sensor's scale
   VoxelLut lut;
   std::shared_ptr<GpuContext> gpu;
   std::vector<bool> learnt;
   std::vector<cv::Mat> regions;  // per camera; empty when restrict_to_volume is off
+  std::vector<cv::Mat> reduced;  // per camera, the last frame reduced
   SensorFrame frame;
 };
 
@@ -102,11 +143,13 @@ struct CpuSensor final : Sensor::Impl {
     if (models.empty()) models.assign(rig.size(), BackgroundModel(options.background));
     models[camera].learn(frames);
   }
-  void process(const std::vector<cv::Mat>& frames) override {
+  void process(const std::vector<cv::Mat>& input_frames) override {
     auto t = Clock::now();
     const auto start = t;
     SensorTimings& times = frame.timings;
-    times.upload_ms = 0;  // nothing to move: the twins read the host images
+    // Only the reduction: the twins read the host images.
+    const std::vector<cv::Mat>& frames = reduce(input_frames);
+    times.upload_ms = msSince(t);
     frame.masks.resize(rig.size());
     for (std::size_t c = 0; c < rig.size(); ++c)
       models[c].classify(frames[c], frame.masks[c], region(c));
@@ -126,10 +169,10 @@ struct CpuSensor final : Sensor::Impl {
 // The Vulkan path: two recorded sequences, upload + background, then carving; between
 // them the host cleans the masks (when enabled).
 struct GpuSensor final : Sensor::Impl {
-  GpuSensor(const Rig& r, const VoxelGrid& g, const SensorOptions& o,
+  GpuSensor(const Rig& r, const VoxelGrid& g, int s, const SensorOptions& o,
             std::shared_ptr<GpuContext> ctx)
-      : Impl(r, g, o, std::move(ctx)),
-        background(*gpu, imageSizes(r), o.background),
+      : Impl(r, g, s, o, std::move(ctx)),
+        background(*gpu, imageSizes(rig), o.background),
         carve(*gpu, lut),
         upload(*gpu, background.frameBytes(), gpu::MemoryUse::Upload),
         masks(*gpu, background.maskBytes(), gpu::MemoryUse::Readback),
@@ -175,10 +218,11 @@ struct GpuSensor final : Sensor::Impl {
     background.learn(camera, frames);
   }
 
-  void process(const std::vector<cv::Mat>& frames) override {
+  void process(const std::vector<cv::Mat>& input_frames) override {
     auto t = Clock::now();
     const auto start = t;
     SensorTimings& times = frame.timings;
+    const std::vector<cv::Mat>& frames = reduce(input_frames);
     for (std::size_t c = 0; c < rig.size(); ++c) {
       const cv::Mat& f = frames[c];
       uint8_t* dst = upload.as<uint8_t>() + background.frameOffset(c);
@@ -227,10 +271,12 @@ Sensor::Sensor(const Rig& rig, const VoxelGrid& grid, const SensorOptions& optio
                std::shared_ptr<GpuContext> gpu) {
   std::string why;
   if (!options.isValid(&why)) throw Error("sensor options: " + why);
+  rig.validate();
+  const int scale = resolveScale(rig, grid, options.image_scale);
   if (gpu)
-    impl_ = std::make_unique<GpuSensor>(rig, grid, options, std::move(gpu));
+    impl_ = std::make_unique<GpuSensor>(rig, grid, scale, options, std::move(gpu));
   else
-    impl_ = std::make_unique<CpuSensor>(rig, grid, options, nullptr);
+    impl_ = std::make_unique<CpuSensor>(rig, grid, scale, options, nullptr);
 }
 
 Sensor::~Sensor() = default;
@@ -239,13 +285,17 @@ void Sensor::learnBackground(std::size_t camera, const std::vector<cv::Mat>& emp
   if (camera >= impl_->rig.size())
     throw Error("sensor: no camera " + std::to_string(camera) + " in a rig of " +
                 std::to_string(impl_->rig.size()));
-  for (const cv::Mat& f : empty_frames)
-    if (f.cols != impl_->rig.cameras[camera].width || f.rows != impl_->rig.cameras[camera].height)
-      throw Error("sensor: empty-scene frame of camera '" + impl_->rig.cameras[camera].name +
-                  "' is " + std::to_string(f.cols) + "x" + std::to_string(f.rows) +
-                  ", calibration says " + std::to_string(impl_->rig.cameras[camera].width) + "x" +
-                  std::to_string(impl_->rig.cameras[camera].height));
-  impl_->learn(camera, empty_frames);
+  const Camera& cam = impl_->input.cameras[camera];
+  std::vector<cv::Mat> reduced(empty_frames.size());
+  for (std::size_t k = 0; k < empty_frames.size(); ++k) {
+    const cv::Mat& f = empty_frames[k];
+    if (f.cols != cam.width || f.rows != cam.height)
+      throw Error("sensor: empty-scene frame of camera '" + cam.name + "' is " +
+                  std::to_string(f.cols) + "x" + std::to_string(f.rows) + ", calibration says " +
+                  std::to_string(cam.width) + "x" + std::to_string(cam.height));
+    reduceImage(f, impl_->scale, reduced[k]);
+  }
+  impl_->learn(camera, reduced);
   impl_->learnt[camera] = true;
 }
 
@@ -261,6 +311,8 @@ std::string Sensor::deviceName() const {
 }
 const VoxelLut& Sensor::lut() const { return impl_->lut; }
 const Rig& Sensor::rig() const { return impl_->rig; }
+const Rig& Sensor::inputRig() const { return impl_->input; }
+int Sensor::imageScale() const { return impl_->scale; }
 const std::vector<cv::Mat>& Sensor::regions() const { return impl_->regions; }
 
 }  // namespace hulltrack

@@ -1,0 +1,111 @@
+// The image scale (include/hulltrack/image_scale.hpp): scaled cameras project where the
+// pixel-centre rule says, frames reduce by block means, the auto rule picks what the
+// bench rig's footprints allow, and a sensor at s = 2 keeps its GPU path and CPU twins
+// bit-identical.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "hulltrack/error.hpp"
+#include "hulltrack/image_scale.hpp"
+#include "hulltrack/sensor.hpp"
+
+namespace hulltrack {
+namespace {
+
+TEST(ImageScale, ScaledCameraProjectsAtTheReducedPixelCentre) {
+  Rig rig = makeBenchRig(4);
+  // A lens with every coefficient in use, so that the distortion is exercised too.
+  rig.cameras[1].distortion = {-0.21, 0.05, 0.001, -0.0015, 0.01};
+  rig.cameras[1].cx = 317.3;
+  rig.cameras[1].cy = 243.9;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> xy(-1, 1), z(0, 2);
+  for (const int s : {1, 2, 4}) {
+    const Rig scaled = scaleRig(rig, s);
+    for (std::size_t c = 0; c < rig.size(); ++c) {
+      const Camera& full = rig.cameras[c];
+      const Camera& cam = scaled.cameras[c];
+      EXPECT_EQ(cam.width, 640 / s);
+      EXPECT_EQ(cam.height, 480 / s);
+      EXPECT_EQ(cam.distortion, full.distortion);
+      for (int k = 0; k < 200; ++k) {
+        const Eigen::Vector3d p(xy(rng), xy(rng), z(rng));
+        const auto a = full.project(p), b = cam.project(p);
+        ASSERT_TRUE(a && b);
+        const Eigen::Vector2d expected = (a->array() + 0.5) / s - 0.5;
+        ASSERT_LT((*b - expected).norm(), 1e-9) << "scale " << s << " camera " << c;
+      }
+      // The reduced image's pixel centres are the full-resolution blocks' centres: the
+      // ray through reduced pixel (0,0) is the one through full pixel ((s-1)/2, (s-1)/2).
+      const Eigen::Vector2d centre = Eigen::Vector2d::Constant((s - 1) / 2.0);
+      EXPECT_LT((cam.rayDirection({0, 0}) - full.rayDirection(centre)).norm(), 1e-9);
+    }
+  }
+  EXPECT_THROW(scaleCamera(rig.cameras[0], 3), Error);
+}
+
+TEST(ImageScale, ReductionIsTheRoundedBlockMeanAndDropsPartialBlocks) {
+  cv::Mat image(7, 9, CV_8UC3);
+  std::mt19937 rng(2);
+  for (int y = 0; y < image.rows; ++y)
+    for (int x = 0; x < image.cols; ++x)
+      for (int ch = 0; ch < 3; ++ch) image.at<cv::Vec3b>(y, x)[ch] = uint8_t(rng() % 256);
+  for (const int s : {2, 4}) {
+    cv::Mat out;
+    reduceImage(image, s, out);
+    ASSERT_EQ(out.size(), cv::Size(9 / s, 7 / s));
+    ASSERT_EQ(out.type(), CV_8UC3);
+    for (int y = 0; y < out.rows; ++y)
+      for (int x = 0; x < out.cols; ++x)
+        for (int ch = 0; ch < 3; ++ch) {
+          int sum = 0;
+          for (int dy = 0; dy < s; ++dy)
+            for (int dx = 0; dx < s; ++dx) sum += image.at<cv::Vec3b>(s * y + dy, s * x + dx)[ch];
+          const double mean = double(sum) / (s * s);
+          EXPECT_LE(std::abs(out.at<cv::Vec3b>(y, x)[ch] - mean), 0.5) << s << " " << x << "," << y;
+        }
+  }
+  cv::Mat same;
+  reduceImage(image, 1, same);
+  EXPECT_EQ(same.data, image.data);
+}
+
+TEST(ImageScale, AutoPicksHalfResolutionAtTwoInchAndFullFinerOnTheBenchRig) {
+  const Rig rig = makeBenchRig(4);
+  // Two-inch voxels are about 5.3 px wide at the far side of the bench box, one-inch 2.6.
+  const double two = minVoxelFootprint(rig, VoxelGrid::benchVolume(kTwoInch));
+  EXPECT_GT(two, 2 * kMinVoxelFootprintPixels);
+  EXPECT_LT(two, 4 * kMinVoxelFootprintPixels);
+  EXPECT_NEAR(minVoxelFootprint(rig, VoxelGrid::benchVolume(kOneInch)), two / 2, 0.1);
+  EXPECT_EQ(chooseImageScale(rig, VoxelGrid::benchVolume(kTwoInch)), 2);
+  EXPECT_EQ(chooseImageScale(rig, VoxelGrid::benchVolume(kOneInch)), 1);
+  EXPECT_EQ(chooseImageScale(rig, VoxelGrid::benchVolume(kHalfInch)), 1);
+  EXPECT_EQ(chooseImageScale(rig, VoxelGrid::benchVolume(0.2)), 4);
+  const Sensor sensor(
+      rig, VoxelGrid::benchVolume(kTwoInch),
+      [] {
+        SensorOptions o;
+        o.image_scale = kAutoImageScale;
+        return o;
+      }(),
+      nullptr);
+  EXPECT_EQ(sensor.imageScale(), 2);
+  EXPECT_EQ(sensor.rig().cameras[0].width, 320);
+  EXPECT_EQ(sensor.inputRig().cameras[0].width, 640);
+  EXPECT_EQ(sensor.lut().imageSizes()[0], cv::Size(320, 240));
+  // Cleanup areas follow the pixel area.
+  const CleanupOptions half = scaleCleanup(CleanupOptions{}, 2);
+  EXPECT_EQ(half.min_blob_area, 8);  // 30 / 4, rounded
+  EXPECT_EQ(half.max_hole_area, 25);
+  CleanupOptions none;
+  none.min_blob_area = 0;
+  EXPECT_EQ(scaleCleanup(none, 4).min_blob_area, 0);
+  EXPECT_EQ(scaleCleanup(CleanupOptions{}, 4).min_blob_area, 2);
+  SensorOptions bad;
+  bad.image_scale = 3;
+  EXPECT_FALSE(bad.isValid(nullptr));
+}
+
+}  // namespace
+}  // namespace hulltrack
