@@ -75,7 +75,18 @@ struct PipelineOptions {
   // acquireBody(): at two-inch voxels a forearm is a line of a dozen voxels, too few to
   // measure a limb from, while tracking at two-inch works. 0 = acquire at voxel_size.
   double acquisition_voxel_size = kOneInch;
-  SensorOptions sensor;
+  // The sensor's image scale is kAutoImageScale: each sensor, the acquisition's at its
+  // finer voxels too, classifies at the coarsest resolution its voxels allow
+  // (chooseImageScale; on the bench rig s = 2 at two-inch, 1 at one-inch and finer), 3.2
+  // times faster at two-inch. Built-in scene, two-inch, mean joint error at s = 2 against
+  // s = 1: perfect 2.08 / 2.12 cm, noise 4 + shadows 2.10 / 2.16, over utrecht4's room
+  // 2.22 / 2.19, noise 6 + shadows 2.17 / 2.16, none lost. (Before the arms were kept
+  // inside the hull, s = 2 lost the right forearm with noise >= 4: 2.59 against 2.23.)
+  SensorOptions sensor = [] {
+    SensorOptions s;
+    s.image_scale = kAutoImageScale;
+    return s;
+  }();
   AcquisitionOptions acquisition;
   // Levenberg-Marquardt by default: on the standard scene it follows the walk (2.12 cm
   // mean joint error at two-inch over the 165 frames, none lost) where the paper's force
@@ -120,6 +131,8 @@ struct PipelineResult {
   std::string device;  // Sensor::deviceName()
   double voxel_size = 0;
   VoxelGrid grid;
+  int image_scale = 1;                 // Sensor::imageScale() of the tracking sensor
+  int acquisition_image_scale = 0;     // of the acquisition's sensor; 0 when there is none
   int first_frame = 0, end_frame = 0;  // the range asked for (end = source end if known)
   double fps = 30;                     // the source's frame rate
   std::optional<BodyModel> model;
@@ -171,6 +184,9 @@ class Pipeline {
   PipelineResult run(PipelineSource& source, const PipelineCallbacks& callbacks = {});
 
   const Sensor& sensor() const;
+  // The sensor carving at acquisition_voxel_size before the body is acquired, or null
+  // when acquisition uses sensor().
+  const Sensor* acquisitionSensor() const;
   const PipelineOptions& options() const;
   // The body acquired by the run in progress (from its acquisition frame on) or by the
   // last run; null before any acquisition. Lets a frame callback draw the model.
