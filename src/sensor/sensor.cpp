@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstring>
+#include <opencv2/core/utility.hpp>
 
 #include "gpu/buffer.hpp"
 #include "gpu/sequence.hpp"
@@ -117,9 +118,16 @@ struct Sensor::Impl {
 
   // The frames reduced by the image scale (sharing the caller's images at scale 1): both
   // twins read these, so they see the same pixels.
+  // The cameras in parallel: at s = 2 the four reductions are a tenth of the frame.
   const std::vector<cv::Mat>& reduce(const std::vector<cv::Mat>& frames) {
-    for (std::size_t c = 0; c < frames.size(); ++c) reduceImage(frames[c], scale, reduced[c]);
+    forEachCamera(frames.size(), [&](std::size_t c) { reduceImage(frames[c], scale, reduced[c]); });
     return reduced;
+  }
+  template <typename F>
+  static void forEachCamera(std::size_t count, F&& f) {
+    cv::parallel_for_(cv::Range(0, int(count)), [&](const cv::Range& r) {
+      for (int c = r.start; c < r.end; ++c) f(std::size_t(c));
+    });
   }
 
   Rig input;  // the cameras the frames come from
@@ -181,8 +189,8 @@ struct GpuSensor final : Sensor::Impl {
     // Where the upload memory is not device-local (a discrete GPU), the frames are
     // copied into device memory as an explicit operation of their own.
     if (!upload.deviceLocal())
-      device_frames = std::make_unique<gpu::Buffer>(*gpu, background.frameBytes(),
-                                                    gpu::MemoryUse::DeviceOnly);
+      device_frames =
+          std::make_unique<gpu::Buffer>(*gpu, background.frameBytes(), gpu::MemoryUse::DeviceOnly);
     // Pixels outside the regions are never written by the background stage: they must
     // start as background.
     std::memset(masks.mapped(), 0, masks.size());
@@ -222,17 +230,22 @@ struct GpuSensor final : Sensor::Impl {
     auto t = Clock::now();
     const auto start = t;
     SensorTimings& times = frame.timings;
-    const std::vector<cv::Mat>& frames = reduce(input_frames);
-    for (std::size_t c = 0; c < rig.size(); ++c) {
-      const cv::Mat& f = frames[c];
+    // Straight into the upload memory: reduced there, or copied at full resolution.
+    forEachCamera(rig.size(), [&](std::size_t c) {
+      const cv::Mat& f = input_frames[c];
       uint8_t* dst = upload.as<uint8_t>() + background.frameOffset(c);
+      if (scale > 1) {
+        cv::Mat into(rig.cameras[c].height, rig.cameras[c].width, CV_8UC3, dst);
+        reduceImage(f, scale, into);
+        return;
+      }
       const std::size_t row = std::size_t(f.cols) * 3;
       if (f.isContinuous()) {
         std::memcpy(dst, f.data, row * f.rows);
       } else {
         for (int y = 0; y < f.rows; ++y) std::memcpy(dst + row * y, f.ptr(y), row);
       }
-    }
+    });
     upload.flushHostWrites();
     times.upload_ms = msSince(t);
     if (!recorded) recordSequences();
