@@ -79,20 +79,30 @@ bool VoxelFrame::nearestOccupied(const Eigen::Vector3d& p, int reach,
   if (dims_.x() == 0) return false;
   const Eigen::Vector3i c =
       ((p.cast<float>() - origin_) / float(voxel_size_)).array().round().cast<int>();
-  const Eigen::Vector3i lo = (c.array() - reach).max(0);
-  const Eigen::Vector3i hi = (c.array() + reach).min(dims_.array() - 1);
-  double best = 1e30;
-  for (int z = lo.z(); z <= hi.z(); ++z)
-    for (int y = lo.y(); y <= hi.y(); ++y)
-      for (int x = lo.x(); x <= hi.x(); ++x) {
-        if (!occupancy_[size_t(x) + size_t(dims_.x()) * (y + size_t(dims_.y()) * z)]) continue;
-        const Eigen::Vector3d q = origin_.cast<double>() + voxel_size_ * Eigen::Vector3d(x, y, z);
-        const double d = (q - p).squaredNorm();
-        if (d < best) {
-          best = d;
-          *centre = q;
-        }
+  double best = 1e30;  // squared distance
+  auto visit = [&](int x, int y, int z) {
+    if (x < 0 || y < 0 || z < 0 || x >= dims_.x() || y >= dims_.y() || z >= dims_.z()) return;
+    if (!occupancy_[size_t(x) + size_t(dims_.x()) * (y + size_t(dims_.y()) * z)]) return;
+    const Eigen::Vector3d q = origin_.cast<double>() + voxel_size_ * Eigen::Vector3d(x, y, z);
+    const double d = (q - p).squaredNorm();
+    if (d < best) {
+      best = d;
+      *centre = q;
+    }
+  };
+  // Shells of cells at Chebyshev distance r from p's cell, nearest first. p lies within
+  // half a cell of its cell's centre, so every cell of shell r + 1 and beyond is at least
+  // (r + 0.5) cells away: once the best is that near, the search is over.
+  for (int r = 0; r <= reach; ++r) {
+    for (int dz = -r; dz <= r; ++dz)
+      for (int dy = -r; dy <= r; ++dy) {
+        const bool face = std::abs(dz) == r || std::abs(dy) == r;
+        for (int dx = -r; dx <= r; dx += face ? 1 : 2 * std::max(r, 1))
+          visit(c.x() + dx, c.y() + dy, c.z() + dz);
       }
+    const double bound = (r + 0.5) * voxel_size_;
+    if (best <= bound * bound) break;
+  }
   return best < 1e30;
 }
 
