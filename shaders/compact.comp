@@ -32,9 +32,14 @@ void main() {
     const uint y = (index / nx) % ny;
     const uint z = index / (nx * ny);
     out_indices[at] = index;
-    out_positions[3u * at + 0u] = origin_x + (float(x) + 0.5) * voxel_size;
-    out_positions[3u * at + 1u] = origin_y + (float(y) + 0.5) * voxel_size;
-    out_positions[3u * at + 2u] = origin_z + (float(z) + 0.5) * voxel_size;
+    // `precise`: no fused multiply-add, so the CPU twin (VoxelGrid::centreFloat) rounds
+    // each step as here and lists the same positions bit for bit.
+    precise float px = origin_x + (float(x) + 0.5) * voxel_size;
+    precise float py = origin_y + (float(y) + 0.5) * voxel_size;
+    precise float pz = origin_z + (float(z) + 0.5) * voxel_size;
+    out_positions[3u * at + 0u] = px;
+    out_positions[3u * at + 1u] = py;
+    out_positions[3u * at + 2u] = pz;
     ++at;
   }
 }

@@ -14,7 +14,9 @@ target_link_libraries(hulltrack
   PUBLIC Eigen3::Eigen ${OpenCV_LIBS}
   PRIVATE Vulkan::Vulkan glm::glm nlohmann_json::nlohmann_json fmt::fmt Threads::Threads)
 # -Wno-missing-field-initializers: Vulkan structs are zero-filled with `T x{sType};`.
-target_compile_options(hulltrack PRIVATE -Wall -Wextra -Wno-missing-field-initializers)
+target_compile_options(hulltrack PRIVATE -Wall -Wextra -Wno-missing-field-initializers
+  # The CPU twins round as the shaders do (VoxelGrid::centreFloat): no contracted FMAs.
+  -ffp-contract=off)
 set_target_properties(hulltrack PROPERTIES POSITION_INDEPENDENT_CODE ON)
 hulltrack_embed_shaders(TARGET hulltrack SOURCES ${HULLTRACK_SHADERS})
 

@@ -109,7 +109,7 @@ TEST(Carve, GpuListEqualsCpuTwin) {
       ASSERT_GT(cpu_list.size(), 100u);
       ASSERT_EQ(gpu_list.indices, cpu_list.indices) << "size " << size << " frame " << frame;
       for (std::size_t i = 0; i < cpu_list.size(); ++i)
-        ASSERT_LT((gpu_list.positions[i] - cpu_list.positions[i]).norm(), 1e-5f);
+        ASSERT_EQ(gpu_list.positions[i], cpu_list.positions[i]) << i;  // bit for bit
     }
   }
   EXPECT_EQ(ctx->validationMessages(), 0u);

@@ -32,6 +32,11 @@ struct VoxelGrid {
   static VoxelGrid benchVolume(double voxel_size);
   std::size_t count() const { return std::size_t(nx) * ny * nz; }
   Eigen::Vector3d centre(std::size_t index) const;
+  // The centre in single precision as the GPU compaction computes it: per axis
+  // float(origin) + (float(i) + 0.5f) * float(voxel_size), each step rounded (no fused
+  // multiply-add, the shader's `precise`), so that both twins list the same positions
+  // bit for bit. Within a float's rounding of centre().
+  Eigen::Vector3f centreFloat(std::size_t index) const;
 };
 
 // Compacted occupied voxels: grid indices in increasing order and their world centres.

@@ -79,18 +79,19 @@ struct PipelineOptions {
   // finer voxels too, classifies at the coarsest resolution its voxels allow
   // (chooseImageScale; on the bench rig s = 2 at two-inch, 1 at one-inch and finer), 3.2
   // times faster at two-inch. Built-in scene, two-inch, mean joint error at s = 2 against
-  // s = 1: perfect 2.08 / 2.12 cm, noise 4 + shadows 2.10 / 2.16, over utrecht4's room
-  // 2.22 / 2.19, noise 6 + shadows 2.17 / 2.16, none lost. (Before the arms were kept
-  // inside the hull, s = 2 lost the right forearm with noise >= 4: 2.59 against 2.23.)
+  // s = 1: perfect 2.10 / 2.14 cm, noise 4 + shadows 2.11 / 2.13, over utrecht4's room
+  // 2.22 / 2.19, none lost. (Before the arms were kept inside the hull, s = 2 lost the
+  // right forearm with noise >= 4: 2.59 against 2.23.)
   SensorOptions sensor = [] {
     SensorOptions s;
     s.image_scale = kAutoImageScale;
     return s;
   }();
   AcquisitionOptions acquisition;
-  // Levenberg-Marquardt by default: on the standard scene it follows the walk (2.12 cm
+  // Levenberg-Marquardt by default: on the standard scene it follows the walk (2.10 cm
   // mean joint error at two-inch over the 165 frames, none lost) where the paper's force
-  // dynamics, as tuned today, loses it (13.0 cm, 50 of the 165 frames lost).
+  // dynamics, as tuned today, loses it (33.8 cm, 94 of the 165 frames lost; 13.0 cm and
+  // 50 at full resolution).
   TrackerOptions tracker = [] {
     TrackerOptions t;
     t.solver = TrackerOptions::Solver::GaussNewton;

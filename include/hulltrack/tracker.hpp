@@ -66,9 +66,10 @@ struct TrackerOptions {
   // point on an arm segment's axis with no occupied voxel within half a voxel's diagonal
   // is pulled towards the nearest one, with the stiffness of this many voxel springs.
   // It brings back a hidden forearm that the hold would keep bent off the body while
-  // the true one, swallowed by the torso's hull, moves (standard scene, left hand 5.4 ->
-  // 4.1 cm, mean 2.23 -> 2.12 cm at two-inch; one-inch unchanged, 1.74; weights 3 and
-  // 30 gave 2.13 and 2.11). Arms only (see track/containment.hpp). 0 turns it off.
+  // the true one, swallowed by the torso's hull, moves (standard scene at full
+  // resolution, left hand 5.4 -> 4.1 cm, mean 2.23 -> 2.12 cm at two-inch; one-inch
+  // unchanged, 1.74; weights 3 and 30 gave 2.13 and 2.11). Arms only (see
+  // track/containment.hpp). 0 turns it off.
   double hullContainmentWeight = 10;
   // k t^2 / 2: spring constant times the virtual time step squared over two (the
   // paper's time is arbitrary). With 1 a torso moves by the mean pull in one iteration;

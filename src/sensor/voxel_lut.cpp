@@ -36,6 +36,17 @@ Eigen::Vector3d VoxelGrid::centre(std::size_t index) const {
                       voxel_size;
 }
 
+Eigen::Vector3f VoxelGrid::centreFloat(std::size_t index) const {
+  const std::size_t x = index % nx, y = (index / nx) % ny, z = index / (std::size_t(nx) * ny);
+  const float size = float(voxel_size);
+  auto axis = [&](double o, std::size_t i) {
+    const float offset = float(i) + 0.5f;
+    const float step = offset * size;
+    return float(o) + step;
+  };
+  return {axis(origin.x(), x), axis(origin.y(), y), axis(origin.z(), z)};
+}
+
 VoxelLut::VoxelLut(const Rig& rig, const VoxelGrid& grid, int min_cameras)
     : grid_(grid), camera_count_(rig.size()) {
   rig.validate();
@@ -102,7 +113,7 @@ void carveHull(const VoxelLut& lut, const std::vector<cv::Mat>& masks, VoxelList
     if (!occupied) continue;
     const uint32_t index = lut.candidates()[j];
     out.indices.push_back(index);
-    out.positions.push_back(lut.grid().centre(index).cast<float>());
+    out.positions.push_back(lut.grid().centreFloat(index));
   }
 }
 
