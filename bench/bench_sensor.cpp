@@ -99,31 +99,18 @@ void BM_Mog2FourCameras(benchmark::State& state) {
   state.SetLabel("opencv mog2, cpu");
 }
 
-constexpr int kAuto = kAutoImageScale;
-BENCHMARK_CAPTURE(BM_Sensor, gpu_two_inch, true, kTwoInch, kAuto)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK_CAPTURE(BM_Sensor, gpu_two_inch_full, true, kTwoInch, 1)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK_CAPTURE(BM_Sensor, gpu_one_inch, true, kOneInch, kAuto)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK_CAPTURE(BM_Sensor, gpu_half_inch, true, kHalfInch, kAuto)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK_CAPTURE(BM_Sensor, cpu_two_inch, false, kTwoInch, kAuto)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK_CAPTURE(BM_Sensor, cpu_two_inch_full, false, kTwoInch, 1)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK_CAPTURE(BM_Sensor, cpu_one_inch, false, kOneInch, kAuto)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK_CAPTURE(BM_Sensor, cpu_half_inch, false, kHalfInch, kAuto)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+// One sensor case: GPU or CPU twins, voxel size, image scale (auto, or 1 for the
+// full-resolution comparison at two-inch).
+#define HULLTRACK_SENSOR_CASE(name, gpu, voxel, scale) \
+  BENCHMARK_CAPTURE(BM_Sensor, name, gpu, voxel, scale)->Unit(benchmark::kMillisecond)->UseRealTime()
+HULLTRACK_SENSOR_CASE(gpu_two_inch, true, kTwoInch, kAutoImageScale);
+HULLTRACK_SENSOR_CASE(gpu_two_inch_full, true, kTwoInch, 1);
+HULLTRACK_SENSOR_CASE(gpu_one_inch, true, kOneInch, kAutoImageScale);
+HULLTRACK_SENSOR_CASE(gpu_half_inch, true, kHalfInch, kAutoImageScale);
+HULLTRACK_SENSOR_CASE(cpu_two_inch, false, kTwoInch, kAutoImageScale);
+HULLTRACK_SENSOR_CASE(cpu_two_inch_full, false, kTwoInch, 1);
+HULLTRACK_SENSOR_CASE(cpu_one_inch, false, kOneInch, kAutoImageScale);
+HULLTRACK_SENSOR_CASE(cpu_half_inch, false, kHalfInch, kAutoImageScale);
 BENCHMARK(BM_Mog2FourCameras)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
