@@ -52,6 +52,15 @@ inline constexpr std::array<std::string_view, kSegmentCount> kSegmentNames = {
 // The first of the four limbs' segments (upper arm or thigh, then forearm or shin, each
 // limb's two segments in a row: right arm, left arm, right leg, left leg).
 inline constexpr int kFirstLimbSegment = int(Segment::RightUpperArm);
+// The arms' four segments (the first two limbs).
+inline constexpr bool isArmSegment(int segment) {
+  return segment >= kFirstLimbSegment && segment < kFirstLimbSegment + 4;
+}
+// What the chest's turn carries: the chest itself, the head and both arms (not the torso
+// and the legs).
+inline constexpr bool turnsWithChest(int segment) {
+  return segment == int(Segment::Chest) || segment == int(Segment::Head) || isArmSegment(segment);
+}
 
 // Dimension of the tangent space (the paper's 25 DOF and the chest's twist). Layout, by
 // segment order:

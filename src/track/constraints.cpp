@@ -39,10 +39,6 @@ double overlap(const BodyModel& model, const BodyData& data, Segment a, Segment 
   return worst;
 }
 
-// The chest, the head and the arms turn with the chest's twist; the torso and the legs
-// do not.
-bool turnsWithChest(int segment) { return segment != int(Segment::Torso) && limbOf(segment) < 2; }
-
 void restoreLimb(const BodyModel& model, int limb, const Pose& before, Pose* after) {
   for (int s = kFirstLimbSegment + 2 * limb; s < kFirstLimbSegment + 2 * limb + 2; ++s) {
     if (model.segment(s).joint == JointType::Ball)

@@ -17,7 +17,8 @@ void containmentTerm(const BodyModel& model, const BodyData& data, const VoxelFr
   // part (a camera's silhouette), and no pull is better than one across the body.
   const int reach = std::max(2, int(std::ceil(0.15 / vs)));
   PointJacobian jacobian;
-  for (int s = kFirstLimbSegment; s < kFirstLimbSegment + 4; ++s) {  // the arms
+  for (int s = 0; s < kSegmentCount; ++s) {
+    if (!isArmSegment(s)) continue;
     const SegmentShape& shape = model.segment(s).shape;
     const double half = shape.coreHalfExtent.z();
     // Points about a voxel apart along the core, both ends included.

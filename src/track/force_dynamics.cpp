@@ -1,14 +1,23 @@
 // The paper's force dynamics (Luck et al. 2002, 3.2): voxel springs -> accelerations ->
 // adjustments d = a t^2/2, theta = alpha t^2/2, with the virtual time folded into gain.
 #include <Eigen/Cholesky>
+#include <array>
 #include <cmath>
-#include <initializer_list>
 
 #include "body/rotation.hpp"
 #include "track/solvers.hpp"
 
 namespace hulltrack::detail {
 namespace {
+
+// The segments the chest's twist carries (turnsWithChest).
+constexpr std::array<int, 6> kTurningWithChest = [] {
+  std::array<int, 6> out{};
+  int n = 0;
+  for (int s = 0; s < kSegmentCount; ++s)
+    if (turnsWithChest(s)) out[n++] = s;
+  return out;
+}();
 
 constexpr int kLimbs[4][2] = {{int(Segment::RightUpperArm), int(Segment::RightForearm)},
                               {int(Segment::LeftUpperArm), int(Segment::LeftForearm)},
@@ -19,12 +28,12 @@ constexpr int kLimbs[4][2] = {{int(Segment::RightUpperArm), int(Segment::RightFo
 // given segments (the paper's 3.2.2, see below): M the joint-space inertia of those
 // segments, masses = voxel counts placed at the voxels' centroids, plus their rotational
 // inertia. Returns alpha (zero when no voxel pulls).
-template <int N>
+template <int N, typename Segments>
 Eigen::Matrix<double, N, 1> jointSpaceAcceleration(const BodyModel& model, const BodyData& data,
                                                    const AllSegmentSums& sums,
                                                    const AllSegmentJacobians& jacobians,
-                                                   std::initializer_list<int> segments,
-                                                   int first_dof, double minimum_mass) {
+                                                   const Segments& segments, int first_dof,
+                                                   double minimum_mass) {
   using Block = Eigen::Matrix<double, 3, N>;
   Eigen::Matrix<double, N, 1> tau = Eigen::Matrix<double, N, 1>::Zero();
   Eigen::Matrix<double, N, N> inertia = Eigen::Matrix<double, N, N>::Zero();
@@ -124,18 +133,13 @@ PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
   // keeps the torque about every joint exactly: tau = J_v(o)^T F + J_w^T M_o.
   for (const auto& limb : kLimbs) {
     const int first_dof = model.segment(limb[0]).dofOffset;
-    dq.segment<4>(first_dof) =
-        gain * jointSpaceAcceleration<4>(model, data, sums, jacobians, {limb[0], limb[1]},
-                                         first_dof, minimum_mass);
+    dq.segment<4>(first_dof) = gain * jointSpaceAcceleration<4>(model, data, sums, jacobians, limb,
+                                                                first_dof, minimum_mass);
   }
   // The chest's twist likewise, the hinge carrying the chest, the head and both arms.
   if (const int dof = model.segment(Segment::Chest).dofOffset; !lockedDof(model, dof)) {
-    dq[dof] =
-        gain * jointSpaceAcceleration<1>(model, data, sums, jacobians,
-                                         {int(Segment::Chest), int(Segment::Head),
-                                          int(Segment::RightUpperArm), int(Segment::RightForearm),
-                                          int(Segment::LeftUpperArm), int(Segment::LeftForearm)},
-                                         dof, minimum_mass)[0];
+    dq[dof] = gain * jointSpaceAcceleration<1>(model, data, sums, jacobians, kTurningWithChest, dof,
+                                               minimum_mass)[0];
   }
 
   // 3.2.3 Head: alpha = I^-1 tau with torques and inertia about the base of the head.

@@ -97,6 +97,12 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
   // boundary voxel centres about the surface moved in by half a voxel (see below).
   const double final_reach = opt.maxAssociationDistance + 0.5 * voxel_size;
   const double initial_reach = std::max(opt.initialAssociationDistance, final_reach);
+  // A segment in full view shows its surface area over a voxel face's in boundary
+  // voxels (the hidden-arm hold below).
+  std::array<double, kSegmentCount> fully_seen{};
+  for (int seg = 0; seg < kSegmentCount; ++seg)
+    if (isArmSegment(seg))
+      fully_seen[seg] = detail::surfaceArea(s.model.segment(seg).shape) / (voxel_size * voxel_size);
   for (int iteration = 0; iteration < opt.maxIterations; ++iteration) {
     forwardKinematics(s.model, s.pose, s.data);
     // Boundary voxel centres lie between 0 and one voxel inside the true surface, half a
@@ -115,16 +121,11 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
     // 1 without).
     PoseTangent dq;
     if (second_order) {
-      // A segment in full view shows its surface area over a voxel face's in boundary
-      // voxels.
       std::array<double, kSegmentCount> hidden_mass{};
-      for (int seg : {int(Segment::RightUpperArm), int(Segment::RightForearm),
-                      int(Segment::LeftUpperArm), int(Segment::LeftForearm)}) {
-        const double fully_seen =
-            detail::surfaceArea(s.model.segment(seg).shape) / (voxel_size * voxel_size);
-        hidden_mass[seg] =
-            std::max(0.0, opt.hiddenSegmentFraction * fully_seen - s.sums[seg].count);
-      }
+      for (int seg = 0; seg < kSegmentCount; ++seg)
+        if (isArmSegment(seg))
+          hidden_mass[seg] =
+              std::max(0.0, opt.hiddenSegmentFraction * fully_seen[seg] - s.sums[seg].count);
       const bool contain = opt.hullContainmentWeight > 0;
       if (contain)
         detail::containmentTerm(s.model, s.data, s.frame, opt.hullContainmentWeight, s.containment);
