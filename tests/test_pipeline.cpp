@@ -47,6 +47,26 @@ class PipelineQuickScene : public ::testing::Test {
 SyntheticScene* PipelineQuickScene::scene_ = nullptr;
 PipelineResult* PipelineQuickScene::result_ = nullptr;
 
+// The CPU twins give the GPU pipeline's result bit for bit, down to the tracked joints: the
+// README's accuracy tables, measured with `hulltrack run --cpu`, are lavapipe's too.
+TEST_F(PipelineQuickScene, CpuTwinsTrackTheSameJointsBitForBit) {
+  PipelineOptions options;
+  options.voxel_size = kTwoInch;
+  options.acquisition.facing = sceneFacing(*scene_);
+  Pipeline pipeline(scene_->rig(), options, nullptr);
+  auto source = makeSceneSource(*scene_);
+  pipeline.learnBackground(*source);
+  const PipelineResult cpu = pipeline.run(*source);
+  ASSERT_EQ(cpu.frames.size(), result_->frames.size());
+  for (std::size_t i = 0; i < cpu.frames.size(); ++i) {
+    const PipelineFrame &a = result_->frames[i], &b = cpu.frames[i];
+    EXPECT_EQ(a.voxels, b.voxels) << "frame " << i;
+    ASSERT_EQ(a.tracked, b.tracked) << "frame " << i;
+    for (int j = 0; j < kJointCount; ++j)
+      ASSERT_EQ(a.joints[j], b.joints[j]) << "frame " << i << " " << kJointNames[j];
+  }
+}
+
 TEST_F(PipelineQuickScene, AcquiresOnTheTPoseAndTracksEveryFrameWithinTheErrorBounds) {
   const PipelineResult& r = *result_;
   ASSERT_TRUE(r.error.empty()) << r.error;

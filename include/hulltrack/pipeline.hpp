@@ -77,11 +77,11 @@ struct PipelineOptions {
   double acquisition_voxel_size = kOneInch;
   // The sensor's image scale is kAutoImageScale: each sensor, the acquisition's at its
   // finer voxels too, classifies at the coarsest resolution its voxels allow
-  // (chooseImageScale; on the bench rig s = 2 at two-inch, 1 at one-inch and finer), 3.2
-  // times faster at two-inch. Built-in scene, two-inch, mean joint error at s = 2 against
-  // s = 1: perfect 2.10 / 2.14 cm, noise 4 + shadows 2.11 / 2.13, over utrecht4's room
-  // 2.22 / 2.19, none lost. (Before the arms were kept inside the hull, s = 2 lost the
-  // right forearm with noise >= 4: 2.59 against 2.23.)
+  // (chooseImageScale; on the bench rig s = 2 at two-inch, 1 at one-inch and finer): the
+  // sensor 2.8-3.2 times faster at two-inch (bench_sensor, README). Built-in scene, two-inch, mean
+  // joint error at s = 2 against s = 1: perfect 2.10 / 2.14 cm, noise 4 + shadows 2.11 / 2.13, over
+  // utrecht4's room 2.22 / 2.19, none lost. (Before the arms were kept inside the hull, s = 2 lost
+  // the right forearm with noise >= 4: 2.59 against 2.23.)
   SensorOptions sensor = [] {
     SensorOptions s;
     s.image_scale = kAutoImageScale;
