@@ -4,8 +4,8 @@
 // 4-camera frame: upload, background subtraction, cleanup, carving + compaction, readback and the
 // whole sensor, on the Vulkan device (lavapipe on CI) and on the CPU twins in the same run, plus
 // OpenCV's MOG2 on the same four frames as the peer a user would otherwise pick. The sensor runs at
-// the image scale the pipeline picks (auto: s = 2 at two-inch on this rig, 1 finer); the *_full
-// rows run two-inch at full resolution (s = 1) beside it. Compare them within one run with
+// the image scale the pipeline picks (auto: s = 2 at two-inch and one-inch on this rig, 1 at
+// half-inch); the *_full rows run two-inch and one-inch at full resolution (s = 1) beside it. Compare them within one run with
 // --benchmark_enable_random_interleaving --benchmark_repetitions=N.
 //
 // Stage times are reported as counters (milliseconds per frame, averaged over the run);
@@ -106,10 +106,12 @@ void BM_Mog2FourCameras(benchmark::State& state) {
 HULLTRACK_SENSOR_CASE(gpu_two_inch, true, kTwoInch, kAutoImageScale);
 HULLTRACK_SENSOR_CASE(gpu_two_inch_full, true, kTwoInch, 1);
 HULLTRACK_SENSOR_CASE(gpu_one_inch, true, kOneInch, kAutoImageScale);
+HULLTRACK_SENSOR_CASE(gpu_one_inch_full, true, kOneInch, 1);
 HULLTRACK_SENSOR_CASE(gpu_half_inch, true, kHalfInch, kAutoImageScale);
 HULLTRACK_SENSOR_CASE(cpu_two_inch, false, kTwoInch, kAutoImageScale);
 HULLTRACK_SENSOR_CASE(cpu_two_inch_full, false, kTwoInch, 1);
 HULLTRACK_SENSOR_CASE(cpu_one_inch, false, kOneInch, kAutoImageScale);
+HULLTRACK_SENSOR_CASE(cpu_one_inch_full, false, kOneInch, 1);
 HULLTRACK_SENSOR_CASE(cpu_half_inch, false, kHalfInch, kAutoImageScale);
 BENCHMARK(BM_Mog2FourCameras)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -154,7 +154,7 @@ TEST(CliRun, SceneMotionBoxBackgroundAndSolverReachTheRun) {
       << log;
   report = nlohmann::json::parse(std::ifstream(dir / "force" / "report.json"));
   EXPECT_EQ(report["image_scale"], 2);
-  EXPECT_EQ(report["acquisition_image_scale"], 2);  // asked, not auto: both sensors
+  EXPECT_EQ(report["acquisition_image_scale"], 1);  // acquisition is always at full resolution
   EXPECT_NE(log.find("image scale: 2 (320x240 per camera; --image-scale 2)"), std::string::npos)
       << log;
   EXPECT_EQ(report["solver"], "force");

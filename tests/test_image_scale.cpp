@@ -71,17 +71,25 @@ TEST(ImageScale, ReductionIsTheRoundedBlockMeanAndDropsPartialBlocks) {
   EXPECT_EQ(same.data, image.data);
 }
 
-TEST(ImageScale, AutoPicksHalfResolutionAtTwoInchAndFullFinerOnTheBenchRig) {
+TEST(ImageScale, AutoPicksHalfResolutionAtTwoAndOneInchAndFullAtHalfInchOnTheBenchRig) {
   const Rig rig = makeBenchRig(4);
-  // Two-inch voxels are about 5.3 px wide at the far side of the bench box, one-inch 2.6.
+  // Two-inch voxels are about 5.3 px wide at the far side of the bench box, one-inch 2.6,
+  // half-inch 1.3: s = 2 keeps a voxel at least a pixel wide down to one-inch, and s = 4
+  // would keep two-inch at 1.3 px but with pixels of 3.8 cm, over the pitch bound.
   const double two = minVoxelFootprint(rig, VoxelGrid::benchVolume(kTwoInch));
-  EXPECT_GT(two, 2 * kMinVoxelFootprintPixels);
-  EXPECT_LT(two, 4 * kMinVoxelFootprintPixels);
+  EXPECT_GT(two, 4 * kMinVoxelFootprintPixels);
+  EXPECT_LT(two, 8 * kMinVoxelFootprintPixels);
+  EXPECT_GT(4 * kTwoInch / two, kMaxPixelPitch);
+  EXPECT_LT(2 * kTwoInch / two, kMaxPixelPitch);
   EXPECT_NEAR(minVoxelFootprint(rig, VoxelGrid::benchVolume(kOneInch)), two / 2, 0.1);
   EXPECT_EQ(chooseImageScale(rig, VoxelGrid::benchVolume(kTwoInch)), 2);
-  EXPECT_EQ(chooseImageScale(rig, VoxelGrid::benchVolume(kOneInch)), 1);
+  EXPECT_EQ(chooseImageScale(rig, VoxelGrid::benchVolume(kOneInch)), 2);
   EXPECT_EQ(chooseImageScale(rig, VoxelGrid::benchVolume(kHalfInch)), 1);
-  EXPECT_EQ(chooseImageScale(rig, VoxelGrid::benchVolume(0.2)), 4);
+  // Each bound alone: without the pitch bound two-inch would take s = 4; with a footprint
+  // of 2 px one-inch keeps the full resolution.
+  EXPECT_EQ(chooseImageScale(rig, VoxelGrid::benchVolume(kTwoInch), 1.0, 1.0), 4);
+  EXPECT_EQ(chooseImageScale(rig, VoxelGrid::benchVolume(kOneInch), 2.0), 1);
+  EXPECT_EQ(chooseImageScale(rig, VoxelGrid::benchVolume(0.2), 1.0, 1.0), 4);
   const Sensor sensor(
       rig, VoxelGrid::benchVolume(kTwoInch),
       [] {

@@ -26,16 +26,21 @@ inline constexpr int kAutoImageScale = 0;
 inline constexpr int kImageScales[] = {1, 2, 4};
 bool isImageScale(int scale);  // 1, 2 or 4
 
-// The smallest image footprint chooseImageScale() allows a voxel, in pixels of the
-// reduced image. The footprint is the voxel's width at the largest depth a voxel centre
-// has in the camera, so it holds for every voxel. At 2 px a voxel still spans two mask
-// pixels across, so the edge of the silhouette, which reduction and classification
-// place to within one reduced pixel, moves by at most half a voxel: no more than the
-// voxel grid's own quantisation of that edge. (On the bench rig a two-inch voxel is
-// 5.3 px wide in a 640x480 camera at the far side of the box: s = 2 keeps 2.6 px; a
-// one-inch voxel is 2.6 px at s = 1, so one-inch and finer keep the full resolution.)
-// Measured on the built-in scene at two-inch, s = 2 against s = 1: README "End to end".
-inline constexpr double kMinVoxelFootprintPixels = 2.0;
+// chooseImageScale()'s two bounds, both taken at the largest depth a voxel centre has in
+// a camera, so that they hold for every voxel:
+// - The footprint: a voxel's width in reduced pixels at least kMinVoxelFootprintPixels.
+//   At 1 px no reduced pixel is wider than a voxel, so the silhouette edge, which
+//   reduction and classification place to within one reduced pixel, moves by at most
+//   the voxel grid's own quantisation of that edge.
+// - The pixel pitch: a reduced pixel at most kMaxPixelPitch wide in the scene, so that a
+//   forearm (7-8 cm across) still spans three pixels.
+// On the bench rig a two-inch voxel is 5.3 px wide in a 640x480 camera at the far side of
+// the box (a pixel 0.96 cm there): s = 2 keeps 2.6 px (1.9 cm pixels) and s = 4 would
+// keep 1.3 px but 3.8 cm pixels (built-in scene 2.25 cm mean joint error against 2.10 at
+// s = 2); a one-inch voxel is 2.6 px, so s = 2 keeps 1.3 px; a half-inch voxel keeps
+// the full resolution. Measured on the built-in scene: README "End to end".
+inline constexpr double kMinVoxelFootprintPixels = 1.0;
+inline constexpr double kMaxPixelPitch = 0.025;  // m
 
 // The camera at 1/scale resolution (header comment): image size rounded down, focal
 // lengths divided, principal point by the pixel-centre rule. Throws hulltrack::Error for
@@ -52,10 +57,12 @@ void reduceImage(const cv::Mat& image, int scale, cv::Mat& out);
 // pixels: per camera voxel_size * min(fx, fy) / the largest depth of a voxel centre that
 // projects into its image, the minimum over the cameras. Built in parallel over the grid.
 double minVoxelFootprint(const Rig& rig, const VoxelGrid& grid);
-// The largest scale of kImageScales at which that footprint, divided by the scale, stays
-// at least `min_footprint_px`; 1 when none does.
+// The largest scale of kImageScales within both bounds above (the footprint divided by
+// the scale at least `min_footprint_px`, voxel_size / footprint * scale at most
+// `max_pitch` metres); 1 when none is.
 int chooseImageScale(const Rig& rig, const VoxelGrid& grid,
-                     double min_footprint_px = kMinVoxelFootprintPixels);
+                     double min_footprint_px = kMinVoxelFootprintPixels,
+                     double max_pitch = kMaxPixelPitch);
 
 // Cleanup's area thresholds at `scale`: divided by scale^2 (rounded, at least 1 where
 // the original is not 0), so that a speck or hole means the same area on the sensor.

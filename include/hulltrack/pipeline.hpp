@@ -74,14 +74,15 @@ struct PipelineOptions {
   // Until the body is acquired, frames are also carved at min(this, voxel_size) for
   // acquireBody(): at two-inch voxels a forearm is a line of a dozen voxels, too few to
   // measure a limb from, while tracking at two-inch works. 0 = acquire at voxel_size.
+  // Acquisition always classifies at the cameras' full resolution (sensor.image_scale is
+  // the tracking sensor's).
   double acquisition_voxel_size = kOneInch;
-  // The sensor's image scale is kAutoImageScale: each sensor, the acquisition's at its
-  // finer voxels too, classifies at the coarsest resolution its voxels allow
-  // (chooseImageScale; on the bench rig s = 2 at two-inch, 1 at one-inch and finer): the
-  // sensor 2.8-3.2 times faster at two-inch (bench_sensor, README). Built-in scene, two-inch, mean
-  // joint error at s = 2 against s = 1: perfect 2.10 / 2.14 cm, noise 4 + shadows 2.11 / 2.13, over
-  // utrecht4's room 2.22 / 2.19, none lost. (Before the arms were kept inside the hull, s = 2 lost
-  // the right forearm with noise >= 4: 2.59 against 2.23.)
+  // The tracking sensor's image scale is kAutoImageScale: it classifies at the coarsest
+  // resolution its voxels allow (chooseImageScale; on the bench rig s = 2 at two-inch and
+  // one-inch, 1 at half-inch). Built-in scene, mean joint error at auto against s = 1:
+  // two-inch perfect 2.10 / 2.14 cm, noise 4 + shadows 2.11 / 2.13, over utrecht4's room
+  // 2.22 / 2.19; one-inch 1.71 / 1.74, 1.70 / 1.74, 1.75 / 1.77; none lost. The sensor is
+  // 2.8-3.2 times as fast at s = 2 (bench_sensor, README).
   SensorOptions sensor = [] {
     SensorOptions s;
     s.image_scale = kAutoImageScale;
@@ -185,8 +186,8 @@ class Pipeline {
   PipelineResult run(PipelineSource& source, const PipelineCallbacks& callbacks = {});
 
   const Sensor& sensor() const;
-  // The sensor carving at acquisition_voxel_size before the body is acquired, or null
-  // when acquisition uses sensor().
+  // The full-resolution sensor carving at acquisition_voxel_size before the body is
+  // acquired, or null when acquisition uses sensor() (its voxels and image scale).
   const Sensor* acquisitionSensor() const;
   const PipelineOptions& options() const;
   // The body acquired by the run in progress (from its acquisition frame on) or by the

@@ -365,9 +365,10 @@ void addRunCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--frames", a->frames, "Frames A:B to process (B exclusive; default all)");
   cmd->add_option("--image-scale", a->image_scale,
-                  "Classify at 1/N of the cameras' resolution: 1, 2, 4, or auto (the coarsest "
-                  "at which a voxel still spans 2 pixels; each sensor its own: 2 at two-inch "
-                  "on the bench rig)")
+                  "Track from silhouettes at 1/N of the cameras' resolution: 1, 2, 4, or "
+                  "auto (the coarsest at which a pixel is no wider than a voxel nor 2.5 cm: "
+                  "2 at two-inch and one-inch on the bench rig, 1 at half-inch); acquisition "
+                  "always uses the full resolution")
       ->capture_default_str();
   cmd->add_option("--out", a->out,
                   "Output directory (default hulltrack_run for a dataset; the built-in "

@@ -205,13 +205,20 @@ Pipeline::Pipeline(const Rig& rig, const PipelineOptions& options, std::shared_p
   impl_->options = options;
   impl_->grid = VoxelGrid::fromBox(options.volume_min, options.volume_max, options.voxel_size);
   impl_->sensor = std::make_unique<Sensor>(rig, impl_->grid, options.sensor, gpu);
-  impl_->acquisition_voxel_size = options.voxel_size;
-  if (options.acquisition_voxel_size > 0 && options.acquisition_voxel_size < options.voxel_size) {
-    impl_->acquisition_voxel_size = options.acquisition_voxel_size;
+  // Acquisition measures the body, so it carves from full-resolution silhouettes: a
+  // sensor of its own when its voxels are finer or the tracking sensor's images coarser.
+  // (At one-inch and s = 2 the T-pose's arms and the gap between its legs blurred: no
+  // initialisation pose was found in the standard scene, which tracks as well at s = 2.)
+  const bool finer = options.acquisition_voxel_size > 0 &&
+                     options.acquisition_voxel_size < options.voxel_size;
+  impl_->acquisition_voxel_size = finer ? options.acquisition_voxel_size : options.voxel_size;
+  if (finer || impl_->sensor->imageScale() > 1) {
+    SensorOptions full = options.sensor;
+    full.image_scale = 1;
     impl_->acquisition_sensor = std::make_unique<Sensor>(
         rig,
         VoxelGrid::fromBox(options.volume_min, options.volume_max, impl_->acquisition_voxel_size),
-        options.sensor, gpu);
+        full, gpu);
   }
 }
 

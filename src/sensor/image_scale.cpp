@@ -79,11 +79,13 @@ double minVoxelFootprint(const Rig& rig, const VoxelGrid& grid) {
   return smallest;
 }
 
-int chooseImageScale(const Rig& rig, const VoxelGrid& grid, double min_footprint_px) {
+int chooseImageScale(const Rig& rig, const VoxelGrid& grid, double min_footprint_px,
+                     double max_pitch) {
   const double footprint = minVoxelFootprint(rig, grid);
+  const double pitch = grid.voxel_size / footprint;  // metres per full-resolution pixel
   int chosen = 1;
   for (const int s : kImageScales)
-    if (footprint / s >= min_footprint_px) chosen = std::max(chosen, s);
+    if (footprint / s >= min_footprint_px && pitch * s <= max_pitch) chosen = std::max(chosen, s);
   return chosen;
 }
 
