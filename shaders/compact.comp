@@ -3,14 +3,15 @@
 // centre at its scanned offset, so the list is compact and in increasing grid order.
 layout(local_size_x = 64) in;
 
-layout(std430, binding = 0) readonly buffer Occupancy { uint occupancy[]; };
+// Per carve invocation, 4 words of 32 candidates (see carve.comp), and its first offset.
+layout(std430, binding = 0) readonly buffer Occupancy { uvec4 occupancy[]; };
 layout(std430, binding = 1) readonly buffer Offsets { uint offsets[]; };
 layout(std430, binding = 2) readonly buffer Candidates { uint candidates[]; };  // grid indices
 layout(std430, binding = 3) writeonly buffer OutIndices { uint out_indices[]; };
 layout(std430, binding = 4) writeonly buffer OutPositions { float out_positions[]; };  // xyz
 
 layout(push_constant) uniform Params {
-  uint word_count;
+  uint group_count;  // carve invocations
   uint nx;
   uint ny;
   float voxel_size;
@@ -19,11 +20,8 @@ layout(push_constant) uniform Params {
   float origin_z;
 };
 
-void main() {
-  const uint w = gl_GlobalInvocationID.x;
-  if (w >= word_count) return;
-  uint bits = occupancy[w];
-  uint at = offsets[w];
+// Writes word w's occupied voxels from offset `at` on; returns the offset after them.
+uint writeWord(uint w, uint bits, uint at) {
   while (bits != 0u) {
     const uint b = uint(findLSB(bits));
     bits &= bits - 1u;
@@ -42,4 +40,17 @@ void main() {
     out_positions[3u * at + 2u] = pz;
     ++at;
   }
+  return at;
+}
+
+void main() {
+  const uint i = gl_GlobalInvocationID.x;
+  if (i >= group_count) return;
+  const uvec4 bits = occupancy[i];
+  if (bits == uvec4(0u)) return;
+  uint at = offsets[i];
+  at = writeWord(4u * i, bits.x, at);
+  at = writeWord(4u * i + 1u, bits.y, at);
+  at = writeWord(4u * i + 2u, bits.z, at);
+  writeWord(4u * i + 3u, bits.w, at);
 }

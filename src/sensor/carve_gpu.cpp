@@ -15,17 +15,21 @@
 namespace hulltrack::detail {
 namespace {
 
-// Push constants of shaders/carve.comp, in its order.
+// Push constants of shaders/carve.comp, in its order (std430: the uvec4s start at 32).
+constexpr uint32_t kPiecesPerDispatch = 4;  // uniform blocks of shaders/carve.comp
 struct CarveParams {
-  uint32_t candidate_count, invocation_count, lut_first, piece_first, piece_pixels, first_pass,
-      last_pass;
+  uint32_t candidate_count, invocation_count, piece_count, first_dispatch, last_dispatch;
+  uint32_t pad[3];
+  uint32_t lut_first[kPiecesPerDispatch], piece_first[kPiecesPerDispatch],
+      piece_pixels[kPiecesPerDispatch];
 };
+static_assert(sizeof(CarveParams) == 80);
 constexpr uint32_t kWordsPerInvocation = 4;  // of 32 candidates each
 struct ScanParams {
-  uint32_t word_count;
+  uint32_t entry_count;
 };
 struct CompactParams {
-  uint32_t word_count, nx, ny;
+  uint32_t group_count, nx, ny;
   float voxel_size, origin_x, origin_y, origin_z;
 };
 
@@ -98,14 +102,14 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
       candidates_(gpu::makeDeviceBuffer(context, lut.candidates().data(), candidate_count_ * 4)),
       mask_bits_(context, totalPieces(sizes_) * kPieceBytes, gpu::MemoryUse::Upload),
       occupancy_(context, padded_words_ * 4, gpu::MemoryUse::DeviceOnly),
-      counts_(context, padded_words_ * 4, gpu::MemoryUse::DeviceOnly),
-      offsets_(context, word_count_ * 4, gpu::MemoryUse::DeviceOnly),
+      counts_(context, padded_words_ / kWordsPerInvocation * 4, gpu::MemoryUse::DeviceOnly),
+      offsets_(context, padded_words_ / kWordsPerInvocation * 4, gpu::MemoryUse::DeviceOnly),
       total_(context, 4, gpu::MemoryUse::Readback),
       // Worst case every candidate is occupied. The list is written straight into
       // host-visible memory so that reading it back costs only the voxels there are.
       out_indices_(context, candidate_count_ * 4, gpu::MemoryUse::Readback),
       out_positions_(context, candidate_count_ * 12, gpu::MemoryUse::Readback),
-      carve_(context, carve_spv, 3, sizeof(CarveParams), 1),
+      carve_(context, carve_spv, 3, sizeof(CarveParams), kPiecesPerDispatch),
       scan_(context, scan_spv, 3, sizeof(ScanParams)),
       compact_(context, compact_spv, 5, sizeof(CompactParams)),
       scan_bindings_(scan_, {&counts_, &offsets_, &total_}),
@@ -131,10 +135,16 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
       if (lo >= hi) lo = hi = 0;
       pieces_.push_back({uint32_t(c), uint32_t(first), pixels, offset, lo / 32 * 32, hi});
     }
-  for (const Piece& p : pieces_)
-    carve_bindings_.push_back(std::make_unique<gpu::Bindings>(
-        carve_, std::vector<gpu::BufferRange>{
-                    {lut_.get()}, {&occupancy_}, {&counts_}, {&mask_bits_, p.offset, kPieceBytes}}));
+  // Pieces in dispatches of kPiecesPerDispatch; a dispatch with fewer binds its first
+  // piece to the unused blocks (never read: piece_count says how many there are).
+  for (std::size_t first = 0; first < pieces_.size(); first += kPiecesPerDispatch) {
+    std::vector<gpu::BufferRange> ranges{{lut_.get()}, {&occupancy_}, {&counts_}};
+    for (std::size_t k = 0; k < kPiecesPerDispatch; ++k) {
+      const Piece& p = pieces_[first + k < pieces_.size() ? first + k : first];
+      ranges.push_back({&mask_bits_, p.offset, kPieceBytes});
+    }
+    carve_bindings_.push_back(std::make_unique<gpu::Bindings>(carve_, ranges));
+  }
   std::memset(mask_bits_.mapped(), 0, mask_bits_.size());
   mask_bits_.flushHostWrites();
 }
@@ -155,22 +165,28 @@ void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
 
 void GpuCarveStage::record(gpu::Sequence& seq) const {
   const uint32_t invocations = padded_words_ / kWordsPerInvocation;
-  for (std::size_t i = 0; i < pieces_.size(); ++i) {
-    const Piece& p = pieces_[i];
-    const CarveParams carve{candidate_count_,
-                            invocations,
-                            p.camera * padded_words_ * 8,  // 32 candidates = 8 uvec4 per word
-                            p.first,
-                            p.pixels,
-                            i == 0,
-                            i + 1 == pieces_.size()};
-    seq.dispatch(carve_, *carve_bindings_[i], &carve, sizeof carve, groups(invocations, kCarveGroup));
+  for (std::size_t d = 0; d < carve_bindings_.size(); ++d) {
+    const std::size_t first = d * kPiecesPerDispatch;
+    const std::size_t count = std::min<std::size_t>(kPiecesPerDispatch, pieces_.size() - first);
+    CarveParams carve{};
+    carve.candidate_count = candidate_count_;
+    carve.invocation_count = invocations;
+    carve.piece_count = uint32_t(count);
+    carve.first_dispatch = d == 0;
+    carve.last_dispatch = d + 1 == carve_bindings_.size();
+    for (std::size_t k = 0; k < count; ++k) {
+      const Piece& p = pieces_[first + k];
+      carve.lut_first[k] = p.camera * padded_words_ * 8;  // 32 candidates = 8 uvec4 per word
+      carve.piece_first[k] = p.first;
+      carve.piece_pixels[k] = p.pixels;
+    }
+    seq.dispatch(carve_, *carve_bindings_[d], &carve, sizeof carve, groups(invocations, kCarveGroup));
     seq.barrier();
   }
-  const ScanParams scan{word_count_};
+  const ScanParams scan{invocations};
   seq.dispatch(scan_, scan_bindings_, &scan, sizeof scan, 1);
   seq.barrier();
-  const CompactParams compact{word_count_,
+  const CompactParams compact{invocations,
                               uint32_t(grid_.nx),
                               uint32_t(grid_.ny),
                               float(grid_.voxel_size),
@@ -178,7 +194,7 @@ void GpuCarveStage::record(gpu::Sequence& seq) const {
                               float(grid_.origin.y()),
                               float(grid_.origin.z())};
   seq.dispatch(compact_, compact_bindings_, &compact, sizeof compact,
-               groups(word_count_, kCompactGroup));
+               groups(invocations, kCompactGroup));
   seq.barrier();
 }
 
