@@ -132,6 +132,31 @@ TEST(Acquisition, MeasuresTheTrunksLean) {
   }
 }
 
+// The measurements do not depend on the order of the voxel list: the same voxels
+// shuffled give the same body and pose, bit for bit.
+TEST(Acquisition, ResultDoesNotDependOnTheVoxelOrder) {
+  const BodyModel truth = measuredBody();
+  std::mt19937 rng(9);
+  const Pose pose = tPose(truth, 0.3, 0.06, 0.14);
+  const auto voxels = test::sampledVoxels(truth, pose, rng);
+  auto shuffled = voxels;
+  std::shuffle(shuffled.begin(), shuffled.end(), rng);
+  AcquisitionOptions options;
+  options.facing = Eigen::Vector3d(std::cos(0.7), std::sin(0.7), 0.3);
+  const AcquisitionResult a = acquireBody(voxels, kOneInch, options);
+  const AcquisitionResult b = acquireBody(shuffled, kOneInch, options);
+  ASSERT_TRUE(a) << a.reason;
+  ASSERT_TRUE(b) << b.reason;
+  BodyData da, db;
+  forwardKinematics(*a.model, a.pose, da);
+  forwardKinematics(*b.model, b.pose, db);
+  for (std::size_t j = 0; j < da.jointCentre.size(); ++j)
+    ASSERT_EQ(da.jointCentre[j], db.jointCentre[j]) << "joint " << j;
+  for (int s = 0; s < kSegmentCount; ++s)
+    ASSERT_EQ(a.model->segment(s).shape.coreHalfExtent, b.model->segment(s).shape.coreHalfExtent)
+        << "segment " << s;
+}
+
 TEST(Acquisition, RefusesVoxelsNotInTheInitialisationPose) {
   const BodyModel truth = measuredBody();
   std::mt19937 rng(6);

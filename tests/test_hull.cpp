@@ -91,7 +91,53 @@ TEST(Carve, CpuHullOfSpheresContainsTheirCentres) {
   }
   EXPECT_LT(nearest, kTwoInch);
   EXPECT_LT(farthest, 0.8);
-  EXPECT_TRUE(std::is_sorted(list.indices.begin(), list.indices.end()));
+  // In the LUT's candidate order.
+  std::size_t next = 0;
+  for (const uint32_t index : list.indices) {
+    while (next < lut.candidates().size() && lut.candidates()[next] != index) ++next;
+    ASSERT_LT(next, lut.candidates().size()) << "voxel " << index << " out of order";
+  }
+}
+
+// Candidates come block by block: each block of VoxelLut::kBlock voxels contiguous, the
+// blocks in grid order of the block grid, each block's voxels increasing; every voxel
+// seen by enough cameras is there once.
+TEST(VoxelLut, CandidatesComeBlockByBlock) {
+  Rig rig = makeBenchRig(4);
+  rig.cameras[3].width = 380;  // sees part of the volume only: blocks with gaps
+  const VoxelGrid g = VoxelGrid::fromBox({-1, -1, 0}, {1, 1, 2}, 0.09);  // 23^3: part blocks
+  const VoxelLut lut(rig, g, 3);
+  const auto& c = lut.candidates();
+  const auto& starts = lut.blockStarts();
+  ASSERT_GE(starts.size(), 2u);
+  EXPECT_EQ(starts.front(), 0u);
+  EXPECT_EQ(starts.back(), c.size());
+  auto block = [&](uint32_t i) {
+    const int x = int(i % g.nx), y = int(i / g.nx % g.ny), z = int(i / (g.nx * g.ny));
+    const int bx = (g.nx + VoxelLut::kBlock[0] - 1) / VoxelLut::kBlock[0];
+    const int by = (g.ny + VoxelLut::kBlock[1] - 1) / VoxelLut::kBlock[1];
+    return (z / VoxelLut::kBlock[2] * by + y / VoxelLut::kBlock[1]) * bx + x / VoxelLut::kBlock[0];
+  };
+  for (std::size_t b = 0; b + 1 < starts.size(); ++b) {
+    ASSERT_LT(starts[b], starts[b + 1]);
+    ASSERT_LE(starts[b + 1] - starts[b], 32u);
+    for (uint32_t k = starts[b]; k < starts[b + 1]; ++k) {
+      EXPECT_EQ(block(c[k]), block(c[starts[b]]));
+      if (k > starts[b]) EXPECT_LT(c[k - 1], c[k]);
+    }
+    if (b > 0) EXPECT_LT(block(c[starts[b - 1]]), block(c[starts[b]]));
+  }
+  std::vector<uint32_t> sorted = c;
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end());
+  std::size_t seen_by_three = 0;
+  for (std::size_t i = 0; i < g.count(); ++i) {
+    int seen = 0;
+    for (const Camera& cam : rig.cameras)
+      if (const auto uv = cam.project(g.centre(i)); uv && cam.inImage(*uv)) ++seen;
+    seen_by_three += seen >= 3;
+  }
+  EXPECT_EQ(c.size(), seen_by_three);
 }
 
 TEST(Carve, GpuListEqualsCpuTwin) {

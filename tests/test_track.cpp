@@ -102,6 +102,33 @@ TEST(TrackGaussNewton, ReturnsFromPerturbationToUnderOneCentimetre) {
   std::printf("gauss-newton: mean %.2f mm, worst %.2f mm\n", 1e3 * total / trials, 1e3 * worst);
 }
 
+// The tracker's result does not depend on the order of the voxel list (the sensor lists
+// block by block, a caller may list any way): the same voxels shuffled track to the same
+// pose, bit for bit, with both solvers.
+TEST(Track, ResultDoesNotDependOnTheVoxelOrder) {
+  const BodyModel model = defaultBodyModel(1.75);
+  std::mt19937 rng(5);
+  for (const auto solver :
+       {TrackerOptions::Solver::GaussNewton, TrackerOptions::Solver::ForceDynamics}) {
+    TrackerOptions options;
+    options.solver = solver;
+    const Pose truth = test::walkingPose(model, 0.6);
+    const auto voxels = test::sampledVoxels(model, truth, rng);
+    auto shuffled = voxels;
+    std::shuffle(shuffled.begin(), shuffled.end(), rng);
+    const Pose start = perturbed(model, truth, rng);
+    Tracker a(model, start, options), b(model, start, options);
+    a.track(voxels, kOneInch);
+    b.track(shuffled, kOneInch);
+    BodyData da, db;
+    forwardKinematics(model, a.pose(), da);
+    forwardKinematics(model, b.pose(), db);
+    ASSERT_GT(test::meanJointError(model, a.pose(), start), 0.005);  // it did move
+    for (std::size_t j = 0; j < da.jointCentre.size(); ++j)
+      ASSERT_EQ(da.jointCentre[j], db.jointCentre[j]) << "joint " << j;
+  }
+}
+
 // A gait cycle at 30 frames per second, tracked frame to frame from the first pose.
 // A trunk turned at the waist (the walk's counter-rotation of the shoulders): both solvers
 // turn the chest towards it; with the chest locked (the paper's rigid torso) it stays 0.

@@ -39,7 +39,8 @@ struct VoxelGrid {
   Eigen::Vector3f centreFloat(std::size_t index) const;
 };
 
-// Compacted occupied voxels: grid indices in increasing order and their world centres.
+// Compacted occupied voxels: grid indices in the LUT's candidate order (VoxelLut: blocks
+// of voxels, each block's in increasing order) and their world centres.
 struct VoxelList {
   std::vector<uint32_t> indices;
   std::vector<Eigen::Vector3f> positions;
@@ -50,9 +51,17 @@ struct VoxelList {
 // voxel centre's projection, or kNotSeen when it falls outside that camera's image or
 // behind it. Only voxels seen by at least `min_cameras` cameras are candidates (others
 // are left out of the hull: too few views to carve them).
+//
+// Candidates come block by block: the grid is cut into blocks of kBlock voxels (x, y, z;
+// 32 in all), blocks in grid order of the block grid, each block's candidates in
+// increasing index. The GPU carving tests a block's voxels as one word of bits, first
+// against each camera's silhouette dilated over the block's image, which rules out most
+// of the volume without reading its pixels (see sensor/carve_gpu.hpp); a block of 4x4x2
+// voxels covers a few pixels, where a run of 32 along a grid row covered thousands.
 class VoxelLut {
  public:
   static constexpr uint32_t kNotSeen = 0xFFFFFFFFu;
+  static constexpr int kBlock[3] = {4, 4, 2};
 
   // min_cameras <= 0 means "all cameras of the rig". Built in parallel.
   VoxelLut(const Rig& rig, const VoxelGrid& grid, int min_cameras = 0);
@@ -60,8 +69,10 @@ class VoxelLut {
   const VoxelGrid& grid() const { return grid_; }
   std::size_t cameraCount() const { return camera_count_; }
   int minCameras() const { return min_cameras_; }
-  // Grid indices of the candidates, increasing.
+  // Grid indices of the candidates, block by block (above).
   const std::vector<uint32_t>& candidates() const { return candidates_; }
+  // Where each block with candidates starts in candidates(), and candidates().size() last.
+  const std::vector<uint32_t>& blockStarts() const { return block_starts_; }
   // pixels()[c * candidates().size() + k]: pixel of candidate k in camera c.
   const std::vector<uint32_t>& pixels() const { return pixels_; }
   const std::vector<cv::Size>& imageSizes() const { return sizes_; }
@@ -71,12 +82,13 @@ class VoxelLut {
   std::size_t camera_count_;
   int min_cameras_;
   std::vector<uint32_t> candidates_;
+  std::vector<uint32_t> block_starts_;
   std::vector<uint32_t> pixels_;
   std::vector<cv::Size> sizes_;
 };
 
 // The CPU twin of the GPU carving: masks[c] is CV_8U of camera c's image size, non-zero =
-// foreground. Fills `out` in increasing grid index order.
+// foreground. Fills `out` in the LUT's candidate order.
 void carveHull(const VoxelLut& lut, const std::vector<cv::Mat>& masks, VoxelList& out);
 
 // Projection of the hull into a camera: each voxel's cube footprint (convex hull of its 8

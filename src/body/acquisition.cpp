@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <tuple>
 #include <unordered_map>
 #include <vector>
 
@@ -86,10 +87,20 @@ Points largestComponent(const std::vector<Eigen::Vector3f>& voxels, double voxel
       best_label = current;
     }
   }
+  // In grid order (z, then y, then x), whatever order the list came in, so that the
+  // measurements, sums over these points, do not depend on it.
+  std::vector<int> kept;
+  kept.reserve(best_size);
+  for (size_t i = 0; i < voxels.size(); ++i)
+    if (label[i] == best_label) kept.push_back(int(i));
+  std::sort(kept.begin(), kept.end(), [&](int a, int b) {
+    const Eigen::Vector3i& p = cells[a];
+    const Eigen::Vector3i& q = cells[b];
+    return std::tie(p.z(), p.y(), p.x()) < std::tie(q.z(), q.y(), q.x());
+  });
   Points out;
   out.reserve(best_size);
-  for (size_t i = 0; i < voxels.size(); ++i)
-    if (label[i] == best_label) out.push_back(voxels[i].cast<double>());
+  for (const int i : kept) out.push_back(voxels[i].cast<double>());
   return out;
 }
 

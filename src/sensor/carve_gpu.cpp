@@ -13,15 +13,25 @@
 #include "scan_spv.h"
 
 namespace hulltrack::detail {
+
+// One word of 32 slots per block of the LUT (VoxelLut::blockStarts), the block's
+// candidates in its first slots; the words padded to whole invocations.
+struct CarveSlots {
+  uint32_t words = 0, padded_words = 0;
+  std::vector<uint32_t> candidates;  // per slot: grid index (0 in unused slots, never read)
+  std::vector<uint32_t> pixels;      // [camera][slot]: pixel, kNotSeen in unused slots
+  std::vector<uint32_t> valid;       // per word: its slots that hold a candidate
+  std::vector<uint32_t> corners;     // [camera][word]: the cull window's corner, or kNoCull
+};
+
 namespace {
 
-// Push constants of shaders/carve.comp, in its order (std430: the uvec4s start at 32).
+// Push constants of shaders/carve.comp, in its order.
 constexpr uint32_t kPiecesPerDispatch = 4;  // uniform blocks of shaders/carve.comp
 struct CarveParams {
-  uint32_t candidate_count, invocation_count, piece_count, first_dispatch, last_dispatch;
-  uint32_t pad[3];
-  uint32_t lut_first[kPiecesPerDispatch], piece_first[kPiecesPerDispatch],
-      piece_pixels[kPiecesPerDispatch];
+  uint32_t invocation_count, piece_count, first_dispatch, last_dispatch;
+  uint32_t lut_first[kPiecesPerDispatch], corner_first[kPiecesPerDispatch],
+      piece_first[kPiecesPerDispatch], piece_pixels[kPiecesPerDispatch];
 };
 static_assert(sizeof(CarveParams) == 80);
 constexpr uint32_t kWordsPerInvocation = 4;  // of 32 candidates each
@@ -36,10 +46,16 @@ struct CompactParams {
 constexpr uint32_t kCarveGroup = 64, kCompactGroup = 64;
 
 // A piece of a mask is one uniform buffer of shaders/carve.comp (uvec4 mask_bits[4096]):
-// 64 KiB, one bit per pixel. A 640x480 mask is one piece; larger ones take several
-// passes.
+// 64 KiB, one bit per pixel. A 640x480 mask is one piece; larger ones take several.
 constexpr std::size_t kPieceBytes = 65536, kPiecePixels = kPieceBytes * 8;
 uint32_t groups(uint32_t n, uint32_t size) { return (n + size - 1) / size; }
+
+// The side of the square window the silhouettes are dilated over (a power of two). A
+// block whose pixels in a camera lie within such a window is culled by one bit when the
+// window is all background; larger images of a block (near a camera) are carved voxel
+// by voxel. Half-inch blocks (5 x 5 x 2.5 cm) span about 4-12 px on the bench rig.
+constexpr uint32_t kWindow = 16;
+constexpr uint32_t kNoCull = 0xFFFFFFFFu;
 
 // Bit i of word k of `dst` = (src[32 k + i] != 0), for n bytes of src; the last word's
 // missing bits are 0.
@@ -62,6 +78,25 @@ void packBits(const uint8_t* src, std::size_t n, uint32_t* dst) {
   }
 }
 
+// bits(p) |= bits(p + d) for every bit p of the stream (bit p is bit p % 32 of word
+// p / 32; past the end reads 0), ascending, so each read is of a bit not yet changed.
+void orAhead(std::vector<uint32_t>& bits, std::size_t d) {
+  const std::size_t words = d / 32, shift = d % 32, n = bits.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    const uint32_t lo = k + words < n ? bits[k + words] : 0;
+    const uint32_t hi = k + words + 1 < n ? bits[k + words + 1] : 0;
+    bits[k] |= shift == 0 ? lo : (lo >> shift | hi << (32 - shift));
+  }
+}
+
+// The mask's bits dilated over the window: bit p = any foreground among the pixels
+// p + i + width * j, 0 <= i, j < kWindow (a window that runs past the row's end takes
+// the next row's first pixels too, which only keeps more blocks).
+void dilateBits(std::vector<uint32_t>& bits, std::size_t width) {
+  for (std::size_t d = 1; d < kWindow; d *= 2) orAhead(bits, d);
+  for (std::size_t d = 1; d < kWindow; d *= 2) orAhead(bits, d * width);
+}
+
 std::vector<std::size_t> pieceCounts(const std::vector<cv::Size>& sizes) {
   std::vector<std::size_t> n;
   for (const cv::Size& s : sizes) n.push_back((std::size_t(s.area()) + kPiecePixels - 1) / kPiecePixels);
@@ -74,33 +109,63 @@ std::size_t totalPieces(const std::vector<cv::Size>& sizes) {
   return n;
 }
 
-// The LUT with each camera's entries padded to `stride` (whole invocations of the carve
-// pass; the padding is never a voxel), for the carve pass's 16-byte loads of 4 pixels.
-std::vector<uint32_t> paddedLut(const VoxelLut& lut, std::size_t stride) {
-  const std::size_t k = lut.candidates().size();
-  std::vector<uint32_t> padded(lut.cameraCount() * stride, VoxelLut::kNotSeen);
-  for (std::size_t c = 0; c < lut.cameraCount(); ++c)
-    std::copy_n(lut.pixels().data() + c * k, k, padded.data() + c * stride);
-  return padded;
+CarveSlots carveSlots(const VoxelLut& lut) {
+  CarveSlots l;
+  const std::vector<uint32_t>& starts = lut.blockStarts();
+  l.words = uint32_t(starts.size() - 1);
+  l.padded_words = (l.words + kWordsPerInvocation - 1) / kWordsPerInvocation * kWordsPerInvocation;
+  const std::size_t slots = std::size_t(l.padded_words) * 32, k = lut.candidates().size();
+  const std::size_t cams = lut.cameraCount();
+  l.candidates.assign(slots, 0);
+  l.pixels.assign(cams * slots, VoxelLut::kNotSeen);
+  l.valid.assign(l.padded_words, 0);
+  l.corners.assign(cams * l.padded_words, kNoCull);
+  for (uint32_t w = 0; w < l.words; ++w) {
+    const uint32_t first = starts[w], n = starts[w + 1] - first;  // 1..32
+    l.valid[w] = n == 32 ? 0xFFFFFFFFu : (1u << n) - 1u;
+    std::copy_n(lut.candidates().data() + first, n, l.candidates.data() + std::size_t(w) * 32);
+    for (std::size_t c = 0; c < cams; ++c) {
+      const uint32_t* px = lut.pixels().data() + c * k + first;
+      std::copy_n(px, n, l.pixels.data() + c * slots + std::size_t(w) * 32);
+      // The cull needs every candidate of the word seen (one that is not cannot be
+      // carved by this camera) and all their pixels within one window.
+      const uint32_t width = uint32_t(lut.imageSizes()[c].width);
+      uint32_t x0 = ~0u, y0 = ~0u, x1 = 0, y1 = 0;
+      bool all_seen = true;
+      for (uint32_t j = 0; j < n && all_seen; ++j) {
+        if (px[j] == VoxelLut::kNotSeen) {
+          all_seen = false;
+          break;
+        }
+        const uint32_t x = px[j] % width, y = px[j] / width;
+        x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
+      }
+      if (all_seen && x1 - x0 < kWindow && y1 - y0 < kWindow)
+        l.corners[c * l.padded_words + w] = y0 * width + x0;
+    }
+  }
+  return l;
 }
 
 }  // namespace
 
 GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
+    : GpuCarveStage(context, lut, carveSlots(lut)) {}
+
+GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const CarveSlots& layout)
     : context_(context),
       grid_(lut.grid()),
       candidate_count_(uint32_t(lut.candidates().size())),
       camera_count_(uint32_t(lut.cameraCount())),
-      word_count_((candidate_count_ + 31) / 32),
-      padded_words_((word_count_ + kWordsPerInvocation - 1) / kWordsPerInvocation *
-                    kWordsPerInvocation),
+      padded_words_(layout.padded_words),
       sizes_(lut.imageSizes()),
-      lut_([&] {
-        const auto padded = paddedLut(lut, std::size_t(padded_words_) * 32);
-        return gpu::makeDeviceBuffer(context, padded.data(), padded.size() * 4);
-      }()),
-      candidates_(gpu::makeDeviceBuffer(context, lut.candidates().data(), candidate_count_ * 4)),
+      lut_(gpu::makeDeviceBuffer(context, layout.pixels.data(), layout.pixels.size() * 4)),
+      candidates_(
+          gpu::makeDeviceBuffer(context, layout.candidates.data(), layout.candidates.size() * 4)),
+      valid_(gpu::makeDeviceBuffer(context, layout.valid.data(), layout.valid.size() * 4)),
+      corners_(gpu::makeDeviceBuffer(context, layout.corners.data(), layout.corners.size() * 4)),
       mask_bits_(context, totalPieces(sizes_) * kPieceBytes, gpu::MemoryUse::Upload),
+      window_bits_(context, totalPieces(sizes_) * kPieceBytes, gpu::MemoryUse::Upload),
       occupancy_(context, padded_words_ * 4, gpu::MemoryUse::DeviceOnly),
       counts_(context, padded_words_ / kWordsPerInvocation * 4, gpu::MemoryUse::DeviceOnly),
       offsets_(context, padded_words_ / kWordsPerInvocation * 4, gpu::MemoryUse::DeviceOnly),
@@ -109,44 +174,46 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
       // host-visible memory so that reading it back costs only the voxels there are.
       out_indices_(context, candidate_count_ * 4, gpu::MemoryUse::Readback),
       out_positions_(context, candidate_count_ * 12, gpu::MemoryUse::Readback),
-      carve_(context, carve_spv, 3, sizeof(CarveParams), kPiecesPerDispatch),
+      carve_(context, carve_spv, 5, sizeof(CarveParams), 2 * kPiecesPerDispatch),
       scan_(context, scan_spv, 3, sizeof(ScanParams)),
       compact_(context, compact_spv, 5, sizeof(CompactParams)),
       scan_bindings_(scan_, {&counts_, &offsets_, &total_}),
       compact_bindings_(compact_,
                         {&occupancy_, &offsets_, candidates_.get(), &out_indices_, &out_positions_}) {
-  if (context_.impl().properties.limits.maxUniformBufferRange < kPieceBytes)
+  const VkPhysicalDeviceLimits& limits = context_.impl().properties.limits;
+  if (limits.maxUniformBufferRange < kPieceBytes)
     throw Error("GpuCarveStage: the device's uniform buffers hold " +
-                std::to_string(context_.impl().properties.limits.maxUniformBufferRange) +
-                " bytes, carving needs " + std::to_string(kPieceBytes));
+                std::to_string(limits.maxUniformBufferRange) + " bytes, carving needs " +
+                std::to_string(kPieceBytes));
+  if (limits.maxPerStageDescriptorUniformBuffers < 2 * kPiecesPerDispatch)
+    throw Error("GpuCarveStage: the device allows " +
+                std::to_string(limits.maxPerStageDescriptorUniformBuffers) +
+                " uniform buffers per shader stage, carving needs " +
+                std::to_string(2 * kPiecesPerDispatch));
   const std::vector<std::size_t> counts = pieceCounts(sizes_);
   std::size_t offset = 0;
   for (std::size_t c = 0; c < sizes_.size(); ++c)
     for (std::size_t k = 0; k < counts[c]; ++k, offset += kPieceBytes) {
       const std::size_t first = k * kPiecePixels;
       const uint32_t pixels = uint32_t(std::min(kPiecePixels, std::size_t(sizes_[c].area()) - first));
-      // Only the pixels between the piece's first and last LUT pixel are ever read.
-      uint32_t lo = pixels, hi = 0;
-      const uint32_t* lut_pixels = lut.pixels().data() + c * candidate_count_;
-      for (std::size_t j = 0; j < candidate_count_; ++j) {
-        const uint32_t p = lut_pixels[j] - uint32_t(first);  // not seen / before: wraps
-        if (p < pixels) lo = std::min(lo, p), hi = std::max(hi, p + 1);
-      }
-      if (lo >= hi) lo = hi = 0;
-      pieces_.push_back({uint32_t(c), uint32_t(first), pixels, offset, lo / 32 * 32, hi});
+      pieces_.push_back({uint32_t(c), uint32_t(first), pixels, offset});
     }
   // Pieces in dispatches of kPiecesPerDispatch; a dispatch with fewer binds its first
   // piece to the unused blocks (never read: piece_count says how many there are).
   for (std::size_t first = 0; first < pieces_.size(); first += kPiecesPerDispatch) {
-    std::vector<gpu::BufferRange> ranges{{lut_.get()}, {&occupancy_}, {&counts_}};
-    for (std::size_t k = 0; k < kPiecesPerDispatch; ++k) {
-      const Piece& p = pieces_[first + k < pieces_.size() ? first + k : first];
-      ranges.push_back({&mask_bits_, p.offset, kPieceBytes});
-    }
+    std::vector<gpu::BufferRange> ranges{
+        {lut_.get()}, {&occupancy_}, {&counts_}, {valid_.get()}, {corners_.get()}};
+    for (const gpu::Buffer* bits : {&mask_bits_, &window_bits_})
+      for (std::size_t k = 0; k < kPiecesPerDispatch; ++k) {
+        const Piece& p = pieces_[first + k < pieces_.size() ? first + k : first];
+        ranges.push_back({bits, p.offset, kPieceBytes});
+      }
     carve_bindings_.push_back(std::make_unique<gpu::Bindings>(carve_, ranges));
   }
   std::memset(mask_bits_.mapped(), 0, mask_bits_.size());
   mask_bits_.flushHostWrites();
+  std::memset(window_bits_.mapped(), 0, window_bits_.size());
+  window_bits_.flushHostWrites();
 }
 
 void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
@@ -157,10 +224,22 @@ void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
     if (masks[c].type() != CV_8UC1 || masks[c].size() != sizes_[c] || !masks[c].isContinuous())
       throw Error("GpuCarveStage: mask of camera " + std::to_string(c) +
                   " is not a continuous 8-bit image of the camera's size");
-  for (const Piece& p : pieces_)
-    packBits(masks[p.camera].data + p.first + p.read_first, p.read_end - p.read_first,
-             reinterpret_cast<uint32_t*>(mask_bits_.as<uint8_t>() + p.offset) + p.read_first / 32);
+  std::vector<uint32_t> bits, window;
+  for (std::size_t c = 0; c < masks.size(); ++c) {
+    const std::size_t n = std::size_t(sizes_[c].area());
+    bits.assign((n + 31) / 32, 0);
+    packBits(masks[c].data, n, bits.data());
+    window = bits;
+    dilateBits(window, std::size_t(sizes_[c].width));
+    for (const Piece& p : pieces_) {
+      if (p.camera != c) continue;
+      const std::size_t words = (std::size_t(p.pixels) + 31) / 32;
+      std::memcpy(mask_bits_.as<uint8_t>() + p.offset, bits.data() + p.first / 32, words * 4);
+      std::memcpy(window_bits_.as<uint8_t>() + p.offset, window.data() + p.first / 32, words * 4);
+    }
+  }
   mask_bits_.flushHostWrites();
+  window_bits_.flushHostWrites();
 }
 
 void GpuCarveStage::record(gpu::Sequence& seq) const {
@@ -169,14 +248,14 @@ void GpuCarveStage::record(gpu::Sequence& seq) const {
     const std::size_t first = d * kPiecesPerDispatch;
     const std::size_t count = std::min<std::size_t>(kPiecesPerDispatch, pieces_.size() - first);
     CarveParams carve{};
-    carve.candidate_count = candidate_count_;
     carve.invocation_count = invocations;
     carve.piece_count = uint32_t(count);
     carve.first_dispatch = d == 0;
     carve.last_dispatch = d + 1 == carve_bindings_.size();
     for (std::size_t k = 0; k < count; ++k) {
       const Piece& p = pieces_[first + k];
-      carve.lut_first[k] = p.camera * padded_words_ * 8;  // 32 candidates = 8 uvec4 per word
+      carve.lut_first[k] = p.camera * padded_words_ * 8;  // 32 slots = 8 uvec4 per word
+      carve.corner_first[k] = p.camera * invocations;     // a uvec4 per invocation
       carve.piece_first[k] = p.first;
       carve.piece_pixels[k] = p.pixels;
     }

@@ -1,8 +1,11 @@
 #pragma once
-// The GPU carving stage: the voxel LUT lives on the device; each frame the host packs
-// the masks into bits (setMasks), and the recorded carve -> scan -> compact turns them
-// into the compacted list (grid indices and world centres, in grid order) in
-// host-visible memory. The CPU twin is carveHull() in hull.hpp; both give the same list
+// The GPU carving stage: the voxel LUT lives on the device, a word of 32 slots per block
+// of voxels (VoxelLut::blockStarts); each frame the host packs the masks into bits and
+// dilates them over a window (setMasks), and the recorded carve -> scan -> compact turns
+// them into the compacted list (grid indices and world centres, in the LUT's candidate
+// order) in host-visible memory. Carving first tests each block against the dilated
+// silhouette at the corner of the block's pixels, one bit for 32 voxels, and reads the
+// voxels' own pixels only where that bit is foreground. The CPU twin is carveHull() in hull.hpp; both give the same list
 // on the same masks.
 #include <memory>
 #include <vector>
@@ -13,6 +16,8 @@
 #include "hulltrack/hull.hpp"
 
 namespace hulltrack::detail {
+
+struct CarveSlots;  // the LUT laid out a word of 32 slots per block (carve_gpu.cpp)
 
 class GpuCarveStage {
  public:
@@ -34,22 +39,24 @@ class GpuCarveStage {
   void carve(const std::vector<cv::Mat>& masks, VoxelList& out);
 
  private:
+  GpuCarveStage(GpuContext& context, const VoxelLut& lut, const CarveSlots& slots);
+
   GpuContext& context_;
   const VoxelGrid grid_;
-  const uint32_t candidate_count_, camera_count_, word_count_;
-  const uint32_t padded_words_;  // word_count_ rounded up to whole carve invocations
+  const uint32_t candidate_count_, camera_count_;
+  const uint32_t padded_words_;  // one word per block, rounded up to whole invocations
   std::vector<cv::Size> sizes_;
   // The pieces of the masks (one uniform buffer each): camera, first pixel, pixel count,
-  // bytes into mask_bits_, and the pixels [read_first, read_end) of the piece that the
-  // LUT holds (read_first a multiple of 32), the only ones setMasks packs.
+  // bytes into mask_bits_ and window_bits_.
   struct Piece {
     uint32_t camera, first, pixels;
     std::size_t offset;
-    uint32_t read_first, read_end;
   };
   std::vector<Piece> pieces_;
-  std::unique_ptr<gpu::Buffer> lut_, candidates_;
-  gpu::Buffer mask_bits_;  // host-visible; each piece a whole uniform-buffer range
+  std::unique_ptr<gpu::Buffer> lut_, candidates_, valid_, corners_;
+  // Host-visible; each piece a whole uniform-buffer range: the masks' bits, and the
+  // masks dilated over the cull window.
+  gpu::Buffer mask_bits_, window_bits_;
   gpu::Buffer occupancy_, counts_, offsets_, total_, out_indices_, out_positions_;
   gpu::Kernel carve_, scan_, compact_;
   std::vector<std::unique_ptr<gpu::Bindings>> carve_bindings_;  // per piece

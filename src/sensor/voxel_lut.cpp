@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <opencv2/core/utility.hpp>
 
 #include "hulltrack/error.hpp"
@@ -75,13 +76,27 @@ VoxelLut::VoxelLut(const Rig& rig, const VoxelGrid& grid, int min_cameras)
         }
       }
   });
-  // Pass 2: keep the candidates, camera-major so that carving reads each camera's
-  // entries contiguously.
-  for (std::size_t i = 0; i < n; ++i) {
+  // Pass 2: keep the candidates, block by block, camera-major so that carving reads each
+  // camera's entries contiguously.
+  auto candidate = [&](std::size_t i) {
     int seen = 0;
     for (std::size_t c = 0; c < camera_count_; ++c) seen += all[i * camera_count_ + c] != kNotSeen;
-    if (seen >= min_cameras_) candidates_.push_back(uint32_t(i));
-  }
+    return seen >= min_cameras_;
+  };
+  const int bx = kBlock[0], by = kBlock[1], bz = kBlock[2];
+  for (int z0 = 0; z0 < grid.nz; z0 += bz)
+    for (int y0 = 0; y0 < grid.ny; y0 += by)
+      for (int x0 = 0; x0 < grid.nx; x0 += bx) {
+        const std::size_t start = candidates_.size();
+        for (int z = z0; z < std::min(z0 + bz, grid.nz); ++z)
+          for (int y = y0; y < std::min(y0 + by, grid.ny); ++y)
+            for (int x = x0; x < std::min(x0 + bx, grid.nx); ++x) {
+              const std::size_t i = std::size_t(x) + std::size_t(grid.nx) * (y + std::size_t(grid.ny) * z);
+              if (candidate(i)) candidates_.push_back(uint32_t(i));
+            }
+        if (candidates_.size() > start) block_starts_.push_back(uint32_t(start));
+      }
+  block_starts_.push_back(uint32_t(candidates_.size()));
   const std::size_t k = candidates_.size();
   if (k == 0) throw Error("no voxel of the capture volume is seen by " +
                           std::to_string(min_cameras_) + " cameras: check the rig and volume");

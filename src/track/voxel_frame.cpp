@@ -12,6 +12,7 @@ void VoxelFrame::reserve(int voxel_count) {
   z_.resize(n);
   cell_.resize(n);
   keep_.resize(n);
+  order_.resize(n);
   // A 2.4 m cube at one-inch voxels plus a margin; larger boxes grow it once.
   occupancy_.assign(size_t(100) * 100 * 100, 0);
   bucket_.reserve(1024);
@@ -41,15 +42,20 @@ int VoxelFrame::prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel
   const int sx = 1, sy = dims.x(), sz = dims.x() * dims.y();
   dims_ = dims;
   voxel_size_ = voxel_size;
-  origin_ = origin + float(voxel_size) * (lo - Eigen::Vector3i::Constant(2)).cast<float>();
   occupied_ = n;
+  int first = 0;  // the voxel of the lowest cell
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3i c =
         Eigen::Vector3i(((voxels[i] - origin) * inv).array().round().cast<int>()) - lo +
         Eigen::Vector3i::Constant(2);
     cell_[i] = c.x() * sx + c.y() * sy + c.z() * sz;
     occupancy_[cell_[i]] = 1;
+    if (cell_[i] < cell_[first]) first = i;
   }
+  // Cell centres are measured from the lowest cell's voxel, not from the first in the
+  // list, so that they too do not depend on the list's order.
+  const Eigen::Vector3i first_cell(cell_[first] % sy, cell_[first] % sz / sy, cell_[first] / sz);
+  origin_ = voxels[first] + float(voxel_size) * (-first_cell).cast<float>();
   int kept = 0;
   for (int i = 0; i < n; ++i) {
     const int c = cell_[i];
@@ -58,14 +64,23 @@ int VoxelFrame::prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel
     auto open = [&](int step) { return !(occupancy_[c + step] | occupancy_[c + 2 * step]); };
     if (open(sx) || open(-sx) || open(sy) || open(-sy) || open(sz) || open(-sz)) keep_[kept++] = i;
   }
-  // Counting sort of the kept voxels by z layer.
+  // The kept voxels in grid order of their cells, whatever order they came in (the
+  // tracker's sums, and so its result, then do not depend on the sensor's list order):
+  // a counting sort by z layer, then each layer sorted by cell.
   const int layers = dims.z();
   bucket_.assign(size_t(layers) + 1, 0);
   for (int k = 0; k < kept; ++k) ++bucket_[cell_[keep_[k]] / sz + 1];
   for (int l = 0; l < layers; ++l) bucket_[l + 1] += bucket_[l];
   for (int k = 0; k < kept; ++k) {
     const int i = keep_[k];
-    const int slot = bucket_[cell_[i] / sz]++;
+    order_[bucket_[cell_[i] / sz]++] = i;
+  }
+  for (int l = 0, begin = 0; l < layers; begin = bucket_[l++]) {
+    std::sort(order_.begin() + begin, order_.begin() + bucket_[l],
+              [&](int a, int b) { return cell_[a] < cell_[b]; });
+  }
+  for (int slot = 0; slot < kept; ++slot) {
+    const int i = order_[slot];
     x_[slot] = voxels[i].x();
     y_[slot] = voxels[i].y();
     z_[slot] = voxels[i].z();

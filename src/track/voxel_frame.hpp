@@ -37,6 +37,7 @@ class VoxelFrame {
   std::vector<float> x_, y_, z_;
   std::vector<int> cell_;    // per input voxel: its linear grid cell
   std::vector<int> keep_;    // boundary voxel indices (into the input)
+  std::vector<int> order_;   // the kept voxels in cell order (indices into the input)
   std::vector<int> bucket_;  // counting sort by z layer
   // Dense grid over the voxels' box plus two empty layers, 1 = occupied; this frame's
   // cells are cleared at the next prepare().
