@@ -1,6 +1,7 @@
 #version 450
 // Visual-hull carving, pass 3 of 3: writes each occupied voxel's grid index and world
-// centre at its scanned offset, so the list is compact and in increasing grid order.
+// centre at its scanned offset, so the list is compact and in the LUT's candidate order
+// (block by block, VoxelLut).
 layout(local_size_x = 64) in;
 
 // Per carve invocation, 4 words of 32 candidates (see carve.comp), and its first offset.

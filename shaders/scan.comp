@@ -1,7 +1,7 @@
 #version 450
 // Visual-hull carving, pass 2 of 3: exclusive prefix sum of the voxel counts, one per
 // carve invocation of 128 candidates (a quarter of the entries a count per word of 32
-// made), so that pass 3 writes the occupied voxels in grid order (a deterministic list,
+// made), so that pass 3 writes the occupied voxels in candidate order (a deterministic list,
 // equal to the CPU twin's). One workgroup: each invocation sums a contiguous chunk, the 256
 // chunk sums are scanned in shared memory, then each chunk is written out.
 layout(local_size_x = 256) in;
