@@ -224,7 +224,8 @@ void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
     if (masks[c].type() != CV_8UC1 || masks[c].size() != sizes_[c] || !masks[c].isContinuous())
       throw Error("GpuCarveStage: mask of camera " + std::to_string(c) +
                   " is not a continuous 8-bit image of the camera's size");
-  std::vector<uint32_t> bits, window;
+  std::vector<uint32_t>& bits = scratch_bits_;
+  std::vector<uint32_t>& window = scratch_window_;
   for (std::size_t c = 0; c < masks.size(); ++c) {
     const std::size_t n = std::size_t(sizes_[c].area());
     bits.assign((n + 31) / 32, 0);

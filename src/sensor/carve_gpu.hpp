@@ -58,6 +58,8 @@ class GpuCarveStage {
   // masks dilated over the cull window.
   gpu::Buffer mask_bits_, window_bits_;
   gpu::Buffer occupancy_, counts_, offsets_, total_, out_indices_, out_positions_;
+  // setMasks()'s per-camera bits and dilated bits, kept so that a frame allocates nothing.
+  std::vector<uint32_t> scratch_bits_, scratch_window_;
   gpu::Kernel carve_, scan_, compact_;
   std::vector<std::unique_ptr<gpu::Bindings>> carve_bindings_;  // per piece
   gpu::Bindings scan_bindings_, compact_bindings_;
