@@ -130,17 +130,13 @@ CarveSlots carveSlots(const VoxelLut& lut) {
       // The cull needs every candidate of the word seen (one that is not cannot be
       // carved by this camera) and all their pixels within one window.
       const uint32_t width = uint32_t(lut.imageSizes()[c].width);
+      if (std::find(px, px + n, VoxelLut::kNotSeen) != px + n) continue;
       uint32_t x0 = ~0u, y0 = ~0u, x1 = 0, y1 = 0;
-      bool all_seen = true;
-      for (uint32_t j = 0; j < n && all_seen; ++j) {
-        if (px[j] == VoxelLut::kNotSeen) {
-          all_seen = false;
-          break;
-        }
+      for (uint32_t j = 0; j < n; ++j) {
         const uint32_t x = px[j] % width, y = px[j] / width;
         x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
       }
-      if (all_seen && x1 - x0 < kWindow && y1 - y0 < kWindow)
+      if (x1 - x0 < kWindow && y1 - y0 < kWindow)
         l.corners[c * l.padded_words + w] = y0 * width + x0;
     }
   }
