@@ -10,9 +10,15 @@
 namespace hulltrack::detail {
 namespace {
 
-// The segments the chest's twist carries (turnsWithChest).
-constexpr std::array<int, 6> kTurningWithChest = [] {
-  std::array<int, 6> out{};
+// The segments the chest's twist carries (turnsWithChest), sized by it: a fixed size
+// with fewer of them would pad the list with segment 0, the torso.
+constexpr int kTurningWithChestCount = [] {
+  int n = 0;
+  for (int s = 0; s < kSegmentCount; ++s) n += turnsWithChest(s);
+  return n;
+}();
+constexpr std::array<int, kTurningWithChestCount> kTurningWithChest = [] {
+  std::array<int, kTurningWithChestCount> out{};
   int n = 0;
   for (int s = 0; s < kSegmentCount; ++s)
     if (turnsWithChest(s)) out[n++] = s;
