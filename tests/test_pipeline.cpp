@@ -206,6 +206,34 @@ TEST(Pipeline, InvalidOptionsAreRefusedUpFront) {
   EXPECT_THROW(Pipeline(makeBenchRig(4), options, nullptr), Error);
 }
 
+// Acquisition always classifies at full resolution: at one-inch, where auto tracks at
+// half resolution on the bench rig, the pipeline gives acquisition a sensor of its own
+// at the same voxels and s = 1; at two-inch its one-inch sensor is at s = 1 too; with
+// full-resolution tracking at the acquisition's voxels there is none.
+TEST(Pipeline, AcquisitionSensorIsAlwaysAtFullResolution) {
+  PipelineOptions options;
+  options.voxel_size = kOneInch;
+  {
+    const Pipeline p(makeBenchRig(4), options, nullptr);
+    EXPECT_EQ(p.sensor().imageScale(), 2);
+    ASSERT_NE(p.acquisitionSensor(), nullptr);
+    EXPECT_EQ(p.acquisitionSensor()->imageScale(), 1);
+    EXPECT_EQ(p.acquisitionSensor()->lut().grid().voxel_size, kOneInch);
+  }
+  options.voxel_size = kTwoInch;
+  options.sensor.image_scale = 4;
+  {
+    const Pipeline p(makeBenchRig(4), options, nullptr);
+    EXPECT_EQ(p.sensor().imageScale(), 4);
+    ASSERT_NE(p.acquisitionSensor(), nullptr);
+    EXPECT_EQ(p.acquisitionSensor()->imageScale(), 1);
+    EXPECT_EQ(p.acquisitionSensor()->lut().grid().voxel_size, kOneInch);
+  }
+  options.voxel_size = kOneInch;
+  options.sensor.image_scale = 1;
+  EXPECT_EQ(Pipeline(makeBenchRig(4), options, nullptr).acquisitionSensor(), nullptr);
+}
+
 TEST(Pipeline, StandardMotionIsTheCarriedCmuExcerpt) {
   const Bvh bvh = standardMotion();
   EXPECT_EQ(bvh.frameCount(), 240);
