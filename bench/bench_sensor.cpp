@@ -5,7 +5,8 @@
 // whole sensor, on the Vulkan device (lavapipe on CI) and on the CPU twins in the same run, plus
 // OpenCV's MOG2 on the same four frames as the peer a user would otherwise pick. The sensor runs at
 // the image scale the pipeline picks (auto: s = 2 at two-inch and one-inch on this rig, 1 at
-// half-inch); the *_full rows run two-inch and one-inch at full resolution (s = 1) beside it. Compare them within one run with
+// half-inch); the *_full rows run two-inch and one-inch at full resolution (s = 1) beside it.
+// Compare them within one run with
 // --benchmark_enable_random_interleaving --benchmark_repetitions=N.
 //
 // Stage times are reported as counters (milliseconds per frame, averaged over the run);
@@ -95,14 +96,17 @@ void BM_Mog2FourCameras(benchmark::State& state) {
   std::vector<cv::Mat> masks(s.rig.size());
   for (auto _ : state)
     for (std::size_t c = 0; c < s.rig.size(); ++c) mog[c]->apply(s.frame[c], masks[c], 0.0);
-  state.counters["fps"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["fps"] =
+      benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
   state.SetLabel("opencv mog2, cpu");
 }
 
 // One sensor case: GPU or CPU twins, voxel size, image scale (auto, or 1 for the
 // full-resolution comparison at two-inch).
-#define HULLTRACK_SENSOR_CASE(name, gpu, voxel, scale) \
-  BENCHMARK_CAPTURE(BM_Sensor, name, gpu, voxel, scale)->Unit(benchmark::kMillisecond)->UseRealTime()
+#define HULLTRACK_SENSOR_CASE(name, gpu, voxel, scale)  \
+  BENCHMARK_CAPTURE(BM_Sensor, name, gpu, voxel, scale) \
+      ->Unit(benchmark::kMillisecond)                   \
+      ->UseRealTime()
 HULLTRACK_SENSOR_CASE(gpu_two_inch, true, kTwoInch, kAutoImageScale);
 HULLTRACK_SENSOR_CASE(gpu_two_inch_full, true, kTwoInch, 1);
 HULLTRACK_SENSOR_CASE(gpu_one_inch, true, kOneInch, kAutoImageScale);

@@ -21,8 +21,8 @@ std::vector<cv::Mat> sphereMasks(const Rig& rig, std::mt19937& rng) {
   };
   std::vector<Sphere> spheres;
   for (int i = 0; i < 4; ++i)
-    spheres.push_back({Eigen::Vector3d(0.5 * u(rng), 0.5 * u(rng), 1 + 0.5 * u(rng)),
-                       0.1 + 0.1 * (u(rng) + 1)});
+    spheres.push_back(
+        {Eigen::Vector3d(0.5 * u(rng), 0.5 * u(rng), 1 + 0.5 * u(rng)), 0.1 + 0.1 * (u(rng) + 1)});
   std::vector<cv::Mat> masks;
   for (const Camera& cam : rig.cameras) {
     cv::Mat m(cam.height, cam.width, CV_8U, cv::Scalar(0));

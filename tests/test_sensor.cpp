@@ -73,9 +73,9 @@ TEST(Sensor, GpuPipelineEqualsCpuTwinsFrameByFrame) {
     }
     for (int frame = 0; frame < 4; ++frame) {
       const double s = 0.1 * frame;
-      const auto frames = sceneWithBalls(
-          rig, emptyScene(rig, rng),
-          {{s, 0, 1.4, 0.15}, {0, s, 0.8, 0.25}, {-0.3, -0.2 + s, 0.3, 0.12}});
+      const auto frames =
+          sceneWithBalls(rig, emptyScene(rig, rng),
+                         {{s, 0, 1.4, 0.15}, {0, s, 0.8, 0.25}, {-0.3, -0.2 + s, 0.3, 0.12}});
       const SensorFrame& g = gpu.process(frames);
       const SensorFrame& c = cpu.process(frames);
       for (std::size_t k = 0; k < rig.size(); ++k) {
@@ -124,8 +124,8 @@ TEST(Sensor, VolumeRegionsKeepTheHullAndSkipTheRest) {
     whole.learnBackground(c, learning[c]);
   }
   // Balls in the volume, and one outside it (x = 1.6 m) that only the whole images see.
-  const auto frames = sceneWithBalls(rig, emptyScene(rig, rng),
-                                     {{0.2, 0, 1.4, 0.15}, {0, 0.1, 0.8, 0.25}, {1.6, 0, 1.0, 0.2}});
+  const auto frames = sceneWithBalls(
+      rig, emptyScene(rig, rng), {{0.2, 0, 1.4, 0.15}, {0, 0.1, 0.8, 0.25}, {1.6, 0, 1.0, 0.2}});
   const SensorFrame& r = restricted.process(frames);
   const SensorFrame& w = whole.process(frames);
   EXPECT_GT(r.voxels.size(), 100u);

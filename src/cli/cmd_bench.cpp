@@ -51,8 +51,8 @@ double targetFps(double voxel_size) {
 // The stage that takes the largest share of a frame, and its milliseconds per frame.
 std::pair<std::string, double> largestStage(const StageTimes& s) {
   const std::pair<const char*, double> stages[] = {
-      {"upload", s.upload_ms},   {"background subtraction", s.background_ms},
-      {"cleanup", s.cleanup_ms}, {"carving", s.carve_ms},
+      {"upload", s.upload_ms},     {"background subtraction", s.background_ms},
+      {"cleanup", s.cleanup_ms},   {"carving", s.carve_ms},
       {"readback", s.readback_ms}, {"tracking", s.tracking_ms}};
   std::pair<std::string, double> largest{"", -1};
   for (const auto& [name, ms] : stages)

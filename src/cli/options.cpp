@@ -78,7 +78,8 @@ std::pair<int, int> parseFrameRange(const std::string& text, int count) {
   }
   if (b <= a) throw Error("frame range '" + text + "' is empty");
   if (count >= 0 && a >= count)
-    throw Error(fmt::format("frame range '{}' starts past the last frame ({} frames)", text, count));
+    throw Error(
+        fmt::format("frame range '{}' starts past the last frame ({} frames)", text, count));
   if (count >= 0 && b > count) b = count;
   return {a, b};
 }
@@ -91,8 +92,8 @@ std::string voxelSizeName(double m) {
 }
 
 nlohmann::json stageJson(const StageTimes& s) {
-  return {{"read", s.read_ms},         {"upload", s.upload_ms},   {"background", s.background_ms},
-          {"cleanup", s.cleanup_ms},   {"carve", s.carve_ms},     {"readback", s.readback_ms},
+  return {{"read", s.read_ms},         {"upload", s.upload_ms}, {"background", s.background_ms},
+          {"cleanup", s.cleanup_ms},   {"carve", s.carve_ms},   {"readback", s.readback_ms},
           {"tracking", s.tracking_ms}, {"total", s.total_ms}};
 }
 

@@ -9,7 +9,7 @@ namespace hulltrack {
 struct Rig;
 struct StageTimes;
 struct SynthOptions;
-}
+}  // namespace hulltrack
 
 namespace hulltrack::cli {
 

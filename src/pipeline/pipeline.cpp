@@ -209,8 +209,8 @@ Pipeline::Pipeline(const Rig& rig, const PipelineOptions& options, std::shared_p
   // sensor of its own when its voxels are finer or the tracking sensor's images coarser.
   // (At one-inch and s = 2 the T-pose's arms and the gap between its legs blurred: no
   // initialisation pose was found in the standard scene, which tracks as well at s = 2.)
-  const bool finer = options.acquisition_voxel_size > 0 &&
-                     options.acquisition_voxel_size < options.voxel_size;
+  const bool finer =
+      options.acquisition_voxel_size > 0 && options.acquisition_voxel_size < options.voxel_size;
   impl_->acquisition_voxel_size = finer ? options.acquisition_voxel_size : options.voxel_size;
   if (finer || impl_->sensor->imageScale() > 1) {
     SensorOptions full = options.sensor;

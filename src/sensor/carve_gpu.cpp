@@ -99,7 +99,8 @@ void dilateBits(std::vector<uint32_t>& bits, std::size_t width) {
 
 std::vector<std::size_t> pieceCounts(const std::vector<cv::Size>& sizes) {
   std::vector<std::size_t> n;
-  for (const cv::Size& s : sizes) n.push_back((std::size_t(s.area()) + kPiecePixels - 1) / kPiecePixels);
+  for (const cv::Size& s : sizes)
+    n.push_back((std::size_t(s.area()) + kPiecePixels - 1) / kPiecePixels);
   return n;
 }
 
@@ -174,8 +175,8 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
       scan_(context, scan_spv, 3, sizeof(ScanParams)),
       compact_(context, compact_spv, 5, sizeof(CompactParams)),
       scan_bindings_(scan_, {&counts_, &offsets_, &total_}),
-      compact_bindings_(compact_,
-                        {&occupancy_, &offsets_, candidates_.get(), &out_indices_, &out_positions_}) {
+      compact_bindings_(
+          compact_, {&occupancy_, &offsets_, candidates_.get(), &out_indices_, &out_positions_}) {
   const VkPhysicalDeviceLimits& limits = context_.impl().properties.limits;
   if (limits.maxUniformBufferRange < kPieceBytes)
     throw Error("GpuCarveStage: the device's uniform buffers hold " +
@@ -191,7 +192,8 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
   for (std::size_t c = 0; c < sizes_.size(); ++c)
     for (std::size_t k = 0; k < counts[c]; ++k, offset += kPieceBytes) {
       const std::size_t first = k * kPiecePixels;
-      const uint32_t pixels = uint32_t(std::min(kPiecePixels, std::size_t(sizes_[c].area()) - first));
+      const uint32_t pixels =
+          uint32_t(std::min(kPiecePixels, std::size_t(sizes_[c].area()) - first));
       pieces_.push_back({uint32_t(c), uint32_t(first), pixels, offset});
     }
   // Pieces in dispatches of kPiecesPerDispatch; a dispatch with fewer binds its first
@@ -256,7 +258,8 @@ void GpuCarveStage::record(gpu::Sequence& seq) const {
       carve.piece_first[k] = p.first;
       carve.piece_pixels[k] = p.pixels;
     }
-    seq.dispatch(carve_, *carve_bindings_[d], &carve, sizeof carve, groups(invocations, kCarveGroup));
+    seq.dispatch(carve_, *carve_bindings_[d], &carve, sizeof carve,
+                 groups(invocations, kCarveGroup));
     seq.barrier();
   }
   const ScanParams scan{invocations};

@@ -5,8 +5,8 @@
 // them into the compacted list (grid indices and world centres, in the LUT's candidate
 // order) in host-visible memory. Carving first tests each block against the dilated
 // silhouette at the corner of the block's pixels, one bit for 32 voxels, and reads the
-// voxels' own pixels only where that bit is foreground. The CPU twin is carveHull() in hull.hpp; both give the same list
-// on the same masks.
+// voxels' own pixels only where that bit is foreground. The CPU twin is carveHull() in hull.hpp;
+// both give the same list on the same masks.
 #include <memory>
 #include <vector>
 

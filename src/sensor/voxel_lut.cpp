@@ -33,8 +33,9 @@ VoxelGrid VoxelGrid::benchVolume(double voxel_size) {
 
 Eigen::Vector3d VoxelGrid::centre(std::size_t index) const {
   const std::size_t x = index % nx, y = (index / nx) % ny, z = index / (std::size_t(nx) * ny);
-  return origin + (Eigen::Vector3d(double(x), double(y), double(z)) + Eigen::Vector3d::Constant(0.5)) *
-                      voxel_size;
+  return origin +
+         (Eigen::Vector3d(double(x), double(y), double(z)) + Eigen::Vector3d::Constant(0.5)) *
+             voxel_size;
 }
 
 Eigen::Vector3f VoxelGrid::centreFloat(std::size_t index) const {
@@ -91,15 +92,17 @@ VoxelLut::VoxelLut(const Rig& rig, const VoxelGrid& grid, int min_cameras)
         for (int z = z0; z < std::min(z0 + bz, grid.nz); ++z)
           for (int y = y0; y < std::min(y0 + by, grid.ny); ++y)
             for (int x = x0; x < std::min(x0 + bx, grid.nx); ++x) {
-              const std::size_t i = std::size_t(x) + std::size_t(grid.nx) * (y + std::size_t(grid.ny) * z);
+              const std::size_t i =
+                  std::size_t(x) + std::size_t(grid.nx) * (y + std::size_t(grid.ny) * z);
               if (candidate(i)) candidates_.push_back(uint32_t(i));
             }
         if (candidates_.size() > start) block_starts_.push_back(uint32_t(start));
       }
   block_starts_.push_back(uint32_t(candidates_.size()));
   const std::size_t k = candidates_.size();
-  if (k == 0) throw Error("no voxel of the capture volume is seen by " +
-                          std::to_string(min_cameras_) + " cameras: check the rig and volume");
+  if (k == 0)
+    throw Error("no voxel of the capture volume is seen by " + std::to_string(min_cameras_) +
+                " cameras: check the rig and volume");
   pixels_.resize(k * camera_count_);
   for (std::size_t j = 0; j < k; ++j)
     for (std::size_t c = 0; c < camera_count_; ++c)
