@@ -163,8 +163,9 @@ struct CpuSensor final : Sensor::Impl {
       models[c].classify(frames[c], frame.masks[c], region(c));
     times.background_ms = msSince(t);
     if (options.cleanup_enabled)
-      for (std::size_t c = 0; c < rig.size(); ++c)
+      forEachCamera(rig.size(), [&](std::size_t c) {
         cleanupSilhouette(frame.masks[c], options.cleanup, region(c));
+      });
     times.cleanup_ms = msSince(t);
     carveHull(lut, frame.masks, frame.voxels);
     times.carve_ms = msSince(t);
@@ -257,8 +258,9 @@ struct GpuSensor final : Sensor::Impl {
                                masks.as<uint8_t>() + background.maskOffset(c));
     times.background_ms = msSince(t);
     if (options.cleanup_enabled) {
-      for (std::size_t c = 0; c < rig.size(); ++c)
+      forEachCamera(rig.size(), [&](std::size_t c) {
         cleanupSilhouette(frame.masks[c], options.cleanup, region(c));
+      });
       masks.flushHostWrites();
     }
     times.cleanup_ms = msSince(t);
