@@ -67,6 +67,55 @@ TEST_F(PipelineQuickScene, CpuTwinsTrackTheSameJointsBitForBit) {
   }
 }
 
+// Tracking beside the next frame's sensor (the default) changes nothing but the timing:
+// the sequential run gives the same joints, and its frame callbacks see the same frames,
+// voxels and masks in the same order.
+TEST_F(PipelineQuickScene, OverlappedTrackingGivesTheSequentialResultAndCallbacks) {
+  struct Seen {
+    int index, voxels, mask_pixels;
+    bool tracked;
+    Eigen::Vector3d left_wrist;
+  };
+  auto runCpu = [&](bool overlap, std::vector<Seen>& seen) {
+    PipelineOptions options;
+    options.voxel_size = kTwoInch;
+    options.acquisition.facing = sceneFacing(*scene_);
+    options.overlap_tracking = overlap;
+    options.end_frame = 20;
+    Pipeline pipeline(scene_->rig(), options, nullptr);
+    auto source = makeSceneSource(*scene_);
+    pipeline.learnBackground(*source);
+    PipelineCallbacks callbacks;
+    callbacks.frame = [&](const PipelineFrame& f, const SensorFrame& sensed) {
+      EXPECT_EQ(int(sensed.voxels.size()), f.voxels);
+      EXPECT_EQ(sensed.voxels.indices.size(), sensed.voxels.positions.size());
+      seen.push_back({f.index, f.voxels, cv::countNonZero(sensed.masks.at(0)), f.tracked,
+                      f.joints[int(Joint::LeftWrist)]});
+    };
+    return pipeline.run(*source, callbacks);
+  };
+  std::vector<Seen> overlapped, sequential;
+  const PipelineResult a = runCpu(true, overlapped), b = runCpu(false, sequential);
+  ASSERT_EQ(a.frames.size(), 20u);
+  ASSERT_EQ(b.frames.size(), 20u);
+  ASSERT_EQ(overlapped.size(), 20u);
+  ASSERT_EQ(sequential.size(), 20u);
+  for (std::size_t i = 0; i < a.frames.size(); ++i) {
+    EXPECT_EQ(overlapped[i].index, int(i));
+    EXPECT_EQ(overlapped[i].index, sequential[i].index);
+    EXPECT_EQ(overlapped[i].voxels, sequential[i].voxels) << "frame " << i;
+    EXPECT_EQ(overlapped[i].mask_pixels, sequential[i].mask_pixels) << "frame " << i;
+    EXPECT_TRUE(overlapped[i].tracked) << "frame " << i;
+    EXPECT_EQ(overlapped[i].left_wrist, sequential[i].left_wrist) << "frame " << i;
+    EXPECT_GT(a.frames[i].times.interval_ms, 0) << "frame " << i;
+    for (int j = 0; j < kJointCount; ++j)
+      ASSERT_EQ(a.frames[i].joints[j], b.frames[i].joints[j]) << "frame " << i << " " << kJointNames[j];
+  }
+  // The steady state leaves out the acquisition frame (carved twice, measured for a body).
+  EXPECT_EQ(a.steadyFrames().size(), 19u);
+  EXPECT_GT(a.pipelineFps(), 0);
+}
+
 TEST_F(PipelineQuickScene, AcquiresOnTheTPoseAndTracksEveryFrameWithinTheErrorBounds) {
   const PipelineResult& r = *result_;
   ASSERT_TRUE(r.error.empty()) << r.error;

@@ -98,6 +98,11 @@ struct PipelineOptions {
     t.solver = TrackerOptions::Solver::GaussNewton;
     return t;
   }();
+  // Track frame i on a second thread while the sensor works on frame i + 1 (the tracker
+  // needs only the voxels, the sensor nothing of the tracker). The poses are the same
+  // either way; a frame's result arrives one frame later, and the frame callback sees a
+  // copy of the sensor's output. Off: every frame is tracked before the next is sensed.
+  bool overlap_tracking = true;
 
   bool isValid(std::string* why) const;
 };
@@ -112,6 +117,11 @@ struct StageTimes {
   // at the acquisition voxel size).
   double tracking_ms = 0;
   double total_ms = 0;
+  // The wall time the frame added to the run, reading left out: about total_ms when each
+  // frame is tracked before the next is sensed; with overlap_tracking, the frame's
+  // sensor with the previous frame's tracking running beside it. Summed over the frames
+  // it is the run's wall time less reading and callbacks.
+  double interval_ms = 0;
   StageTimes& operator+=(const StageTimes& other);
 };
 
@@ -145,11 +155,18 @@ struct PipelineResult {
   // dropping out, an unreadable frame. Frames before it are kept.
   std::string error;
   double wall_seconds = 0;  // the processing loop, reading included
+  bool overlap_tracking = false;  // PipelineOptions::overlap_tracking of the run
 
   bool acquired() const { return model.has_value(); }
-  // Frames from frames in memory to pose out per second: frames / sum of total_ms.
+  // The frames tracked after the acquisition frame: the steady state, which the frames
+  // up to the acquisition (each carved a second time at full resolution and measured for
+  // a body) are not. Every frame when none was tracked.
+  std::vector<PipelineFrame> steadyFrames() const;
+  // Throughput, frames in memory to pose out, over steadyFrames(): frames per second of
+  // wall time (1000 / mean interval_ms).
   double pipelineFps() const;
-  // Milliseconds per frame per stage, averaged over `frames` (zero when there are none).
+  // Milliseconds per frame per stage, averaged over steadyFrames() (zero when there are
+  // none). Its total_ms is the latency of a frame, sensor and tracking one after another.
   StageTimes meanTimes() const;
   // "acquired the body at frame N" or "no initialisation pose in frames A..B (last
   // refusal: ...)".

@@ -20,7 +20,7 @@ namespace {
 
 struct BenchArgs {
   std::string json, device, voxels = "two-inch,one-inch,half-inch", image_scale = "auto";
-  bool quick = false, no_cpu = false, quiet = false;
+  bool quick = false, no_cpu = false, quiet = false, no_overlap = false;
 };
 
 struct BenchRow {
@@ -99,6 +99,7 @@ void runBench(const BenchArgs& a) {
     options.voxel_size = size;
     options.sensor.image_scale = scale;
     options.acquisition.facing = sceneFacing(*scene);
+    options.overlap_tracking = !a.no_overlap;
     BenchRow row{use_gpu ? "gpu" : "cpu", size, nullptr, 1, comparison, {}};
     row.runner = std::make_unique<Pipeline>(rig, options, use_gpu ? gpu : nullptr);
     row.runner->learnBackground(*source);
@@ -148,7 +149,7 @@ void runBench(const BenchArgs& a) {
   fmt::print(
       "{:<10} {:<5} {:>5} {:>8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>6} {:>6}\n",
       "voxels", "path", "scale", "fps", "upload", "bgnd", "clean", "carve", "rdback", "track",
-      "total", "voxels", "target", "paper");
+      "latency", "voxels", "target", "paper");
   std::vector<std::string> shortfalls;
   nlohmann::json report;
   report["hulltrack_bench"] = 1;
@@ -158,6 +159,7 @@ void runBench(const BenchArgs& a) {
   report["frames"] = passes * scene->frameCount();
   report["quick"] = a.quick;
   report["image_scale_option"] = a.image_scale;
+  report["overlap_tracking"] = !a.no_overlap;
   for (const BenchRow& row : rows) {
     const PipelineResult& r = row.result;
     const StageTimes s = r.meanTimes();
@@ -191,14 +193,19 @@ void runBench(const BenchArgs& a) {
          {"frames", r.frames.size()},
          {"acquired", r.acquired()},
          {"fps", r.pipelineFps()},
+         {"steady_frames", r.steadyFrames().size()},
          {"target_fps", target > 0 ? nlohmann::json(target) : nlohmann::json()},
          {"largest_stage", stage},
          {"voxels_per_frame", voxels},
          {"stage_ms_per_frame", stageJson(s)}});
   }
   fmt::print(
-      "(milliseconds per frame per stage; fps = frames / sum of per-frame totals; paper: "
-      "Luck et al. 2002, 4 cameras; target: this project's, on lavapipe on 2 cores)\n");
+      "(milliseconds per frame per stage, over the frames tracked after each pass's acquisition "
+      "frame; fps = those frames per second of wall time, {}; latency = a frame's stages one "
+      "after another; paper: Luck et al. 2002, 4 cameras; target: this project's, on lavapipe "
+      "on 2 cores)\n",
+      a.no_overlap ? "each frame tracked before the next is sensed (--no-overlap)"
+                   : "each frame tracked beside the next frame's sensor");
   for (const std::string& line : shortfalls) fmt::print("{}\n", line);
   if (!a.json.empty()) {
     std::ofstream out(a.json);
@@ -226,6 +233,9 @@ void addBenchCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--device", a->device, "Vulkan device: name substring or index");
   cmd->add_flag("--no-cpu", a->no_cpu, "Leave out the CPU-twin pipeline");
+  cmd->add_flag("--no-overlap", a->no_overlap,
+                "Track each frame before sensing the next (default: tracking runs on a second "
+                "thread beside the next frame's sensor)");
   cmd->add_flag("--quiet", a->quiet, "No progress bars");
   cmd->callback([a] { runBench(*a); });
 }

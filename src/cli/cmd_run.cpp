@@ -34,6 +34,7 @@ struct RunArgs {
   double noise = 0;
   int background_frames = 0;
   bool cpu = false, quick = false, quiet = false, shadows = false, rigid_torso = false;
+  bool no_overlap = false;
 };
 
 // "all", or a comma-separated list of frame numbers and A:B ranges (B exclusive).
@@ -102,7 +103,9 @@ nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
   for (const PipelineFrame& f : r.frames) voxels.push_back(f.voxels);
   j["voxels_per_frame"] = voxels;
   j["fps"] = {{"pipeline", r.pipelineFps()},
-              {"wall", r.wall_seconds > 0 ? double(r.frames.size()) / r.wall_seconds : 0.0}};
+              {"wall", r.wall_seconds > 0 ? double(r.frames.size()) / r.wall_seconds : 0.0},
+              {"steady_frames", r.steadyFrames().size()},
+              {"overlap_tracking", r.overlap_tracking}};
   j["stage_ms_per_frame"] = stageJson(r.meanTimes());
   nlohmann::json flagged = nlohmann::json::array();
   std::map<std::string, int> flag_counts;
@@ -154,15 +157,17 @@ void printSummary(const PipelineResult& r) {
   // The device and the image scales were named when the run started.
   fmt::print("voxels: {} ({} carvable cells)\n", voxelSizeName(r.voxel_size), r.grid.count());
   fmt::print(
-      "ms per frame: upload {:.2f}, background {:.2f}, cleanup {:.2f}, carve {:.2f}, readback "
-      "{:.2f}, tracking {:.2f}; total {:.2f} (frames in memory to pose out)\n",
+      "ms per frame after the acquisition: upload {:.2f}, background {:.2f}, cleanup {:.2f}, "
+      "carve {:.2f}, readback {:.2f}, tracking {:.2f}; latency {:.2f} (frames in memory to "
+      "pose out)\n",
       s.upload_ms, s.background_ms, s.cleanup_ms, s.carve_ms, s.readback_ms, s.tracking_ms,
       s.total_ms);
   fmt::print(
-      "throughput: {:.1f} frames/s end to end; {:.1f} frames/s with reading ({} frames in "
-      "{:.2f} s)\n",
-      r.pipelineFps(), r.wall_seconds > 0 ? double(r.frames.size()) / r.wall_seconds : 0.0,
-      r.frames.size(), r.wall_seconds);
+      "throughput: {:.1f} frames/s end to end ({:.2f} ms of wall time per frame); {:.1f} "
+      "frames/s with reading ({} frames in {:.2f} s)\n",
+      r.pipelineFps(), s.interval_ms,
+      r.wall_seconds > 0 ? double(r.frames.size()) / r.wall_seconds : 0.0, r.frames.size(),
+      r.wall_seconds);
 }
 
 // "x,y,z" in world coordinates.
@@ -232,6 +237,7 @@ int runCommand(const RunArgs& a) {
   if (!a.box.empty()) std::tie(options.volume_min, options.volume_max) = parseBox(a.box);
   if (!a.facing.empty()) options.acquisition.facing = parseDirection(a.facing);
   options.acquisition.rigidTorso = a.rigid_torso;
+  options.overlap_tracking = !a.no_overlap;
   if (a.solver == "force") {
     options.tracker.solver = TrackerOptions::Solver::ForceDynamics;
   } else if (a.solver != "lm") {
@@ -409,6 +415,9 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--box", a->box,
                   "Capture volume x0,y0,z0,x1,y1,z1 in metres (default: the dataset's, or the "
                   "bench box [-1,1]x[-1,1]x[0,2])");
+  cmd->add_flag("--no-overlap", a->no_overlap,
+                "Track each frame before sensing the next (default: tracking runs on a second "
+                "thread beside the next frame's sensor; the results are the same)");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->callback([a] {
     const int code = runCommand(*a);

@@ -5,9 +5,11 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 #include "hulltrack/dataset_reader.hpp"
 #include "hulltrack/error.hpp"
+#include "pipeline/worker.hpp"
 
 namespace hulltrack {
 namespace {
@@ -146,21 +148,31 @@ StageTimes& StageTimes::operator+=(const StageTimes& o) {
   readback_ms += o.readback_ms;
   tracking_ms += o.tracking_ms;
   total_ms += o.total_ms;
+  interval_ms += o.interval_ms;
   return *this;
 }
 
+std::vector<PipelineFrame> PipelineResult::steadyFrames() const {
+  std::vector<PipelineFrame> steady;
+  for (const PipelineFrame& f : frames)
+    if (f.tracked && !f.acquisition) steady.push_back(f);
+  return steady.empty() ? frames : steady;
+}
+
 double PipelineResult::pipelineFps() const {
-  const double ms = meanTimes().total_ms;
+  const double ms = meanTimes().interval_ms;
   return ms > 0 ? 1000.0 / ms : 0.0;
 }
 
 StageTimes PipelineResult::meanTimes() const {
+  const std::vector<PipelineFrame> steady = steadyFrames();
   StageTimes sum;
-  for (const PipelineFrame& f : frames) sum += f.times;
-  if (frames.empty()) return sum;
-  const double n = double(frames.size());
+  for (const PipelineFrame& f : steady) sum += f.times;
+  if (steady.empty()) return sum;
+  const double n = double(steady.size());
   for (double* ms : {&sum.read_ms, &sum.upload_ms, &sum.background_ms, &sum.cleanup_ms,
-                     &sum.carve_ms, &sum.readback_ms, &sum.tracking_ms, &sum.total_ms})
+                     &sum.carve_ms, &sum.readback_ms, &sum.tracking_ms, &sum.total_ms,
+                     &sum.interval_ms})
     *ms /= n;
   return sum;
 }
@@ -260,32 +272,112 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
   impl_->model.reset();
   BodyData body;
   std::vector<cv::Mat> images;
+
+  // Tracks `frame` on `voxels` (the body is acquired); total_ms holds the sensor's time.
+  auto track = [&](PipelineFrame& frame, const std::vector<Eigen::Vector3f>& voxels) {
+    const auto track_start = Clock::now();
+    const Pose previous = tracker->pose();
+    frame.track = tracker->track(voxels, o.voxel_size);
+    frame.pose = tracker->pose();
+    frame.tracked = true;
+    forwardKinematics(*result.model, frame.pose, body);
+    if (!finite(body.jointCentre)) {
+      // The tracker promises finite poses; should one slip through, the frame keeps
+      // the previous pose and says so rather than writing NaN joints.
+      frame.track.flags |= kTrackNonFiniteStep;
+      tracker->setPose(previous);
+      frame.pose = previous;
+      forwardKinematics(*result.model, frame.pose, body);
+    }
+    frame.joints = body.jointCentre;
+    frame.times.tracking_ms = msSince(track_start);
+    frame.times.total_ms += frame.times.tracking_ms;
+  };
+  auto finish = [&](const PipelineFrame& frame, const SensorFrame& sensed) {
+    result.frames.push_back(frame);
+    if (callbacks.frame) callbacks.frame(result.frames.back(), sensed);
+    if (callbacks.progress) callbacks.progress(int(result.frames.size()), total);
+  };
+
+  // With overlap_tracking, a sensed frame waits here while the worker tracks it and the
+  // sensor goes on with the next one. The voxels are a copy (the sensor reuses its
+  // storage), and so are the masks when the frame callback will want them.
+  struct Pending {
+    PipelineFrame frame;
+    SensorFrame sensed;
+    bool started = false;  // handed to the worker
+  };
+  std::optional<Pending> pending;
+  std::optional<detail::Worker> worker;
+  if (o.overlap_tracking) worker.emplace();
+  result.overlap_tracking = o.overlap_tracking;
+  // Waits for the pending frame's tracking, or tracks it here when it was never handed
+  // over (the last frame, or a run stopped by an error).
+  auto completePending = [&] {
+    if (pending->started) {
+      worker->wait();
+    } else {
+      const auto start = Clock::now();
+      track(pending->frame, pending->sensed.voxels.positions);
+      pending->frame.times.interval_ms += msSince(start);
+    }
+  };
+  auto finishPending = [&] {
+    finish(pending->frame, pending->sensed);
+    pending.reset();
+  };
+
   const auto loop_start = Clock::now();
   for (int index = o.first_frame; result.end_frame < 0 || index < result.end_frame; ++index) {
     PipelineFrame frame;
     frame.index = index;
     frame.time = index / result.fps;
     const SensorFrame* sensed = nullptr;
+    Clock::time_point sensor_start;
     try {
       const auto read_start = Clock::now();
       if (!source.read(index, images)) break;
       frame.times.read_ms = msSince(read_start);
+      sensor_start = Clock::now();
+      if (pending) {
+        pending->started = true;
+        worker->start([&, p = &*pending] { track(p->frame, p->sensed.voxels.positions); });
+      }
       sensed = &impl_->sensor->process(images);
     } catch (const std::exception& e) {
       // A camera dropping out or a frame the sensor refuses: stop, keep what was computed.
       result.error = fmt::format("frame {}: {}", index, e.what());
       break;
     }
+    if (pending) completePending();
+    // The wall time of this frame's sensor, with the previous frame's tracking beside it.
+    const double span_ms = msSince(sensor_start);
+    if (pending) finishPending();
     const SensorTimings& st = sensed->timings;
     frame.times.upload_ms = st.upload_ms;
     frame.times.background_ms = st.background_ms;
     frame.times.cleanup_ms = st.cleanup_ms;
     frame.times.carve_ms = st.carve_ms;
     frame.times.readback_ms = st.readback_ms;
+    frame.times.total_ms = st.total_ms;
     frame.voxels = int(sensed->voxels.size());
 
-    const auto track_start = Clock::now();
-    if (!tracker) {
+    if (tracker && worker) {
+      pending.emplace();
+      pending->frame = frame;
+      pending->sensed.voxels.positions = sensed->voxels.positions;
+      if (callbacks.frame) {
+        pending->sensed.voxels.indices = sensed->voxels.indices;
+        for (const cv::Mat& m : sensed->masks) pending->sensed.masks.push_back(m.clone());
+        pending->sensed.timings = st;
+      }
+      pending->frame.times.interval_ms = span_ms;
+      continue;
+    }
+    if (tracker) {
+      track(frame, sensed->voxels.positions);
+    } else {
+      const auto acquisition_start = Clock::now();
       const VoxelList* acquisition_voxels = &sensed->voxels;
       if (impl_->acquisition_sensor) {
         try {
@@ -304,33 +396,20 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
         tracker = std::make_unique<Tracker>(*result.model, acquired.pose, o.tracker);
         frame.tracked = frame.acquisition = true;
         frame.pose = acquired.pose;
+        forwardKinematics(*result.model, frame.pose, body);
+        frame.joints = body.jointCentre;
       } else {
         result.acquisition_refusal = acquired.reason;
       }
-    } else {
-      const Pose previous = tracker->pose();
-      frame.track = tracker->track(sensed->voxels.positions, o.voxel_size);
-      frame.pose = tracker->pose();
-      frame.tracked = true;
-      forwardKinematics(*result.model, frame.pose, body);
-      if (!finite(body.jointCentre)) {
-        // The tracker promises finite poses; should one slip through, the frame keeps
-        // the previous pose and says so rather than writing NaN joints.
-        frame.track.flags |= kTrackNonFiniteStep;
-        tracker->setPose(previous);
-        frame.pose = previous;
-        forwardKinematics(*result.model, frame.pose, body);
-      }
+      frame.times.tracking_ms = msSince(acquisition_start);
+      frame.times.total_ms += frame.times.tracking_ms;
     }
-    if (frame.tracked) {
-      if (frame.acquisition) forwardKinematics(*result.model, frame.pose, body);
-      frame.joints = body.jointCentre;
-    }
-    frame.times.tracking_ms = msSince(track_start);
-    frame.times.total_ms = st.total_ms + frame.times.tracking_ms;
-    result.frames.push_back(frame);
-    if (callbacks.frame) callbacks.frame(result.frames.back(), *sensed);
-    if (callbacks.progress) callbacks.progress(int(result.frames.size()), total);
+    frame.times.interval_ms = msSince(sensor_start);
+    finish(frame, *sensed);
+  }
+  if (pending) {
+    completePending();
+    finishPending();
   }
   result.wall_seconds = std::chrono::duration<double>(Clock::now() - loop_start).count();
   return result;
