@@ -17,7 +17,7 @@ namespace {
 // silhouettes, Levenberg-Marquardt tracker, the default image scale (s = 2 at two-inch),
 // measured 2026-12-13 after the chest began to turn on the torso, acquisition measured
 // the trunk's lean and the arms were kept inside the hull: mean 2.59 cm, worst joint mean
-// 3.84 cm (right hand), no lost frame (2.76 and 4.24 cm at s = 1; before those changes
+// 3.84 cm (right hand), no lost frame (2.57 and 3.81 cm since a hidden elbow relaxes) (2.76 and 4.24 cm at s = 1; before those changes
 // 3.26 and 5.21 cm, right shoulder). The bounds leave 20% and 22% headroom, and hold at
 // s = 1 too. The issue asks for 2.0 cm and 3.5 cm per joint; the quick clip blends out of
 // the T-pose in 0.3 s, and the arms' fast swing is where the tracker still falls behind

@@ -60,6 +60,10 @@ TEST(TrackOptions, InvalidOptionsAreRefusedOnce) {
   options = TrackerOptions();
   options.maxAssociationDistance = 0;
   EXPECT_THROW(Tracker(defaultBodyModel(), Pose(), options), Error);
+  options = TrackerOptions();
+  options.hiddenElbowRelaxation = 1.5;
+  EXPECT_FALSE(options.isValid(&why));
+  EXPECT_NE(why.find("hiddenElbowRelaxation"), std::string::npos);
 }
 
 TEST(TrackForceDynamics, ReturnsFromPerturbationToUnderOneCentimetre) {
@@ -345,6 +349,46 @@ TEST(TrackGaussNewton, HiddenForearmIsNotFoldedByStrayVoxels) {
   EXPECT_LT(held, 0.7 * unheld);
   std::printf("hidden forearm: wrist error %.1f mm held, %.1f mm without the hold\n", 1e3 * held,
               1e3 * unheld);
+}
+
+// A forearm swallowed by the hull keeps no evidence of its own; the hold gives way, a
+// fraction per frame, towards a relaxed elbow (hiddenElbowRelaxation), and with the
+// relaxation off it keeps the angle it had.
+TEST(TrackGaussNewton, HiddenElbowRelaxesTowardsTheRestAngle) {
+  const BodyModel model = defaultBodyModel(1.75);
+  std::mt19937 rng(7);
+  Pose bent = test::walkingPose(model, 0.5);
+  const int forearm = int(Segment::LeftForearm);
+  bent.hingeAngle[forearm] = 1.3;
+  test::Degradation clean;
+  clean.spurious = 0;
+  clean.ghostBlob = false;
+  std::vector<Eigen::Vector3f> voxels = test::sampledVoxels(model, bent, rng, clean);
+  BodyData data;
+  forwardKinematics(model, bent, data);
+  std::erase_if(voxels, [&](const Eigen::Vector3f& v) {
+    const Eigen::Vector3d local =
+        data.rotation[forearm].transpose() * (v.cast<double>() - data.origin[forearm]);
+    return signedDistance(model.segment(forearm).shape, local) < 0.02;
+  });
+  auto elbowAfter = [&](double relaxation, int frames) {
+    TrackerOptions options;
+    options.solver = TrackerOptions::Solver::GaussNewton;
+    options.hiddenElbowRelaxation = relaxation;
+    options.hullContainmentWeight = 0;  // the forearm's space is empty: no hull to stay in
+    Tracker tracker(model, bent, options);
+    for (int f = 0; f < frames; ++f) tracker.track(voxels, kOneInch);
+    return tracker.pose().hingeAngle[forearm];
+  };
+  const double rest = TrackerOptions().hiddenElbowRestAngle;
+  const double held = elbowAfter(0, 20), relaxed = elbowAfter(0.1, 20);
+  EXPECT_NEAR(held, 1.3, 0.1);
+  // 20 frames at a tenth per frame close 1 - 0.9^20 = 88 % of the gap; the hold is a
+  // pull, not a constraint, so allow some lag.
+  EXPECT_LT(relaxed, rest + 0.3 * (1.3 - rest));
+  EXPECT_GT(relaxed, rest - 0.1);
+  std::printf("hidden elbow after 20 frames: %.2f rad held, %.2f relaxed (rest %.2f)\n", held,
+              relaxed, rest);
 }
 
 TEST(TrackForceDynamics, EmptyFrameLeavesThePoseAndSaysSo) {

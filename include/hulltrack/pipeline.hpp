@@ -89,7 +89,7 @@ struct PipelineOptions {
     return s;
   }();
   AcquisitionOptions acquisition;
-  // Levenberg-Marquardt by default: on the standard scene it follows the walk (2.10 cm
+  // Levenberg-Marquardt by default: on the standard scene it follows the walk (2.05 cm
   // mean joint error at two-inch over the 165 frames, none lost) where the paper's force
   // dynamics, as tuned today, loses it (33.8 cm, 94 of the 165 frames lost; 13.0 cm and
   // 50 at full resolution).

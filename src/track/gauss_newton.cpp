@@ -11,13 +11,13 @@ namespace hulltrack::detail {
 namespace {
 
 // The prior of a hidden segment s: virtual voxels (stiffness `stiffness`, in the
-// segment's local twist) that stay where the segment was when the frame started,
-// relative to its parent. Each holds the whole twist (a prior on the pose, where a
+// segment's local twist) that stay where the segment is held (where it was when the
+// frame started, a forearm's elbow relaxed a step), relative to its parent. Each holds the whole twist (a prior on the pose, where a
 // point-to-plane voxel sees a third of it). It acts on the segment's own joint and, for
 // a hinge, also on the parent's twist (local z rotation) that sets the hinge's plane: a
 // capsule's own voxels do not see it turn about its axis, only its child's do.
 void holdHidden(const BodyModel& model, int s, const SegmentJacobian& local,
-                const Eigen::Matrix<double, 6, 6>& stiffness, const PoseTangent& to_frame_start,
+                const Eigen::Matrix<double, 6, 6>& stiffness, const PoseTangent& to_hold,
                 Eigen::Matrix<double, kPoseDof, kPoseDof>& hessian, PoseTangent& gradient) {
   const SegmentDescription& d = model.segment(s);
   int dofs[4], n = 0;
@@ -28,7 +28,7 @@ void holdHidden(const BodyModel& model, int s, const SegmentJacobian& local,
   Eigen::Vector4d offset = Eigen::Vector4d::Zero();
   for (int c = 0; c < n; ++c) {
     j.col(c) = local.col(dofs[c]);
-    offset(c) = to_frame_start(dofs[c]);
+    offset(c) = to_hold(dofs[c]);
   }
   const Eigen::Matrix4d p = j.transpose() * stiffness * j;
   const Eigen::Vector4d pull = p * offset;
@@ -44,7 +44,7 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
                             const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
                             double damping, double minimum_mass,
                             const std::array<double, kSegmentCount>& hidden_mass,
-                            const PoseTangent& to_frame_start, const ContainmentTerm* containment) {
+                            const PoseTangent& to_hold, const ContainmentTerm* containment) {
   Eigen::Matrix<double, kPoseDof, kPoseDof> hessian =
       Eigen::Matrix<double, kPoseDof, kPoseDof>::Zero();
   PoseTangent gradient = PoseTangent::Zero();
@@ -79,7 +79,7 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
         own.transpose() * floor * own;
     gradient.noalias() += local.transpose() * sums[s].gradient;
     if (s > 0 && hidden_mass[s] > 0)
-      holdHidden(model, s, local, hidden_mass[s] * unit_floor, to_frame_start, hessian, gradient);
+      holdHidden(model, s, local, hidden_mass[s] * unit_floor, to_hold, hessian, gradient);
   }
   if (containment) {
     hessian += containment->hessian;

@@ -29,14 +29,14 @@ PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
 // argmin of the sum of squared signed distances, linearised, with damping
 // `damping` * diag(H): all DOF coupled; locked DOF (lockedDof()) stay at zero. Each segment also
 // gets the stiffness of minimum_mass voxels spread over it, the counterpart of the force dynamics'
-// floor. hidden_mass[s] > 0 adds as many virtual voxels that pull segment s (s > 0) back to where
-// the frame started relative to its parent, `to_frame_start` being the tangent from the current
-// pose to the frame's first pose.
+// floor. hidden_mass[s] > 0 adds as many virtual voxels that pull segment s (s > 0) towards
+// where it is held relative to its parent, `to_hold` being the tangent from the current pose
+// to the hold's pose (the frame's first pose, a hidden elbow relaxed a step).
 PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
                             const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
                             double damping, double minimum_mass,
                             const std::array<double, kSegmentCount>& hidden_mass,
-                            const PoseTangent& to_frame_start,
+                            const PoseTangent& to_hold,
                             const ContainmentTerm* containment = nullptr);
 
 // Upper bound on how far any surface point moves under a tangent step dq.

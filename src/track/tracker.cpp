@@ -34,6 +34,10 @@ bool TrackerOptions::isValid(std::string* why) const {
   if (!(collisionTolerance >= 0)) return fail("collisionTolerance must be >= 0");
   if (!(hiddenSegmentFraction >= 0 && hiddenSegmentFraction <= 1))
     return fail("hiddenSegmentFraction must be in [0, 1]");
+  if (!(hiddenElbowRelaxation >= 0 && hiddenElbowRelaxation <= 1))
+    return fail("hiddenElbowRelaxation must be in [0, 1]");
+  if (!(hiddenElbowRestAngle >= 0 && hiddenElbowRestAngle <= 2.5))
+    return fail("hiddenElbowRestAngle must be in [0, 2.5] rad");
   if (!(hullContainmentWeight >= 0 && hullContainmentWeight < 1e6))
     return fail("hullContainmentWeight must be >= 0");
   if (expectedVoxelCount < 1) return fail("expectedVoxelCount must be positive");
@@ -93,6 +97,13 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
   summary.surfaceVoxels = s.frame.prepare(voxels, voxel_size);
   const bool second_order = opt.solver == TrackerOptions::Solver::GaussNewton;
   const Pose frame_start = s.pose;
+  // Where a hidden arm segment is held (hiddenSegmentFraction): the frame's start,
+  // relative to its parent, with a forearm's elbow a step towards the rest angle.
+  Pose hold_target = frame_start;
+  for (int seg = 0; seg < kSegmentCount; ++seg)
+    if (isArmSegment(seg) && s.model.segment(seg).joint == JointType::Hinge)
+      hold_target.hingeAngle[seg] +=
+          opt.hiddenElbowRelaxation * (opt.hiddenElbowRestAngle - frame_start.hingeAngle[seg]);
   // The converged reach is the model's misfit tolerance plus half a voxel, the spread of
   // boundary voxel centres about the surface moved in by half a voxel (see below).
   const double final_reach = opt.maxAssociationDistance + 0.5 * voxel_size;
@@ -131,7 +142,7 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
         detail::containmentTerm(s.model, s.data, s.frame, opt.hullContainmentWeight, s.containment);
       dq = detail::gaussNewtonStep(
           s.model, s.data, s.sums, s.jacobians, opt.damping, opt.minimumSegmentMass, hidden_mass,
-          difference(s.model, s.pose, frame_start), contain ? &s.containment : nullptr);
+          difference(s.model, s.pose, hold_target), contain ? &s.containment : nullptr);
     } else {
       dq = detail::forceDynamicsStep(s.model, s.data, s.sums, s.jacobians, opt.stepGain,
                                      opt.minimumSegmentMass);
