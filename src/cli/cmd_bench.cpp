@@ -20,7 +20,8 @@ namespace {
 
 struct BenchArgs {
   std::string json, device, voxels = "two-inch,one-inch,half-inch", image_scale = "auto";
-  bool quick = false, no_cpu = false, quiet = false, no_overlap = false;
+  std::string overlap = "auto";
+  bool quick = false, no_cpu = false, quiet = false;
 };
 
 struct BenchRow {
@@ -99,7 +100,7 @@ void runBench(const BenchArgs& a) {
     options.voxel_size = size;
     options.sensor.image_scale = scale;
     options.acquisition.facing = sceneFacing(*scene);
-    options.overlap_tracking = !a.no_overlap;
+    options.overlap_tracking = parseTrackingOverlap(a.overlap);
     BenchRow row{use_gpu ? "gpu" : "cpu", size, nullptr, 1, comparison, {}};
     row.runner = std::make_unique<Pipeline>(rig, options, use_gpu ? gpu : nullptr);
     row.runner->learnBackground(*source);
@@ -147,8 +148,9 @@ void runBench(const BenchArgs& a) {
       rig.size(), rig.cameras[0].width, rig.cameras[0].height, passes, scene->frameCount(),
       gpu->device().name, a.image_scale);
   fmt::print(
-      "{:<10} {:<5} {:>5} {:>8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>6} {:>6}\n",
-      "voxels", "path", "scale", "fps", "upload", "bgnd", "clean", "carve", "rdback", "track",
+      "{:<10} {:<5} {:>5} {:>7} {:>8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>6} "
+      "{:>6}\n",
+      "voxels", "path", "scale", "overlap", "fps", "upload", "bgnd", "clean", "carve", "rdback", "track",
       "latency", "voxels", "target", "paper");
   std::vector<std::string> shortfalls;
   nlohmann::json report;
@@ -159,7 +161,7 @@ void runBench(const BenchArgs& a) {
   report["frames"] = passes * scene->frameCount();
   report["quick"] = a.quick;
   report["image_scale_option"] = a.image_scale;
-  report["overlap_tracking"] = !a.no_overlap;
+  report["overlap_option"] = a.overlap;
   for (const BenchRow& row : rows) {
     const PipelineResult& r = row.result;
     const StageTimes s = r.meanTimes();
@@ -171,9 +173,10 @@ void runBench(const BenchArgs& a) {
     const double target = gpu_row ? targetFps(row.voxel_size) : 0;
     const auto [stage, stage_ms] = largestStage(s);
     fmt::print(
-        "{:<10} {:<5} {:>5} {:>8.1f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} "
+        "{:<10} {:<5} {:>5} {:>7} {:>8.1f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} "
         "{:>7.2f} {:>8.0f} {:>6} {:>6}\n",
-        voxelSizeName(row.voxel_size), row.pipeline, row.image_scale, r.pipelineFps(), s.upload_ms,
+        voxelSizeName(row.voxel_size), row.pipeline, row.image_scale,
+        r.overlap_tracking ? "on" : "off", r.pipelineFps(), s.upload_ms,
         s.background_ms, s.cleanup_ms, s.carve_ms, s.readback_ms, s.tracking_ms, s.total_ms, voxels,
         target > 0 ? fmt::format("{:.0f}", target) : "", gpu_row ? paperFps(row.voxel_size) : "");
     if (target > 0 && r.pipelineFps() < target)
@@ -194,6 +197,7 @@ void runBench(const BenchArgs& a) {
          {"acquired", r.acquired()},
          {"fps", r.pipelineFps()},
          {"steady_frames", r.steadyFrames().size()},
+         {"overlap_tracking", r.overlap_tracking},
          {"target_fps", target > 0 ? nlohmann::json(target) : nlohmann::json()},
          {"largest_stage", stage},
          {"voxels_per_frame", voxels},
@@ -201,11 +205,11 @@ void runBench(const BenchArgs& a) {
   }
   fmt::print(
       "(milliseconds per frame per stage, over the frames tracked after each pass's acquisition "
-      "frame; fps = those frames per second of wall time, {}; latency = a frame's stages one "
-      "after another; paper: Luck et al. 2002, 4 cameras; target: this project's, on lavapipe "
-      "on 2 cores)\n",
-      a.no_overlap ? "each frame tracked before the next is sensed (--no-overlap)"
-                   : "each frame tracked beside the next frame's sensor");
+      "frame; fps = those frames per second of wall time; overlap on = each frame tracked "
+      "beside the next frame's sensor (--overlap {}); latency = a frame's stages one after "
+      "another; paper: Luck et al. 2002, 4 cameras; target: this project's, on lavapipe on 2 "
+      "cores)\n",
+      a.overlap);
   for (const std::string& line : shortfalls) fmt::print("{}\n", line);
   if (!a.json.empty()) {
     std::ofstream out(a.json);
@@ -233,9 +237,11 @@ void addBenchCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--device", a->device, "Vulkan device: name substring or index");
   cmd->add_flag("--no-cpu", a->no_cpu, "Leave out the CPU-twin pipeline");
-  cmd->add_flag("--no-overlap", a->no_overlap,
-                "Track each frame before sensing the next (default: tracking runs on a second "
-                "thread beside the next frame's sensor)");
+  cmd->add_option("--overlap", a->overlap,
+                  "Track each frame on a second thread beside the next frame's sensor: on, off, "
+                  "or auto (on, except on a CPU Vulkan device such as lavapipe, whose threads "
+                  "take every core); the results are the same")
+      ->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "No progress bars");
   cmd->callback([a] { runBench(*a); });
 }
