@@ -17,11 +17,11 @@ namespace {
 // silhouettes, Levenberg-Marquardt tracker, the default image scale (s = 2 at two-inch),
 // measured 2026-12-13 after the chest began to turn on the torso, acquisition measured
 // the trunk's lean and the arms were kept inside the hull: mean 2.59 cm, worst joint mean
-// 3.84 cm (right hand), no lost frame (2.57 and 3.81 cm since a hidden elbow relaxes) (2.76 and 4.24 cm at s = 1; before those changes
-// 3.26 and 5.21 cm, right shoulder). The bounds leave 20% and 22% headroom, and hold at
-// s = 1 too. The issue asks for 2.0 cm and 3.5 cm per joint; the quick clip blends out of
-// the T-pose in 0.3 s, and the arms' fast swing is where the tracker still falls behind
-// (see the printed table).
+// 3.84 cm (right hand), no lost frame (2.57 and 3.81 cm since a hidden elbow relaxes) (2.76
+// and 4.24 cm at s = 1; before those changes 3.26 and 5.21 cm, right shoulder). The bounds leave
+// 20% and 22% headroom, and hold at s = 1 too. The issue asks for 2.0 cm and 3.5 cm per joint; the
+// quick clip blends out of the T-pose in 0.3 s, and the arms' fast swing is where the tracker still
+// falls behind (see the printed table).
 constexpr double kMeanBound = 0.031;
 constexpr double kJointBound = 0.047;
 
@@ -111,7 +111,8 @@ TEST_F(PipelineQuickScene, OverlappedTrackingGivesTheSequentialResultAndCallback
     EXPECT_EQ(overlapped[i].left_wrist, sequential[i].left_wrist) << "frame " << i;
     EXPECT_GT(a.frames[i].times.interval_ms, 0) << "frame " << i;
     for (int j = 0; j < kJointCount; ++j)
-      ASSERT_EQ(a.frames[i].joints[j], b.frames[i].joints[j]) << "frame " << i << " " << kJointNames[j];
+      ASSERT_EQ(a.frames[i].joints[j], b.frames[i].joints[j])
+          << "frame " << i << " " << kJointNames[j];
   }
   // Auto overlaps the CPU twins but not a sensor on a CPU Vulkan device (lavapipe).
   PipelineOptions options;

@@ -161,7 +161,7 @@ struct PipelineResult {
   // Why the run stopped before the end of the range ("" when it did not): a camera
   // dropping out, an unreadable frame. Frames before it are kept.
   std::string error;
-  double wall_seconds = 0;  // the processing loop, reading included
+  double wall_seconds = 0;        // the processing loop, reading included
   bool overlap_tracking = false;  // whether tracking ran beside the sensor (see the option)
 
   bool acquired() const { return model.has_value(); }

@@ -150,8 +150,8 @@ void runBench(const BenchArgs& a) {
   fmt::print(
       "{:<10} {:<5} {:>5} {:>7} {:>8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>6} "
       "{:>6}\n",
-      "voxels", "path", "scale", "overlap", "fps", "upload", "bgnd", "clean", "carve", "rdback", "track",
-      "latency", "voxels", "target", "paper");
+      "voxels", "path", "scale", "overlap", "fps", "upload", "bgnd", "clean", "carve", "rdback",
+      "track", "latency", "voxels", "target", "paper");
   std::vector<std::string> shortfalls;
   nlohmann::json report;
   report["hulltrack_bench"] = 1;
@@ -176,8 +176,8 @@ void runBench(const BenchArgs& a) {
         "{:<10} {:<5} {:>5} {:>7} {:>8.1f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} "
         "{:>7.2f} {:>8.0f} {:>6} {:>6}\n",
         voxelSizeName(row.voxel_size), row.pipeline, row.image_scale,
-        r.overlap_tracking ? "on" : "off", r.pipelineFps(), s.upload_ms,
-        s.background_ms, s.cleanup_ms, s.carve_ms, s.readback_ms, s.tracking_ms, s.total_ms, voxels,
+        r.overlap_tracking ? "on" : "off", r.pipelineFps(), s.upload_ms, s.background_ms,
+        s.cleanup_ms, s.carve_ms, s.readback_ms, s.tracking_ms, s.total_ms, voxels,
         target > 0 ? fmt::format("{:.0f}", target) : "", gpu_row ? paperFps(row.voxel_size) : "");
     if (target > 0 && r.pipelineFps() < target)
       shortfalls.push_back(

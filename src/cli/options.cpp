@@ -101,7 +101,7 @@ std::string voxelSizeName(double m) {
 nlohmann::json stageJson(const StageTimes& s) {
   return {{"read", s.read_ms},         {"upload", s.upload_ms}, {"background", s.background_ms},
           {"cleanup", s.cleanup_ms},   {"carve", s.carve_ms},   {"readback", s.readback_ms},
-          {"tracking", s.tracking_ms}, {"total", s.total_ms},     {"interval", s.interval_ms}};
+          {"tracking", s.tracking_ms}, {"total", s.total_ms},   {"interval", s.interval_ms}};
 }
 
 // Background SPEC: "grey", "black", "white", "R,G,B" (0-255), or a FrameSource path with

@@ -170,9 +170,9 @@ StageTimes PipelineResult::meanTimes() const {
   for (const PipelineFrame& f : steady) sum += f.times;
   if (steady.empty()) return sum;
   const double n = double(steady.size());
-  for (double* ms : {&sum.read_ms, &sum.upload_ms, &sum.background_ms, &sum.cleanup_ms,
-                     &sum.carve_ms, &sum.readback_ms, &sum.tracking_ms, &sum.total_ms,
-                     &sum.interval_ms})
+  for (double* ms :
+       {&sum.read_ms, &sum.upload_ms, &sum.background_ms, &sum.cleanup_ms, &sum.carve_ms,
+        &sum.readback_ms, &sum.tracking_ms, &sum.total_ms, &sum.interval_ms})
     *ms /= n;
   return sum;
 }
@@ -303,13 +303,14 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
 
   // With overlap_tracking, a sensed frame waits here while the worker tracks it and the
   // sensor goes on with the next one. The voxels are a copy (the sensor reuses its
-  // storage), and so are the masks when the frame callback will want them.
+  // storage), and so are the masks when the frame callback will want them; the copies
+  // reuse the previous frame's storage.
   struct Pending {
     PipelineFrame frame;
     SensorFrame sensed;
+    bool waiting = false;  // holds a frame not finished yet
     bool started = false;  // handed to the worker
-  };
-  std::optional<Pending> pending;
+  } pending;
   std::optional<detail::Worker> worker;
   result.overlap_tracking =
       o.overlap_tracking == TrackingOverlap::On ||
@@ -318,17 +319,17 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
   // Waits for the pending frame's tracking, or tracks it here when it was never handed
   // over (the last frame, or a run stopped by an error).
   auto completePending = [&] {
-    if (pending->started) {
+    if (pending.started) {
       worker->wait();
     } else {
       const auto start = Clock::now();
-      track(pending->frame, pending->sensed.voxels.positions);
-      pending->frame.times.interval_ms += msSince(start);
+      track(pending.frame, pending.sensed.voxels.positions);
+      pending.frame.times.interval_ms += msSince(start);
     }
   };
   auto finishPending = [&] {
-    finish(pending->frame, pending->sensed);
-    pending.reset();
+    finish(pending.frame, pending.sensed);
+    pending.waiting = pending.started = false;
   };
 
   const auto loop_start = Clock::now();
@@ -343,9 +344,9 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
       if (!source.read(index, images)) break;
       frame.times.read_ms = msSince(read_start);
       sensor_start = Clock::now();
-      if (pending) {
-        pending->started = true;
-        worker->start([&, p = &*pending] { track(p->frame, p->sensed.voxels.positions); });
+      if (pending.waiting) {
+        pending.started = true;
+        worker->start([&] { track(pending.frame, pending.sensed.voxels.positions); });
       }
       sensed = &impl_->sensor->process(images);
     } catch (const std::exception& e) {
@@ -353,10 +354,10 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
       result.error = fmt::format("frame {}: {}", index, e.what());
       break;
     }
-    if (pending) completePending();
+    if (pending.waiting) completePending();
     // The wall time of this frame's sensor, with the previous frame's tracking beside it.
     const double span_ms = msSince(sensor_start);
-    if (pending) finishPending();
+    if (pending.waiting) finishPending();
     const SensorTimings& st = sensed->timings;
     frame.times.upload_ms = st.upload_ms;
     frame.times.background_ms = st.background_ms;
@@ -367,15 +368,17 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
     frame.voxels = int(sensed->voxels.size());
 
     if (tracker && worker) {
-      pending.emplace();
-      pending->frame = frame;
-      pending->sensed.voxels.positions = sensed->voxels.positions;
+      pending.frame = frame;
+      pending.frame.times.interval_ms = span_ms;
+      pending.sensed.voxels.positions = sensed->voxels.positions;
       if (callbacks.frame) {
-        pending->sensed.voxels.indices = sensed->voxels.indices;
-        for (const cv::Mat& m : sensed->masks) pending->sensed.masks.push_back(m.clone());
-        pending->sensed.timings = st;
+        pending.sensed.voxels.indices = sensed->voxels.indices;
+        pending.sensed.masks.resize(sensed->masks.size());
+        for (std::size_t c = 0; c < sensed->masks.size(); ++c)
+          sensed->masks[c].copyTo(pending.sensed.masks[c]);
+        pending.sensed.timings = st;
       }
-      pending->frame.times.interval_ms = span_ms;
+      pending.waiting = true;
       continue;
     }
     if (tracker) {
@@ -411,7 +414,7 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
     frame.times.interval_ms = msSince(sensor_start);
     finish(frame, *sensed);
   }
-  if (pending) {
+  if (pending.waiting) {
     completePending();
     finishPending();
   }

@@ -12,10 +12,10 @@ namespace {
 
 // The prior of a hidden segment s: virtual voxels (stiffness `stiffness`, in the
 // segment's local twist) that stay where the segment is held (where it was when the
-// frame started, a forearm's elbow relaxed a step), relative to its parent. Each holds the whole twist (a prior on the pose, where a
-// point-to-plane voxel sees a third of it). It acts on the segment's own joint and, for
-// a hinge, also on the parent's twist (local z rotation) that sets the hinge's plane: a
-// capsule's own voxels do not see it turn about its axis, only its child's do.
+// frame started, a forearm's elbow relaxed a step), relative to its parent. Each holds the whole
+// twist (a prior on the pose, where a point-to-plane voxel sees a third of it). It acts on the
+// segment's own joint and, for a hinge, also on the parent's twist (local z rotation) that sets the
+// hinge's plane: a capsule's own voxels do not see it turn about its axis, only its child's do.
 void holdHidden(const BodyModel& model, int s, const SegmentJacobian& local,
                 const Eigen::Matrix<double, 6, 6>& stiffness, const PoseTangent& to_hold,
                 Eigen::Matrix<double, kPoseDof, kPoseDof>& hessian, PoseTangent& gradient) {
