@@ -210,6 +210,26 @@ TEST(Carve, EmptyMasksGiveAnEmptyList) {
   EXPECT_THROW(carveHull(lut, masks, list), Error);
 }
 
+// The volume's image is drawn from its surface voxels only; it must be the image of every
+// candidate voxel, on a rig where the candidates are a whole box (4 of 4 cameras) and on
+// one where they are not (2 of 4: the volume is the union of pairs' views).
+TEST(HullProjection, VolumeFootprintFromTheSurfaceIsTheWholeVolumesImage) {
+  const Rig rig = makeBenchRig(4);
+  for (const int min_cameras : {4, 2}) {
+    const VoxelLut lut(rig, VoxelGrid::benchVolume(kTwoInch), min_cameras);
+    VoxelList all;
+    for (uint32_t index : lut.candidates())
+      all.positions.push_back(lut.grid().centre(index).cast<float>());
+    for (const Camera& cam : rig.cameras) {
+      const cv::Mat expected = projectHull(all, kTwoInch, cam);
+      const cv::Mat footprint = volumeFootprint(lut, cam);
+      EXPECT_EQ(cv::countNonZero(expected != footprint), 0)
+          << cam.name << ", " << min_cameras << " cameras";
+      EXPECT_GT(cv::countNonZero(footprint), 0.2 * footprint.total()) << cam.name;
+    }
+  }
+}
+
 TEST(HullProjection, IoUOfAFullHullWithItsOwnSilhouetteIsHigh) {
   const Rig rig = makeBenchRig(4);
   const VoxelLut lut(rig, VoxelGrid::benchVolume(kOneInch));

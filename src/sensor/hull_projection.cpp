@@ -25,11 +25,28 @@ cv::Mat projectHull(const VoxelList& voxels, double voxel_size, const Camera& ca
 }
 
 cv::Mat volumeFootprint(const VoxelLut& lut, const Camera& camera) {
-  VoxelList all;
-  all.positions.reserve(lut.candidates().size());
-  for (uint32_t index : lut.candidates())
-    all.positions.push_back(lut.grid().centre(index).cast<float>());
-  return projectHull(all, lut.grid().voxel_size, camera);
+  // A ray that meets the carvable volume enters it through a voxel with a face on the
+  // volume's surface (a neighbour that is no candidate, or the grid's edge), so the
+  // footprints of those surface voxels cover the image of the whole volume. They are a
+  // few per cent of the candidates at half-inch, where projecting all of them (8 corners
+  // each, per camera) took most of a 26 s start.
+  const VoxelGrid& g = lut.grid();
+  std::vector<uint8_t> member(g.count(), 0);
+  for (uint32_t index : lut.candidates()) member[index] = 1;
+  const long nx = g.nx, ny = g.ny, nz = g.nz;
+  auto candidate = [&](long x, long y, long z) {
+    return x >= 0 && y >= 0 && z >= 0 && x < nx && y < ny && z < nz &&
+           member[std::size_t((z * ny + y) * nx + x)];
+  };
+  VoxelList surface;
+  for (uint32_t index : lut.candidates()) {
+    const long x = long(index % nx), y = long((index / nx) % ny), z = long(index / (nx * ny));
+    if (candidate(x - 1, y, z) && candidate(x + 1, y, z) && candidate(x, y - 1, z) &&
+        candidate(x, y + 1, z) && candidate(x, y, z - 1) && candidate(x, y, z + 1))
+      continue;
+    surface.positions.push_back(g.centre(index).cast<float>());
+  }
+  return projectHull(surface, g.voxel_size, camera);
 }
 
 double maskIoU(const cv::Mat& a, const cv::Mat& b) {
