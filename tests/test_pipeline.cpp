@@ -80,7 +80,7 @@ TEST_F(PipelineQuickScene, OverlappedTrackingGivesTheSequentialResultAndCallback
     PipelineOptions options;
     options.voxel_size = kTwoInch;
     options.acquisition.facing = sceneFacing(*scene_);
-    options.overlap_tracking = overlap ? TrackingOverlap::On : TrackingOverlap::Off;
+    options.overlap_tracking = overlap;
     options.end_frame = 20;
     Pipeline pipeline(scene_->rig(), options, nullptr);
     auto source = makeSceneSource(*scene_);
@@ -114,15 +114,7 @@ TEST_F(PipelineQuickScene, OverlappedTrackingGivesTheSequentialResultAndCallback
       ASSERT_EQ(a.frames[i].joints[j], b.frames[i].joints[j])
           << "frame " << i << " " << kJointNames[j];
   }
-  // Auto overlaps the CPU twins but not a sensor on a CPU Vulkan device (lavapipe).
-  PipelineOptions options;
-  options.voxel_size = kTwoInch;
-  options.end_frame = 2;
-  auto source = makeSceneSource(*scene_);
-  Pipeline twins(scene_->rig(), options, nullptr);
-  twins.learnBackground(*source);
-  EXPECT_TRUE(twins.run(*source).overlap_tracking);
-  EXPECT_EQ(result_->overlap_tracking, result_->device.find("llvmpipe") == std::string::npos);
+  EXPECT_TRUE(result_->overlap_tracking);  // the default
   // The steady state leaves out the acquisition frame (carved twice, measured for a body).
   EXPECT_EQ(a.steadyFrames().size(), 19u);
   EXPECT_GT(a.pipelineFps(), 0);

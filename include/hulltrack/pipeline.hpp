@@ -63,8 +63,6 @@ std::unique_ptr<PipelineSource> makeMemorySource(Rig rig, std::vector<std::vecto
 // ---------------------------------------------------------------------------------
 // Options and results
 
-enum class TrackingOverlap { Auto, On, Off };
-
 struct PipelineOptions {
   double voxel_size = kTwoInch;  // m
   // Capture volume, world metres; the default is the bench box [-1,1] x [-1,1] x [0,2].
@@ -104,12 +102,11 @@ struct PipelineOptions {
   // needs only the voxels, the sensor nothing of the tracker). The poses are the same
   // either way; a frame's result arrives one frame later, and the frame callback sees a
   // copy of the sensor's output. Off: every frame is tracked before the next is sensed.
-  // Auto: on, except where the sensor's Vulkan device is the CPU itself (lavapipe), whose
-  // compute threads already take every core: there a tracker beside them slowed the
-  // half-inch pipeline from 64 to 46-54 fps (two-inch and one-inch unchanged, 352 / 354
-  // and 248 / 248 fps), while the CPU twins gained (68 -> 77 fps at half-inch, 285 -> 340
-  // at one-inch, 493 -> 512 at two-inch; hulltrack bench, one run each).
-  TrackingOverlap overlap_tracking = TrackingOverlap::Auto;
+  // On lavapipe, whose compute threads take both cores while a dispatch runs, it still
+  // gains: hulltrack bench --quick, on and off alternated, four pairs at two-inch 385-539
+  // against 249-420 fps, one-inch 240-285 against 188-253, half-inch (three pairs) 66-68
+  // against 57-60.
+  bool overlap_tracking = true;
 
   bool isValid(std::string* why) const;
 };
@@ -162,7 +159,7 @@ struct PipelineResult {
   // dropping out, an unreadable frame. Frames before it are kept.
   std::string error;
   double wall_seconds = 0;        // the processing loop, reading included
-  bool overlap_tracking = false;  // whether tracking ran beside the sensor (see the option)
+  bool overlap_tracking = false;  // PipelineOptions::overlap_tracking of the run
 
   bool acquired() const { return model.has_value(); }
   // The frames tracked after the acquisition frame: the steady state, which the frames

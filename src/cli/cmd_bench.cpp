@@ -20,8 +20,7 @@ namespace {
 
 struct BenchArgs {
   std::string json, device, voxels = "two-inch,one-inch,half-inch", image_scale = "auto";
-  std::string overlap = "auto";
-  bool quick = false, no_cpu = false, quiet = false;
+  bool quick = false, no_cpu = false, quiet = false, no_overlap = false;
 };
 
 struct BenchRow {
@@ -100,7 +99,7 @@ void runBench(const BenchArgs& a) {
     options.voxel_size = size;
     options.sensor.image_scale = scale;
     options.acquisition.facing = sceneFacing(*scene);
-    options.overlap_tracking = parseTrackingOverlap(a.overlap);
+    options.overlap_tracking = !a.no_overlap;
     BenchRow row{use_gpu ? "gpu" : "cpu", size, nullptr, 1, comparison, {}};
     row.runner = std::make_unique<Pipeline>(rig, options, use_gpu ? gpu : nullptr);
     row.runner->learnBackground(*source);
@@ -161,7 +160,7 @@ void runBench(const BenchArgs& a) {
   report["frames"] = passes * scene->frameCount();
   report["quick"] = a.quick;
   report["image_scale_option"] = a.image_scale;
-  report["overlap_option"] = a.overlap;
+
   for (const BenchRow& row : rows) {
     const PipelineResult& r = row.result;
     const StageTimes s = r.meanTimes();
@@ -206,10 +205,9 @@ void runBench(const BenchArgs& a) {
   fmt::print(
       "(milliseconds per frame per stage, over the frames tracked after each pass's acquisition "
       "frame; fps = those frames per second of wall time; overlap on = each frame tracked "
-      "beside the next frame's sensor (--overlap {}); latency = a frame's stages one after "
+      "beside the next frame's sensor, off with --no-overlap; latency = a frame's stages one after "
       "another; paper: Luck et al. 2002, 4 cameras; target: this project's, on lavapipe on 2 "
-      "cores)\n",
-      a.overlap);
+      "cores)\n");
   for (const std::string& line : shortfalls) fmt::print("{}\n", line);
   if (!a.json.empty()) {
     std::ofstream out(a.json);
@@ -237,11 +235,9 @@ void addBenchCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--device", a->device, "Vulkan device: name substring or index");
   cmd->add_flag("--no-cpu", a->no_cpu, "Leave out the CPU-twin pipeline");
-  cmd->add_option("--overlap", a->overlap,
-                  "Track each frame on a second thread beside the next frame's sensor: on, off, "
-                  "or auto (on, except on a CPU Vulkan device such as lavapipe, whose threads "
-                  "take every core); the results are the same")
-      ->capture_default_str();
+  cmd->add_flag("--no-overlap", a->no_overlap,
+                "Track each frame before sensing the next (default: tracking runs on a second "
+                "thread beside the next frame's sensor; the results are the same)");
   cmd->add_flag("--quiet", a->quiet, "No progress bars");
   cmd->callback([a] { runBench(*a); });
 }

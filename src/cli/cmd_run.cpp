@@ -31,10 +31,10 @@ constexpr int kExitStoppedEarly = 3;
 struct RunArgs {
   std::string dataset, voxel = "two-inch", frames, out, device, overlays, ply, bvh_units = "m";
   std::string facing, motion, background = "grey", solver = "lm", box, image_scale = "auto";
-  std::string overlap = "auto";
   double noise = 0;
   int background_frames = 0;
   bool cpu = false, quick = false, quiet = false, shadows = false, rigid_torso = false;
+  bool no_overlap = false;
 };
 
 // "all", or a comma-separated list of frame numbers and A:B ranges (B exclusive).
@@ -237,7 +237,7 @@ int runCommand(const RunArgs& a) {
   if (!a.box.empty()) std::tie(options.volume_min, options.volume_max) = parseBox(a.box);
   if (!a.facing.empty()) options.acquisition.facing = parseDirection(a.facing);
   options.acquisition.rigidTorso = a.rigid_torso;
-  options.overlap_tracking = parseTrackingOverlap(a.overlap);
+  options.overlap_tracking = !a.no_overlap;
   if (a.solver == "force") {
     options.tracker.solver = TrackerOptions::Solver::ForceDynamics;
   } else if (a.solver != "lm") {
@@ -415,11 +415,9 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--box", a->box,
                   "Capture volume x0,y0,z0,x1,y1,z1 in metres (default: the dataset's, or the "
                   "bench box [-1,1]x[-1,1]x[0,2])");
-  cmd->add_option("--overlap", a->overlap,
-                  "Track each frame on a second thread beside the next frame's sensor: on, off, "
-                  "or auto (on, except on a CPU Vulkan device such as lavapipe, whose threads "
-                  "take every core); the results are the same")
-      ->capture_default_str();
+  cmd->add_flag("--no-overlap", a->no_overlap,
+                "Track each frame before sensing the next (default: tracking runs on a second "
+                "thread beside the next frame's sensor; the results are the same)");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->callback([a] {
     const int code = runCommand(*a);

@@ -37,13 +37,6 @@ int parseImageScale(const std::string& text) {
   throw Error("image scale '" + text + "' is not auto, 1, 2 or 4");
 }
 
-TrackingOverlap parseTrackingOverlap(const std::string& text) {
-  if (text == "auto") return TrackingOverlap::Auto;
-  if (text == "on") return TrackingOverlap::On;
-  if (text == "off") return TrackingOverlap::Off;
-  throw Error("--overlap '" + text + "': expected auto, on or off");
-}
-
 std::string imageScaleName(int scale) {
   return scale == kAutoImageScale ? std::string("auto") : std::to_string(scale);
 }

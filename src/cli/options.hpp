@@ -9,7 +9,6 @@ namespace hulltrack {
 struct Rig;
 struct StageTimes;
 struct SynthOptions;
-enum class TrackingOverlap;
 }  // namespace hulltrack
 
 namespace hulltrack::cli {
@@ -22,8 +21,7 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> parseBox(const std::string& text);
 std::pair<int, int> parseFrameRange(const std::string& text, int count);
 // --image-scale of run and bench: "auto" (kAutoImageScale), "1", "2" or "4".
 int parseImageScale(const std::string& text);
-// "auto", "on" or "off" (--overlap).
-TrackingOverlap parseTrackingOverlap(const std::string& text);
+
 // "auto" or the number, for reports of what was asked.
 std::string imageScaleName(int scale);
 // Name of a voxel size for reports: "two-inch", "one-inch", "half-inch" or "0.030 m".

@@ -208,7 +208,6 @@ struct Pipeline::Impl {
   double acquisition_voxel_size = 0;
   VoxelGrid grid;
   std::optional<BodyModel> model;  // of the run in progress or the last run
-  std::string sensor_device_type;  // GpuDevice::type, "" for the CPU twins
 };
 
 Pipeline::Pipeline(const Rig& rig, const PipelineOptions& options, std::shared_ptr<GpuContext> gpu)
@@ -218,7 +217,6 @@ Pipeline::Pipeline(const Rig& rig, const PipelineOptions& options, std::shared_p
   impl_->options = options;
   impl_->grid = VoxelGrid::fromBox(options.volume_min, options.volume_max, options.voxel_size);
   impl_->sensor = std::make_unique<Sensor>(rig, impl_->grid, options.sensor, gpu);
-  if (gpu) impl_->sensor_device_type = gpu->device().type;
   // Acquisition measures the body, so it carves from full-resolution silhouettes: a
   // sensor of its own when its voxels are finer or the tracking sensor's images coarser.
   // (At one-inch and s = 2 the T-pose's arms and the gap between its legs blurred: no
@@ -312,10 +310,8 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
     bool started = false;  // handed to the worker
   } pending;
   std::optional<detail::Worker> worker;
-  result.overlap_tracking =
-      o.overlap_tracking == TrackingOverlap::On ||
-      (o.overlap_tracking == TrackingOverlap::Auto && impl_->sensor_device_type != "cpu");
-  if (result.overlap_tracking) worker.emplace();
+  result.overlap_tracking = o.overlap_tracking;
+  if (o.overlap_tracking) worker.emplace();
   // Waits for the pending frame's tracking, or tracks it here when it was never handed
   // over (the last frame, or a run stopped by an error).
   auto completePending = [&] {
