@@ -95,8 +95,9 @@ void carveHull(const VoxelLut& lut, const std::vector<cv::Mat>& masks, VoxelList
 // projected corners) filled into a CV_8U mask (255 inside), distortion included.
 cv::Mat projectHull(const VoxelList& voxels, double voxel_size, const Camera& camera);
 // The image of the carvable volume in a camera: the footprints of every candidate voxel
-// of `lut` (drawn from the volume's surface voxels, which cover the same pixels). Silhouette pixels outside it can never be explained by any hull (they look at
-// things outside the capture volume), so hull-vs-silhouette agreement is measured inside.
+// of `lut` (drawn from the volume's surface voxels, which cover the same pixels).
+// Silhouette pixels outside it can never be explained by any hull (they look at things
+// outside the capture volume), so hull-vs-silhouette agreement is measured inside.
 cv::Mat volumeFootprint(const VoxelLut& lut, const Camera& camera);
 // Intersection over union of two masks (non-zero = set); 1 when both are empty.
 double maskIoU(const cv::Mat& a, const cv::Mat& b);

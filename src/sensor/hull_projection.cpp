@@ -11,8 +11,8 @@ cv::Mat projectHull(const VoxelList& voxels, double voxel_size, const Camera& ca
   for (const Eigen::Vector3f& p : voxels.positions) {
     corners.clear();
     for (int k = 0; k < 8; ++k) {
-      const Eigen::Vector3d c = p.cast<double>() + Eigen::Vector3d(k & 1 ? h : -h, k & 2 ? h : -h,
-                                                                   k & 4 ? h : -h);
+      const Eigen::Vector3d c =
+          p.cast<double>() + Eigen::Vector3d(k & 1 ? h : -h, k & 2 ? h : -h, k & 4 ? h : -h);
       const auto uv = camera.project(c);
       if (!uv) break;
       corners.emplace_back(int(std::lround(uv->x())), int(std::lround(uv->y())));
