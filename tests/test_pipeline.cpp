@@ -116,7 +116,8 @@ TEST_F(PipelineQuickScene, OverlappedTrackingGivesTheSequentialResultAndCallback
   }
   EXPECT_TRUE(result_->overlap_tracking);  // the default
   // The steady state leaves out the acquisition frame (carved twice, measured for a body).
-  EXPECT_EQ(a.steadyFrames().size(), 19u);
+  EXPECT_EQ(a.steadyFrameCount(), 19);
+  EXPECT_GT(a.acquisitionMs(), a.meanTimes().total_ms);  // a second carve and a measurement
   EXPECT_GT(a.pipelineFps(), 0);
 }
 

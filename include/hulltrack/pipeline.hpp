@@ -162,15 +162,19 @@ struct PipelineResult {
   bool overlap_tracking = false;  // PipelineOptions::overlap_tracking of the run
 
   bool acquired() const { return model.has_value(); }
-  // The frames tracked after the acquisition frame: the steady state, which the frames
+  // The steady state: the frames tracked after the acquisition frame, which the frames
   // up to the acquisition (each carved a second time at full resolution and measured for
-  // a body) are not. Every frame when none was tracked.
-  std::vector<PipelineFrame> steadyFrames() const;
-  // Throughput, frames in memory to pose out, over steadyFrames(): frames per second of
-  // wall time (1000 / mean interval_ms).
+  // a body) are not; every frame when none was tracked. How many frames it holds:
+  int steadyFrameCount() const;
+  // Milliseconds of the acquisition frame (its sensor, second carve and measurement),
+  // 0 when the body was not acquired.
+  double acquisitionMs() const;
+  // Throughput, frames in memory to pose out, over the steady state: frames per second
+  // of wall time (1000 / mean interval_ms).
   double pipelineFps() const;
-  // Milliseconds per frame per stage, averaged over steadyFrames() (zero when there are
-  // none). Its total_ms is the latency of a frame, sensor and tracking one after another.
+  // Milliseconds per frame per stage, averaged over the steady state (zero when there are
+  // no frames). Its total_ms is the latency of a frame, sensor and tracking one after
+  // another.
   StageTimes meanTimes() const;
   // "acquired the body at frame N" or "no initialisation pose in frames A..B (last
   // refusal: ...)".

@@ -160,7 +160,6 @@ void runBench(const BenchArgs& a) {
   report["frames"] = passes * scene->frameCount();
   report["quick"] = a.quick;
   report["image_scale_option"] = a.image_scale;
-
   for (const BenchRow& row : rows) {
     const PipelineResult& r = row.result;
     const StageTimes s = r.meanTimes();
@@ -195,7 +194,8 @@ void runBench(const BenchArgs& a) {
          {"frames", r.frames.size()},
          {"acquired", r.acquired()},
          {"fps", r.pipelineFps()},
-         {"steady_frames", r.steadyFrames().size()},
+         {"steady_frames", r.steadyFrameCount()},
+         {"acquisition_frame_ms", r.acquisitionMs()},
          {"overlap_tracking", r.overlap_tracking},
          {"target_fps", target > 0 ? nlohmann::json(target) : nlohmann::json()},
          {"largest_stage", stage},

@@ -104,7 +104,8 @@ nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
   j["voxels_per_frame"] = voxels;
   j["fps"] = {{"pipeline", r.pipelineFps()},
               {"wall", r.wall_seconds > 0 ? double(r.frames.size()) / r.wall_seconds : 0.0},
-              {"steady_frames", r.steadyFrames().size()},
+              {"steady_frames", r.steadyFrameCount()},
+              {"acquisition_frame_ms", r.acquisitionMs()},
               {"overlap_tracking", r.overlap_tracking}};
   j["stage_ms_per_frame"] = stageJson(r.meanTimes());
   nlohmann::json flagged = nlohmann::json::array();
@@ -162,6 +163,11 @@ void printSummary(const PipelineResult& r) {
       "pose out)\n",
       s.upload_ms, s.background_ms, s.cleanup_ms, s.carve_ms, s.readback_ms, s.tracking_ms,
       s.total_ms);
+  if (r.acquired())
+    fmt::print(
+        "acquisition frame: {:.1f} ms (a second, full-resolution carve and the body's "
+        "measurement; left out of the figures per frame)\n",
+        r.acquisitionMs());
   fmt::print(
       "throughput: {:.1f} frames/s end to end ({:.2f} ms of wall time per frame); {:.1f} "
       "frames/s with reading ({} frames in {:.2f} s)\n",

@@ -3,6 +3,7 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -152,11 +153,23 @@ StageTimes& StageTimes::operator+=(const StageTimes& o) {
   return *this;
 }
 
-std::vector<PipelineFrame> PipelineResult::steadyFrames() const {
-  std::vector<PipelineFrame> steady;
+namespace {
+bool trackedAfterAcquisition(const PipelineFrame& f) { return f.tracked && !f.acquisition; }
+// True when the steady state is every frame: none was tracked after an acquisition.
+bool everyFrameSteady(const std::vector<PipelineFrame>& frames) {
+  return std::none_of(frames.begin(), frames.end(), trackedAfterAcquisition);
+}
+}  // namespace
+
+int PipelineResult::steadyFrameCount() const {
+  if (everyFrameSteady(frames)) return int(frames.size());
+  return int(std::count_if(frames.begin(), frames.end(), trackedAfterAcquisition));
+}
+
+double PipelineResult::acquisitionMs() const {
   for (const PipelineFrame& f : frames)
-    if (f.tracked && !f.acquisition) steady.push_back(f);
-  return steady.empty() ? frames : steady;
+    if (f.acquisition) return f.times.total_ms;
+  return 0;
 }
 
 double PipelineResult::pipelineFps() const {
@@ -165,11 +178,15 @@ double PipelineResult::pipelineFps() const {
 }
 
 StageTimes PipelineResult::meanTimes() const {
-  const std::vector<PipelineFrame> steady = steadyFrames();
+  const bool every = everyFrameSteady(frames);
   StageTimes sum;
-  for (const PipelineFrame& f : steady) sum += f.times;
-  if (steady.empty()) return sum;
-  const double n = double(steady.size());
+  int n = 0;
+  for (const PipelineFrame& f : frames)
+    if (every || trackedAfterAcquisition(f)) {
+      sum += f.times;
+      ++n;
+    }
+  if (n == 0) return sum;
   for (double* ms :
        {&sum.read_ms, &sum.upload_ms, &sum.background_ms, &sum.cleanup_ms, &sum.carve_ms,
         &sum.readback_ms, &sum.tracking_ms, &sum.total_ms, &sum.interval_ms})
