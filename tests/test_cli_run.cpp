@@ -69,6 +69,11 @@ TEST(CliRun, SyntheticDatasetWritesJointsBvhReportOverlaysAndPly) {
   EXPECT_EQ(cv::imread((out / "overlays/cam4_000012.png").string()).size(), cv::Size(320, 240));
   EXPECT_FALSE(report["device"].get<std::string>().empty());
   EXPECT_GT(report["fps"]["pipeline"].get<double>(), 0);
+  // Tracking ran beside the sensor (the default) with the frame callbacks writing the
+  // overlays and the PLY; the steady state leaves the acquisition frame out.
+  EXPECT_EQ(report["fps"]["overlap_tracking"], true);
+  EXPECT_EQ(report["fps"]["steady_frames"], 14);
+  EXPECT_GT(report["fps"]["acquisition_frame_ms"].get<double>(), 0);
   for (const char* stage : {"upload", "background", "cleanup", "carve", "readback", "tracking"})
     EXPECT_TRUE(report["stage_ms_per_frame"].contains(stage)) << stage;
   EXPECT_TRUE(report["flagged_frames"].is_array());
@@ -147,7 +152,7 @@ TEST(CliRun, SceneMotionBoxBackgroundAndSolverReachTheRun) {
 
   // The paper's force dynamics on the same clip, at half resolution: it runs and tracks
   // every frame.
-  ASSERT_EQ(test::runCli("run --quick --quiet --solver force --image-scale 2 --out " +
+  ASSERT_EQ(test::runCli("run --quick --quiet --solver force --image-scale 2 --no-overlap --out " +
                              (dir / "force").string(),
                          &log),
             0)
@@ -158,6 +163,7 @@ TEST(CliRun, SceneMotionBoxBackgroundAndSolverReachTheRun) {
   EXPECT_NE(log.find("image scale: 2 (320x240 per camera; --image-scale 2)"), std::string::npos)
       << log;
   EXPECT_EQ(report["solver"], "force");
+  EXPECT_EQ(report["fps"]["overlap_tracking"], false);  // --no-overlap
   EXPECT_EQ(report["frames"]["tracked"], report["frames"]["processed"]);
   EXPECT_GT(report["evaluation"]["frames"].get<int>(), 0);
 }

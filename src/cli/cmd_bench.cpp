@@ -235,9 +235,7 @@ void addBenchCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--device", a->device, "Vulkan device: name substring or index");
   cmd->add_flag("--no-cpu", a->no_cpu, "Leave out the CPU-twin pipeline");
-  cmd->add_flag("--no-overlap", a->no_overlap,
-                "Track each frame before sensing the next (default: tracking runs on a second "
-                "thread beside the next frame's sensor; the results are the same)");
+  cmd->add_flag("--no-overlap", a->no_overlap, kNoOverlapHelp);
   cmd->add_flag("--quiet", a->quiet, "No progress bars");
   cmd->callback([a] { runBench(*a); });
 }

@@ -421,9 +421,7 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--box", a->box,
                   "Capture volume x0,y0,z0,x1,y1,z1 in metres (default: the dataset's, or the "
                   "bench box [-1,1]x[-1,1]x[0,2])");
-  cmd->add_flag("--no-overlap", a->no_overlap,
-                "Track each frame before sensing the next (default: tracking runs on a second "
-                "thread beside the next frame's sensor; the results are the same)");
+  cmd->add_flag("--no-overlap", a->no_overlap, kNoOverlapHelp);
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->callback([a] {
     const int code = runCommand(*a);

@@ -13,6 +13,11 @@ struct SynthOptions;
 
 namespace hulltrack::cli {
 
+// The help of --no-overlap (hulltrack run and bench: PipelineOptions::overlap_tracking).
+inline constexpr const char* kNoOverlapHelp =
+    "Track each frame before sensing the next (default: tracking runs on a second thread "
+    "beside the next frame's sensor; the results are the same)";
+
 // "two-inch" | "2in" | "one-inch" | "1in" | "half-inch" | "0.5in" | metres ("0.03").
 double parseVoxelSize(const std::string& text);
 // "x0,y0,z0,x1,y1,z1" in metres.
