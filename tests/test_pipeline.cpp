@@ -266,23 +266,19 @@ TEST(Pipeline, InvalidOptionsAreRefusedUpFront) {
 // full-resolution tracking at the acquisition's voxels there is none.
 TEST(Pipeline, AcquisitionSensorIsAlwaysAtFullResolution) {
   PipelineOptions options;
-  options.voxel_size = kOneInch;
-  {
+  // Tracking at `scale`, acquisition on a one-inch sensor of its own at s = 1.
+  auto expectOwnFullResolutionAcquisition = [&](int scale) {
     const Pipeline p(makeBenchRig(4), options, nullptr);
-    EXPECT_EQ(p.sensor().imageScale(), 2);
+    EXPECT_EQ(p.sensor().imageScale(), scale);
     ASSERT_NE(p.acquisitionSensor(), nullptr);
     EXPECT_EQ(p.acquisitionSensor()->imageScale(), 1);
     EXPECT_EQ(p.acquisitionSensor()->lut().grid().voxel_size, kOneInch);
-  }
+  };
+  options.voxel_size = kOneInch;
+  expectOwnFullResolutionAcquisition(2);
   options.voxel_size = kTwoInch;
   options.sensor.image_scale = 4;
-  {
-    const Pipeline p(makeBenchRig(4), options, nullptr);
-    EXPECT_EQ(p.sensor().imageScale(), 4);
-    ASSERT_NE(p.acquisitionSensor(), nullptr);
-    EXPECT_EQ(p.acquisitionSensor()->imageScale(), 1);
-    EXPECT_EQ(p.acquisitionSensor()->lut().grid().voxel_size, kOneInch);
-  }
+  expectOwnFullResolutionAcquisition(4);
   options.voxel_size = kOneInch;
   options.sensor.image_scale = 1;
   EXPECT_EQ(Pipeline(makeBenchRig(4), options, nullptr).acquisitionSensor(), nullptr);

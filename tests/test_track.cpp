@@ -269,15 +269,7 @@ TEST(TrackForceDynamics, ForearmWithoutVoxelsIsCarriedByItsNeighbours) {
     // Around the elbow's extreme of the gait (its angle changes little, the shoulder
     // swings): what the forearm does there is carried by the upper arm alone.
     const bool occluded = f >= 3 && f <= 12;
-    if (occluded) {
-      BodyData data;
-      forwardKinematics(model, truth, data);
-      std::erase_if(voxels, [&](const Eigen::Vector3f& v) {
-        const Eigen::Vector3d local =
-            data.rotation[forearm].transpose() * (v.cast<double>() - data.origin[forearm]);
-        return signedDistance(model.segment(forearm).shape, local) < 0.01;
-      });
-    }
+    if (occluded) test::eraseSegmentVoxels(model, truth, forearm, 0.01, voxels);
     const TrackSummary summary = tracker.track(voxels, kOneInch);
     ASSERT_TRUE(tracker.pose().torsoPosition.allFinite());
     ASSERT_TRUE(std::isfinite(tracker.pose().hingeAngle[forearm]));
@@ -310,7 +302,7 @@ TEST(TrackGaussNewton, HiddenForearmIsNotFoldedByStrayVoxels) {
     const Eigen::Vector3d local = d.rotation[s].transpose() * (v.cast<double>() - d.origin[s]);
     return signedDistance(model.segment(s).shape, local) < 0.01;
   };
-  std::erase_if(voxels, [&](const Eigen::Vector3f& v) { return inside(data, forearm, v); });
+  test::eraseSegmentVoxels(model, truth, forearm, 0.01, voxels);
   // Strays: the six voxels nearest the hand of the forearm bent to 1.0 rad (truth
   // about 0.5) that no part of the true body holds, within 5 cm of the true forearm
   // (farther ones are beyond the association's reach).
@@ -364,13 +356,7 @@ TEST(TrackGaussNewton, HiddenElbowRelaxesTowardsTheRestAngle) {
   clean.spurious = 0;
   clean.ghostBlob = false;
   std::vector<Eigen::Vector3f> voxels = test::sampledVoxels(model, bent, rng, clean);
-  BodyData data;
-  forwardKinematics(model, bent, data);
-  std::erase_if(voxels, [&](const Eigen::Vector3f& v) {
-    const Eigen::Vector3d local =
-        data.rotation[forearm].transpose() * (v.cast<double>() - data.origin[forearm]);
-    return signedDistance(model.segment(forearm).shape, local) < 0.02;
-  });
+  test::eraseSegmentVoxels(model, bent, forearm, 0.02, voxels);
   auto elbowAfter = [&](double relaxation, int frames) {
     TrackerOptions options;
     options.solver = TrackerOptions::Solver::GaussNewton;

@@ -98,4 +98,17 @@ inline Pose walkingPose(const BodyModel& model, double t) {
   return pose;
 }
 
+// Removes the voxels within `margin` of segment `segment`'s surface at `pose` (a limb
+// the hull swallowed or a camera lost).
+inline void eraseSegmentVoxels(const BodyModel& model, const Pose& pose, int segment, double margin,
+                               std::vector<Eigen::Vector3f>& voxels) {
+  BodyData data;
+  forwardKinematics(model, pose, data);
+  std::erase_if(voxels, [&](const Eigen::Vector3f& v) {
+    const Eigen::Vector3d local =
+        data.rotation[segment].transpose() * (v.cast<double>() - data.origin[segment]);
+    return signedDistance(model.segment(segment).shape, local) < margin;
+  });
+}
+
 }  // namespace hulltrack::test
