@@ -62,14 +62,14 @@ struct TrackerOptions {
   // voxels do not see). Standard scene, left hand: 10.8 -> 6.0 cm at two-inch, 9.9 ->
   // 4.0 cm at one-inch (the other defaults as here). 0 turns it off.
   double hiddenSegmentFraction = 0.5;
-  // A hidden forearm's hold gives way towards a relaxed elbow: each frame the held
-  // elbow angle is this fraction of the way to hiddenElbowRestAngle (rad, 20 degrees:
-  // an arm hanging at rest). The hull cannot show a forearm it swallows, and what the
-  // hold keeps is the angle of the frame it disappeared in, often mid-swing. Standard
-  // scene, LM, default scale: two-inch 2.10 -> 2.05 cm (left hand 4.3 -> 3.8), one-inch
-  // 1.71 -> 1.68 (3.7 -> 3.4), noise 4 + shadows 2.11 -> 2.10 and 1.70 -> 1.68, over
-  // utrecht4's room 2.22 -> 2.14 and 1.75 -> 1.72; fractions 0.03-0.1 and rest angles
-  // 0.15-0.6 rad all gave 2.05-2.06 / 1.68-1.69 cm. 0 holds the angle as it was.
+  // A hidden forearm's hold (GaussNewton only) gives way towards a relaxed elbow: each frame the
+  // held elbow angle is this fraction of the way to hiddenElbowRestAngle (rad, 20 degrees: an arm
+  // hanging at rest). The hull cannot show a forearm it swallows, and what the hold keeps is the
+  // angle of the frame it disappeared in, often mid-swing. Standard scene, LM, default scale:
+  // two-inch 2.10 -> 2.05 cm (left hand 4.3 -> 3.8), one-inch 1.71 -> 1.68 (3.7 -> 3.4), noise 4 +
+  // shadows 2.11 -> 2.10 and 1.70 -> 1.68, over utrecht4's room 2.22 -> 2.14 and 1.75 -> 1.72;
+  // fractions 0.03-0.1 and rest angles 0.15-0.6 rad all gave 2.05-2.06 / 1.68-1.69 cm (builds that
+  // set these; the CLI has no flag for them). 0 holds the angle as it was.
   double hiddenElbowRelaxation = 0.05;
   double hiddenElbowRestAngle = 0.35;
   // Hull containment (GaussNewton only): the body lies inside its visual hull, so a
