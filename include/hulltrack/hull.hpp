@@ -99,6 +99,10 @@ cv::Mat projectHull(const VoxelList& voxels, double voxel_size, const Camera& ca
 // Silhouette pixels outside it can never be explained by any hull (they look at things
 // outside the capture volume), so hull-vs-silhouette agreement is measured inside.
 cv::Mat volumeFootprint(const VoxelLut& lut, const Camera& camera);
+// The candidate voxels of `lut` with a face on the carvable volume's surface (a neighbour
+// that is no candidate, or the grid's edge): their footprints cover the whole volume's
+// image, since a ray into the volume enters through one. Centres only.
+VoxelList volumeSurface(const VoxelLut& lut);
 // Intersection over union of two masks (non-zero = set); 1 when both are empty.
 double maskIoU(const cv::Mat& a, const cv::Mat& b);
 

@@ -24,7 +24,7 @@ cv::Mat projectHull(const VoxelList& voxels, double voxel_size, const Camera& ca
   return mask;
 }
 
-cv::Mat volumeFootprint(const VoxelLut& lut, const Camera& camera) {
+VoxelList volumeSurface(const VoxelLut& lut) {
   // A ray that meets the carvable volume enters it through a voxel with a face on the
   // volume's surface (a neighbour that is no candidate, or the grid's edge), so the
   // footprints of those surface voxels cover the image of the whole volume. They are a
@@ -46,7 +46,11 @@ cv::Mat volumeFootprint(const VoxelLut& lut, const Camera& camera) {
       continue;
     surface.positions.push_back(g.centre(index).cast<float>());
   }
-  return projectHull(surface, g.voxel_size, camera);
+  return surface;
+}
+
+cv::Mat volumeFootprint(const VoxelLut& lut, const Camera& camera) {
+  return projectHull(volumeSurface(lut), lut.grid().voxel_size, camera);
 }
 
 double maskIoU(const cv::Mat& a, const cv::Mat& b) {

@@ -26,8 +26,9 @@ double msSince(Clock::time_point& t) {
 // rounded polygons may miss by one), widened to whole groups of 4 pixels in row-major
 // order, the unit of the GPU background stage, so that both twins classify the same
 // pixels.
-cv::Mat sensorRegion(const VoxelLut& lut, const Camera& camera, std::size_t c) {
-  cv::Mat region = volumeFootprint(lut, camera);
+cv::Mat sensorRegion(const VoxelLut& lut, const VoxelList& surface, const Camera& camera,
+                     std::size_t c) {
+  cv::Mat region = projectHull(surface, lut.grid().voxel_size, camera);  // volumeFootprint
   const std::size_t k = lut.candidates().size();
   const uint32_t* pixels = lut.pixels().data() + c * k;
   for (std::size_t j = 0; j < k; ++j)
@@ -89,9 +90,11 @@ struct Sensor::Impl {
         gpu(std::move(g)),
         learnt(r.size(), false),
         reduced(r.size()) {
-    if (options.restrict_to_volume)
+    if (options.restrict_to_volume) {
+      const VoxelList surface = volumeSurface(lut);  // the same for every camera
       for (std::size_t c = 0; c < rig.size(); ++c)
-        regions.push_back(sensorRegion(lut, rig.cameras[c], c));
+        regions.push_back(sensorRegion(lut, surface, rig.cameras[c], c));
+    }
   }
   // Camera c's region, or an empty Mat (every pixel) when the option is off.
   cv::Mat region(std::size_t c) const { return regions.empty() ? cv::Mat() : regions[c]; }
