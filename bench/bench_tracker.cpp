@@ -1,9 +1,12 @@
 // One tracked frame: a walking body voxelised finely enough for 10,000 voxels, tracked
-// from the previous frame's pose (1/30 s earlier in the walk). Target: <= 1 ms.
+// from the previous frame's pose (1/30 s earlier in the walk). Target: <= 1 ms. The
+// Gauss-Newton frame is timed with and without the cameras, which add the silhouette
+// coverage (track/coverage.hpp).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 
+#include "hulltrack/rig.hpp"
 #include "hulltrack/tracker.hpp"
 
 namespace {
@@ -30,7 +33,7 @@ Pose walk(const BodyModel& model, double t) {
   return pose;
 }
 
-void trackFrame(benchmark::State& state, TrackerOptions::Solver solver) {
+void trackFrame(benchmark::State& state, TrackerOptions::Solver solver, bool cameras = false) {
   const BodyModel model = defaultBodyModel(1.75);
   const double t = 1.0, dt = 2 * M_PI / 30;  // a 1 s gait cycle at 30 frames per second
   // 10,000 voxels: the body at ~1.9 cm voxels (at one inch it is ~4,100).
@@ -39,6 +42,7 @@ void trackFrame(benchmark::State& state, TrackerOptions::Solver solver) {
   TrackerOptions options;
   options.solver = solver;
   Tracker tracker(model, walk(model, t - dt), options);
+  if (cameras) tracker.setCameras(makeBenchRig(4).cameras);
   TrackSummary summary;
   for (auto _ : state) {
     tracker.setPose(walk(model, t - dt));
@@ -49,6 +53,7 @@ void trackFrame(benchmark::State& state, TrackerOptions::Solver solver) {
   state.counters["surface_voxels"] = summary.surfaceVoxels;
   state.counters["iterations"] = summary.iterations;
   state.counters["residual_mm"] = summary.residual * 1e3;
+  state.counters["bare_cells"] = summary.bareCells;
 }
 
 void BM_TrackFrameForceDynamics(benchmark::State& state) {
@@ -57,8 +62,12 @@ void BM_TrackFrameForceDynamics(benchmark::State& state) {
 void BM_TrackFrameGaussNewton(benchmark::State& state) {
   trackFrame(state, TrackerOptions::Solver::GaussNewton);
 }
+void BM_TrackFrameGaussNewtonWithCameras(benchmark::State& state) {
+  trackFrame(state, TrackerOptions::Solver::GaussNewton, true);
+}
 BENCHMARK(BM_TrackFrameForceDynamics)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TrackFrameGaussNewton)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TrackFrameGaussNewtonWithCameras)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

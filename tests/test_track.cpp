@@ -173,10 +173,11 @@ TEST(TrackGaussNewton, HullContainmentPullsABentAwayForearmBack) {
   frame.reserve(1);
   frame.prepare(voxelizeBody(model, truth, kOneInch), kOneInch);
   BodyData data;
-  detail::ContainmentTerm term;
+  detail::PosePullTerm term;
   forwardKinematics(model, truth, data);
-  detail::containmentTerm(model, data, frame, 10, term);
-  EXPECT_EQ(term.outside, 0);
+  term.clear();
+  detail::addContainment(model, data, frame, 10, term);
+  EXPECT_EQ(term.pulls, 0);
 
   const int forearm = int(Segment::LeftForearm);
   Pose bent = truth;
@@ -185,8 +186,9 @@ TEST(TrackGaussNewton, HullContainmentPullsABentAwayForearmBack) {
       bent.jointRotation[int(Segment::RightThigh)] *
       Eigen::Quaterniond(Eigen::AngleAxisd(0.6, Eigen::Vector3d::UnitY()));
   forwardKinematics(model, bent, data);
-  detail::containmentTerm(model, data, frame, 10, term);
-  EXPECT_GT(term.outside, 2);
+  term.clear();
+  detail::addContainment(model, data, frame, 10, term);
+  EXPECT_GT(term.pulls, 2);
   // Only the bent forearm's own joints (its elbow and the upper arm it hangs on) pull.
   const int first_leg = model.segment(Segment::RightThigh).dofOffset;
   EXPECT_EQ(term.gradient.tail(kPoseDof - first_leg).norm(), 0.0);
@@ -198,7 +200,8 @@ TEST(TrackGaussNewton, HullContainmentPullsABentAwayForearmBack) {
   Pose pose = bent;
   for (int step = 0; step < 5; ++step) {
     forwardKinematics(model, pose, data);
-    detail::containmentTerm(model, data, frame, 10, term);
+    term.clear();
+    detail::addContainment(model, data, frame, 10, term);
     Eigen::Matrix4d h = term.hessian.block<4, 4>(arm, arm);
     h.diagonal().array() *= 2;  // Levenberg-Marquardt damping, as the solver's
     h.diagonal().array() += 1e-9;

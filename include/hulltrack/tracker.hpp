@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "hulltrack/body.hpp"
+#include "hulltrack/camera.hpp"
 
 namespace hulltrack {
 
@@ -81,6 +82,23 @@ struct TrackerOptions {
   // unchanged, 1.74; weights 3 and 30 gave 2.13 and 2.11). Arms only (see
   // track/containment.hpp). 0 turns it off.
   double hullContainmentWeight = 10;
+  // Silhouette coverage (GaussNewton only; needs Tracker::setCameras): the model should
+  // cover each camera's image of the hull. That image is cut into cells of about a voxel's
+  // image; a cell none of whose voxels lies within coverageTolerance voxels of the model's
+  // surface is bare, and its voxel nearest to the model pulls that voxel's segment like
+  // silhouetteCoverageWeight voxel springs on an arm, silhouetteCoverageLegWeight on a leg
+  // (see track/coverage.hpp). It tells apart what the voxel springs cannot: an arm bent in
+  // the wrong plane lying along the hull's phantom wedges. Standard scene, LM, mean joint
+  // error: two-inch 2.05 -> 1.93 cm (right hand 3.3 -> 2.5), one-inch 1.68 -> 1.50 (2.9 ->
+  // 1.8); noise 4 + shadows 2.10 -> 1.97 and 1.68 -> 1.50; utrecht4's room 2.14 -> 2.07 and
+  // 1.72 -> 1.57. Arm weights 3-10 all gave 1.95-1.99 / 1.49-1.52 cm. Legs: without their
+  // pull a shin folded up in the room at one-inch from frame 93 on (3.85 cm; the same at arm
+  // weights 3-10); at the arms' weight the legs lose accuracy (two-inch 2.02 cm); a tenth
+  // keeps both. The trunk and head get none: pulled too, two-inch went to 2.04 cm, and at
+  // weight 10 a hand was lost. 0 turns it off.
+  double silhouetteCoverageWeight = 7;
+  double silhouetteCoverageLegWeight = 0.7;
+  double coverageTolerance = 0.87;  // voxels: half a voxel's diagonal (0.7: 1.96, 1.0: 2.00 cm)
   // k t^2 / 2: spring constant times the virtual time step squared over two (the
   // paper's time is arbitrary). With 1 a torso moves by the mean pull in one iteration;
   // but a surface pulls only along its normal (round a limb, half an offset on
@@ -131,6 +149,9 @@ struct TrackSummary {
   int voxelsInput = 0;
   int surfaceVoxels = 0;  // boundary voxels of the grid; interior ones do not pull
   std::array<int, kSegmentCount> voxelsPerSegment{};  // the final association
+  // Cells of the cameras' images of the hull the model left bare in the last iteration
+  // (silhouette coverage; 0 without cameras).
+  int bareCells = 0;
   unsigned flags = 0;
   std::string report() const;  // one line for logs
 };
@@ -148,6 +169,10 @@ class Tracker {
   TrackSummary track(const std::vector<Eigen::Vector3f>& voxels, double voxel_size);
   const Pose& pose() const;
   void setPose(const Pose& pose);
+  // The cameras the voxels are carved from (any image scale), for the silhouette coverage;
+  // without them (the default) the term is off. Throws hulltrack::Error for an invalid
+  // camera.
+  void setCameras(const std::vector<Camera>& cameras);
   const BodyModel& model() const;
   const TrackerOptions& options() const;
 

@@ -414,6 +414,7 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
         impl_->model = *acquired.model;
         result.acquisition_frame = index;
         tracker = std::make_unique<Tracker>(*result.model, acquired.pose, o.tracker);
+        tracker->setCameras(impl_->sensor->rig().cameras);
         frame.tracked = frame.acquisition = true;
         frame.pose = acquired.pose;
         forwardKinematics(*result.model, frame.pose, body);

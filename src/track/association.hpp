@@ -34,6 +34,10 @@ class Associator {
   // average (half a voxel); distances are measured to the surface moved in by it.
   void run(const BodyModel& model, const BodyData& data, const VoxelFrame& frame,
            float max_distance, float surface_inset, bool second_order, AllSegmentSums& sums);
+  // Per voxel of the frame (its order), after run(): the segment it pulls (-1: none within
+  // max_distance) and its signed distance to that segment's inset surface.
+  const int* owner() const { return owner_.data(); }
+  const float* distance() const { return best_.data(); }
 
  private:
   void accumulate(int segment, const SegmentShape& shape, float inset, int begin, int count,

@@ -5,18 +5,14 @@
 
 namespace hulltrack::detail {
 
-void containmentTerm(const BodyModel& model, const BodyData& data, const VoxelFrame& frame,
-                     double weight, ContainmentTerm& out) {
-  out.hessian.setZero();
-  out.gradient.setZero();
-  out.outside = 0;
+void addContainment(const BodyModel& model, const BodyData& data, const VoxelFrame& frame,
+                    double weight, PosePullTerm& out) {
   const double vs = frame.voxelSize();
   if (!(vs > 0) || !(weight > 0)) return;
   const double tolerance = 0.5 * std::sqrt(3.0) * vs;
   // The search for the nearest voxel stops 15 cm out: farther, the hull has lost that
   // part (a camera's silhouette), and no pull is better than one across the body.
   const int reach = std::max(2, int(std::ceil(0.15 / vs)));
-  PointJacobian jacobian;
   for (int s = 0; s < kSegmentCount; ++s) {
     if (!isArmSegment(s)) continue;
     const SegmentShape& shape = model.segment(s).shape;
@@ -33,12 +29,7 @@ void containmentTerm(const BodyModel& model, const BodyData& data, const VoxelFr
       const double distance = to_voxel.norm();
       const double excess = distance - tolerance;
       if (!(excess > 0)) continue;
-      const Eigen::Vector3d n = to_voxel / distance;
-      pointJacobian(model, data, s, p, jacobian);
-      const Eigen::Matrix<double, 1, kPoseDof> jn = n.transpose() * jacobian;
-      out.hessian.noalias() += weight * jn.transpose() * jn;
-      out.gradient.noalias() += weight * excess * jn.transpose();
-      ++out.outside;
+      out.add(model, data, s, p, to_voxel / distance, excess, weight);
     }
   }
 }

@@ -16,22 +16,15 @@
 #include <Eigen/Core>
 
 #include "hulltrack/body.hpp"
+#include "track/pose_pull.hpp"
 #include "track/voxel_frame.hpp"
 
 namespace hulltrack::detail {
 
-// Gauss-Newton terms in the tangent space: hessian = sum w J^T n n^T J, gradient =
-// sum w e J^T n, for each core point outside the hull, n the direction to its nearest
-// voxel centre and e the distance beyond the tolerance.
-struct ContainmentTerm {
-  Eigen::Matrix<double, kPoseDof, kPoseDof> hessian;
-  PoseTangent gradient;
-  int outside = 0;  // core points with no voxel near them
-};
-
-// Each core point outside counts as `weight` voxel springs. Needs forwardKinematics()
-// and frame.prepare() first.
-void containmentTerm(const BodyModel& model, const BodyData& data, const VoxelFrame& frame,
-                     double weight, ContainmentTerm& out);
+// Adds to `out` a pull for each core point outside the hull, towards its nearest voxel
+// centre by the distance beyond the tolerance, as stiff as `weight` voxel springs (out.pulls
+// counts the points). Needs forwardKinematics() and frame.prepare() first.
+void addContainment(const BodyModel& model, const BodyData& data, const VoxelFrame& frame,
+                    double weight, PosePullTerm& out);
 
 }  // namespace hulltrack::detail

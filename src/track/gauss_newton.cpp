@@ -44,7 +44,7 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
                             const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
                             double damping, double minimum_mass,
                             const std::array<double, kSegmentCount>& hidden_mass,
-                            const PoseTangent& to_hold, const ContainmentTerm* containment) {
+                            const PoseTangent& to_hold, const PosePullTerm* pulls) {
   Eigen::Matrix<double, kPoseDof, kPoseDof> hessian =
       Eigen::Matrix<double, kPoseDof, kPoseDof>::Zero();
   PoseTangent gradient = PoseTangent::Zero();
@@ -81,9 +81,9 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
     if (s > 0 && hidden_mass[s] > 0)
       holdHidden(model, s, local, hidden_mass[s] * unit_floor, to_hold, hessian, gradient);
   }
-  if (containment) {
-    hessian += containment->hessian;
-    gradient += containment->gradient;
+  if (pulls) {
+    hessian += pulls->hessian;
+    gradient += pulls->gradient;
   }
   // A locked joint (the paper's rigid torso: a chest without range) takes no step.
   for (int dof = 0; dof < kPoseDof; ++dof) {

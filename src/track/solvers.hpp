@@ -5,7 +5,7 @@
 
 #include "hulltrack/body.hpp"
 #include "track/association.hpp"
-#include "track/containment.hpp"
+#include "track/pose_pull.hpp"
 
 namespace hulltrack::detail {
 
@@ -31,13 +31,13 @@ PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
 // gets the stiffness of minimum_mass voxels spread over it, the counterpart of the force dynamics'
 // floor. hidden_mass[s] > 0 adds as many virtual voxels that pull segment s (s > 0) towards
 // where it is held relative to its parent, `to_hold` being the tangent from the current pose
-// to the hold's pose (the frame's first pose, a hidden elbow relaxed a step).
+// to the hold's pose (the frame's first pose, a hidden elbow relaxed a step). `pulls` adds
+// further point pulls (the hull containment, the silhouette coverage).
 PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
                             const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
                             double damping, double minimum_mass,
                             const std::array<double, kSegmentCount>& hidden_mass,
-                            const PoseTangent& to_hold,
-                            const ContainmentTerm* containment = nullptr);
+                            const PoseTangent& to_hold, const PosePullTerm* pulls = nullptr);
 
 // Upper bound on how far any surface point moves under a tangent step dq.
 double motionBound(const BodyModel& model, const AllSegmentJacobians& jacobians,

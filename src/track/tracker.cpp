@@ -9,6 +9,8 @@
 #include "hulltrack/error.hpp"
 #include "track/association.hpp"
 #include "track/constraints.hpp"
+#include "track/containment.hpp"
+#include "track/coverage.hpp"
 #include "track/solvers.hpp"
 #include "track/voxel_frame.hpp"
 
@@ -40,6 +42,11 @@ bool TrackerOptions::isValid(std::string* why) const {
     return fail("hiddenElbowRestAngle must be in [0, 2.5] rad");
   if (!(hullContainmentWeight >= 0 && hullContainmentWeight < 1e6))
     return fail("hullContainmentWeight must be >= 0");
+  if (!(silhouetteCoverageWeight >= 0 && silhouetteCoverageWeight < 1e6) ||
+      !(silhouetteCoverageLegWeight >= 0 && silhouetteCoverageLegWeight < 1e6))
+    return fail("silhouette coverage weights must be >= 0");
+  if (!(coverageTolerance >= 0 && coverageTolerance < 100))
+    return fail("coverageTolerance must be in [0, 100) voxels");
   if (expectedVoxelCount < 1) return fail("expectedVoxelCount must be positive");
   return true;
 }
@@ -66,7 +73,8 @@ struct Tracker::Impl {
   detail::Associator associator;
   detail::AllSegmentSums sums;
   detail::AllSegmentJacobians jacobians;
-  detail::ContainmentTerm containment;
+  detail::PosePullTerm pulls;
+  detail::CoverageTerm coverage;
 };
 
 Tracker::Tracker(const BodyModel& model, const Pose& initial, const TrackerOptions& options) {
@@ -78,6 +86,9 @@ Tracker::~Tracker() = default;
 
 const Pose& Tracker::pose() const { return impl_->pose; }
 void Tracker::setPose(const Pose& pose) { impl_->pose = pose; }
+void Tracker::setCameras(const std::vector<Camera>& cameras) {
+  impl_->coverage.setCameras(cameras);
+}
 const BodyModel& Tracker::model() const { return impl_->model; }
 const TrackerOptions& Tracker::options() const { return impl_->options; }
 
@@ -96,6 +107,13 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
   }
   summary.surfaceVoxels = s.frame.prepare(voxels, voxel_size);
   const bool second_order = opt.solver == TrackerOptions::Solver::GaussNewton;
+  const bool cover = second_order && !s.coverage.empty() &&
+                     (opt.silhouetteCoverageWeight > 0 || opt.silhouetteCoverageLegWeight > 0);
+  if (cover) s.coverage.prepare(s.frame);
+  std::array<double, kSegmentCount> cover_weight{};
+  for (int seg = kFirstLimbSegment; seg < kSegmentCount; ++seg)
+    cover_weight[seg] =
+        isArmSegment(seg) ? opt.silhouetteCoverageWeight : opt.silhouetteCoverageLegWeight;
   const Pose frame_start = s.pose;
   // Where a hidden arm segment is held (hiddenSegmentFraction): the frame's start,
   // relative to its parent, with a forearm's elbow a step towards the rest angle.
@@ -137,12 +155,16 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
         if (isArmSegment(seg))
           hidden_mass[seg] =
               std::max(0.0, opt.hiddenSegmentFraction * fully_seen[seg] - s.sums[seg].count);
-      const bool contain = opt.hullContainmentWeight > 0;
-      if (contain)
-        detail::containmentTerm(s.model, s.data, s.frame, opt.hullContainmentWeight, s.containment);
-      dq = detail::gaussNewtonStep(
-          s.model, s.data, s.sums, s.jacobians, opt.damping, opt.minimumSegmentMass, hidden_mass,
-          difference(s.model, s.pose, hold_target), contain ? &s.containment : nullptr);
+      s.pulls.clear();
+      if (opt.hullContainmentWeight > 0)
+        detail::addContainment(s.model, s.data, s.frame, opt.hullContainmentWeight, s.pulls);
+      if (cover)
+        summary.bareCells =
+            s.coverage.accumulate(s.model, s.data, s.frame, s.associator, cover_weight,
+                                  opt.coverageTolerance * voxel_size, s.sums);
+      dq = detail::gaussNewtonStep(s.model, s.data, s.sums, s.jacobians, opt.damping,
+                                   opt.minimumSegmentMass, hidden_mass,
+                                   difference(s.model, s.pose, hold_target), &s.pulls);
     } else {
       dq = detail::forceDynamicsStep(s.model, s.data, s.sums, s.jacobians, opt.stepGain,
                                      opt.minimumSegmentMass);
