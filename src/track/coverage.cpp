@@ -37,6 +37,10 @@ void CoverageTerm::setCameras(const std::vector<Camera>& cameras) {
 void CoverageTerm::prepare(const VoxelFrame& frame) {
   const int n = frame.size();
   voxels_ = n;
+  for (View& view : views_) {
+    view.order.clear();
+    view.runs.assign(1, 0);
+  }
   if (n == 0) return;
   using Map = Eigen::Map<const Eigen::ArrayXf>;
   const Map X(frame.x(), n), Y(frame.y(), n), Z(frame.z(), n);
@@ -47,37 +51,49 @@ void CoverageTerm::prepare(const VoxelFrame& frame) {
     z_.resize(n);
   }
   auto x = x_.head(n), y = y_.head(n), z = z_.head(n);
+  cell_.resize(n);
   for (View& view : views_) {
-    view.cell.assign(n, -1);
     const Eigen::Matrix3f& r = view.rotation;
     const Eigen::Vector3f& t = view.translation;
     const float depth = (r.row(2) * centroid).value() + t.z();
     if (!(depth > 1e-3f)) continue;
-    // Cells of about one voxel's image at the body's distance from the camera.
+    // Cells of about one voxel's image at the body's distance from the camera, on a grid
+    // fixed to the image's corner.
     const float size = float(frame.voxelSize()) / depth;
     z = r(2, 0) * X + r(2, 1) * Y + r(2, 2) * Z + t.z();
     x = (r(0, 0) * X + r(0, 1) * Y + r(0, 2) * Z + t.x()) / z;
     y = (r(1, 0) * X + r(1, 1) * Y + r(1, 2) * Z + t.y()) / z;
-    const int columns = int(std::ceil((view.high.x() - view.low.x()) / size)) + 1;
-    const int rows = int(std::ceil((view.high.y() - view.low.y()) / size)) + 1;
+    int u_lo = 1 << 30, u_hi = -1, v_lo = 1 << 30, v_hi = -1;
     for (int i = 0; i < n; ++i) {
+      cell_[i] = -1;
       if (!(z[i] > 1e-3f) || !(x[i] >= view.low.x() && x[i] <= view.high.x()) ||
           !(y[i] >= view.low.y() && y[i] <= view.high.y()))
         continue;
-      const int u = std::min(columns - 1, int((x[i] - view.low.x()) / size));
-      const int v = std::min(rows - 1, int((y[i] - view.low.y()) / size));
-      view.cell[i] = u + columns * v;
+      const int u = int((x[i] - view.low.x()) / size), v = int((y[i] - view.low.y()) / size);
+      u_lo = std::min(u_lo, u);
+      u_hi = std::max(u_hi, u);
+      v_lo = std::min(v_lo, v);
+      v_hi = std::max(v_hi, v);
+      cell_[i] = u + (1 << 15) * v;  // unpacked below, once the box is known
     }
-    const size_t cells = size_t(columns) * rows;
-    if (view.stamp.size() < cells) {
-      view.nearest.resize(cells);
-      view.argmin.resize(cells);
-      view.stamp.assign(cells, 0);
-      iteration_ = 0;
+    if (u_hi < 0) continue;
+    const int columns = u_hi - u_lo + 1;
+    const size_t cells = size_t(columns) * (v_hi - v_lo + 1);
+    count_.assign(cells + 1, 0);
+    for (int i = 0; i < n; ++i) {
+      if (cell_[i] < 0) continue;
+      const int u = cell_[i] & ((1 << 15) - 1), v = cell_[i] >> 15;
+      cell_[i] = (u - u_lo) + columns * (v - v_lo);
+      ++count_[cell_[i] + 1];
     }
+    for (size_t k = 0; k < cells; ++k) {
+      if (count_[k + 1] > 0) view.runs.push_back(view.runs.back() + count_[k + 1]);
+      count_[k + 1] += count_[k];
+    }
+    view.order.resize(count_[cells]);
+    for (int i = 0; i < n; ++i)
+      if (cell_[i] >= 0) view.order[count_[cell_[i]]++] = i;
   }
-  if (iteration_ == 0)
-    for (View& view : views_) std::fill(view.stamp.begin(), view.stamp.end(), 0u);
 }
 
 int CoverageTerm::accumulate(const BodyModel& model, const BodyData& data, const VoxelFrame& frame,
@@ -88,38 +104,26 @@ int CoverageTerm::accumulate(const BodyModel& model, const BodyData& data, const
   if (n == 0 || frame.size() != n) return 0;
   const float* distance = association.distance();
   const int* owner = association.owner();
-  constexpr float kFar = std::numeric_limits<float>::infinity();
   int bare = 0;
-  for (View& view : views_) {
-    if (view.cell.size() != size_t(n)) continue;
-    if (++iteration_ == 0) {  // the stamps wrapped around
-      for (View& v : views_) std::fill(v.stamp.begin(), v.stamp.end(), 0u);
-      iteration_ = 1;
-    }
-    touched_.clear();
-    for (int i = 0; i < n; ++i) {
-      const int c = view.cell[i];
-      if (c < 0) continue;
-      // A voxel that pulls no segment (beyond the reach) is far from the model.
-      const float d = owner[i] >= 0 ? distance[i] : kFar;
-      if (view.stamp[c] != iteration_) {
-        view.stamp[c] = iteration_;
-        view.nearest[c] = d;
-        view.argmin[c] = i;
-        touched_.push_back(c);
-      } else if (d < view.nearest[c]) {
-        view.nearest[c] = d;
-        view.argmin[c] = i;
+  for (const View& view : views_) {
+    for (size_t k = 0; k + 1 < view.runs.size(); ++k) {
+      // The cell's voxel nearest to the model; a voxel that pulls no segment (beyond the
+      // reach) is far from it. Most cells are covered, and their first close voxel says so.
+      int nearest = -1;
+      float d = 0;
+      for (int r = view.runs[k]; r < view.runs[k + 1]; ++r) {
+        const int i = view.order[r];
+        if (owner[i] >= 0 && (nearest < 0 || distance[i] < d)) {
+          nearest = i;
+          d = distance[i];
+          if (!(d > tolerance)) break;
+        }
       }
-    }
-    for (const int c : touched_) {
-      const float d = view.nearest[c];
-      if (!(d > tolerance) || d == kFar) continue;
+      if (nearest < 0 || !(d > tolerance)) continue;
       ++bare;
-      const int i = view.argmin[c];
-      const int s = owner[i];
+      const int s = owner[nearest];
       if (!(weight[s] > 0)) continue;
-      const Eigen::Vector3d p(frame.x()[i], frame.y()[i], frame.z()[i]);
+      const Eigen::Vector3d p(frame.x()[nearest], frame.y()[nearest], frame.z()[nearest]);
       Eigen::Vector3d surface, normal;
       signedDistance(model.segment(s).shape, data.rotation[s].transpose() * (p - data.origin[s]),
                      &surface, &normal);

@@ -47,17 +47,19 @@ class CoverageTerm {
   struct View {
     Eigen::Matrix3f rotation;  // world -> camera
     Eigen::Vector3f translation;
-    Eigen::Vector2f low, high;    // the image's undistorted normalised coordinates
-    std::vector<int> cell;        // per voxel of the frame, or -1 outside the image
-    std::vector<float> nearest;   // per cell, this iteration: its voxels' least distance
-    std::vector<int> argmin;      // that voxel
-    std::vector<unsigned> stamp;  // the iteration that last touched the cell
+    Eigen::Vector2f low, high;  // the image's undistorted normalised coordinates
+    // This frame's voxels seen by the camera, grouped by cell (a counting sort): cell k
+    // holds order[runs[k]] .. order[runs[k + 1] - 1]. Each iteration then reads the
+    // voxels' distances in runs, where scattering them over a per-cell table cost more
+    // than the association itself.
+    std::vector<int> order;
+    std::vector<int> runs;
   };
   std::vector<View> views_;
-  std::vector<int> touched_;  // the cells of one camera touched this iteration
+  std::vector<int> cell_;     // per voxel, its cell in the camera being sorted, or -1
+  std::vector<int> count_;    // per cell of the voxels' bounding box, then its run's fill
   Eigen::ArrayXf x_, y_, z_;  // camera-frame coordinates of the voxels, one camera
   int voxels_ = 0;
-  unsigned iteration_ = 0;
 };
 
 }  // namespace hulltrack::detail

@@ -1,8 +1,8 @@
 #pragma once
 // A sum of point pulls in the pose's tangent space, for Gauss-Newton: each pull of a model
 // point along a unit direction n by a distance e, with stiffness w, adds w J^T n n^T J to the
-// Hessian and w e J^T n to the gradient (J the point's Jacobian). The hull containment and
-// the silhouette coverage are such sums.
+// Hessian and w e J^T n to the gradient (J the point's Jacobian). The hull containment is
+// such a sum (the silhouette coverage pulls voxels, and adds to the segments' sums instead).
 #include <Eigen/Core>
 
 #include "hulltrack/body.hpp"
