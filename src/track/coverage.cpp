@@ -104,18 +104,23 @@ int CoverageTerm::accumulate(const BodyModel& model, const BodyData& data, const
   if (n == 0 || frame.size() != n) return 0;
   const float* distance = association.distance();
   const int* owner = association.owner();
+  // A voxel that pulls no segment (beyond the reach) is far from the model: one array read
+  // per voxel and camera below, in the order of the cells.
+  constexpr float kFar = std::numeric_limits<float>::infinity();
+  far_.resize(n);
+  for (int i = 0; i < n; ++i) far_[i] = owner[i] >= 0 ? distance[i] : kFar;
   int bare = 0;
   for (const View& view : views_) {
     for (size_t k = 0; k + 1 < view.runs.size(); ++k) {
-      // The cell's voxel nearest to the model; a voxel that pulls no segment (beyond the
-      // reach) is far from it. Most cells are covered, and their first close voxel says so.
+      // The cell's voxel nearest to the model. Most cells are covered, and their first
+      // close voxel says so.
       int nearest = -1;
-      float d = 0;
+      float d = kFar;
       for (int r = view.runs[k]; r < view.runs[k + 1]; ++r) {
         const int i = view.order[r];
-        if (owner[i] >= 0 && (nearest < 0 || distance[i] < d)) {
+        if (far_[i] < d) {
           nearest = i;
-          d = distance[i];
+          d = far_[i];
           if (!(d > tolerance)) break;
         }
       }

@@ -59,6 +59,7 @@ class CoverageTerm {
   std::vector<int> cell_;     // per voxel, its cell in the camera being sorted, or -1
   std::vector<int> count_;    // per cell of the voxels' bounding box, then its run's fill
   Eigen::ArrayXf x_, y_, z_;  // camera-frame coordinates of the voxels, one camera
+  std::vector<float> far_;    // per voxel, its distance to the model (infinite: beyond reach)
   int voxels_ = 0;
 };
 
