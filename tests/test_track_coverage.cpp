@@ -96,6 +96,47 @@ TEST(TrackCoverage, LeavesTheTruePoseWhereItIs) {
   EXPECT_LT(error_with, error_without + 0.005);
 }
 
+// Input the term must survive without a crash or a NaN: a non-finite voxel (left out and
+// flagged), voxels at and behind a camera's centre, voxels spread over a kilometre (flagged,
+// the frame not used), one voxel alone, voxels far smaller than a pixel.
+TEST(TrackCoverage, DegenerateFramesGiveFinitePoses) {
+  const BodyModel model = defaultBodyModel(1.75);
+  const Pose truth = test::walkingPose(model, 0.7);
+  const Rig rig = makeBenchRig(4);
+  TrackerOptions options;
+  options.solver = TrackerOptions::Solver::GaussNewton;
+  Tracker tracker(model, truth, options);
+  tracker.setCameras(rig.cameras);
+  const std::vector<Eigen::Vector3f> body = voxelizeBody(model, truth, kTwoInch);
+  const Eigen::Vector3f centre = rig.cameras[0].centre().cast<float>();
+  struct Case {
+    std::vector<Eigen::Vector3f> voxels;
+    double voxel_size;
+    unsigned flags;  // that must be set
+  };
+  std::vector<Case> cases(5, Case{body, kTwoInch, 0u});
+  cases[0].voxels.push_back(Eigen::Vector3f(std::nanf(""), 0, 1));
+  cases[0].flags = kTrackNonFiniteVoxels;
+  cases[1].voxels.push_back(centre);
+  cases[1].voxels.push_back(2 * centre);  // behind camera 0
+  cases[2].voxels.push_back(Eigen::Vector3f(1000, 0, 1));
+  cases[2].flags = kTrackVoxelsTooSpread;
+  cases[3].voxels = {Eigen::Vector3f(0, 0, 1)};
+  cases[4].voxels = {Eigen::Vector3f(0, 0, 1), Eigen::Vector3f(1e-5f, 0, 1)};
+  cases[4].voxel_size = 1e-5;
+  for (size_t c = 0; c < cases.size(); ++c) {
+    const TrackSummary summary = tracker.track(cases[c].voxels, cases[c].voxel_size);
+    EXPECT_EQ(summary.flags & cases[c].flags, cases[c].flags) << "case " << c;
+    BodyData data;
+    forwardKinematics(model, tracker.pose(), data);
+    for (const Eigen::Vector3d& joint : data.jointCentre)
+      ASSERT_TRUE(joint.allFinite()) << "case " << c << ": " << summary.report();
+    if (cases[c].flags & kTrackVoxelsTooSpread)
+      EXPECT_EQ(test::meanJointError(model, tracker.pose(), truth), 0.0) << "case " << c;
+    tracker.setPose(truth);
+  }
+}
+
 TEST(TrackCoverage, InvalidCamerasAndWeightsAreRefused) {
   const BodyModel model = defaultBodyModel(1.75);
   Tracker tracker(model, test::walkingPose(model, 0), {});

@@ -138,6 +138,9 @@ enum TrackFlag : unsigned {
   kTrackNotConverged = 1u << 5,          // maxIterations reached before convergence
   kTrackNonFiniteStep = 1u << 6,         // a step was not finite and was dropped
   kTrackBadVoxelSize = 1u << 7,          // voxel_size <= 0: the frame was not used
+  kTrackNonFiniteVoxels = 1u << 8,       // voxels with a NaN or infinite coordinate, left out
+  kTrackVoxelsTooSpread = 1u << 9,       // voxels over a box of more than 2^27 cells (or 4096
+                                         // a side): the frame was not used
 };
 
 struct TrackSummary {

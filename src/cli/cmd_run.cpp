@@ -63,7 +63,9 @@ std::string flagNames(unsigned flags) {
       {kTrackSelfCollision, "self_collision"},
       {kTrackNotConverged, "not_converged"},
       {kTrackNonFiniteStep, "non_finite_step"},
-      {kTrackBadVoxelSize, "bad_voxel_size"}};
+      {kTrackBadVoxelSize, "bad_voxel_size"},
+      {kTrackNonFiniteVoxels, "non_finite_voxels"},
+      {kTrackVoxelsTooSpread, "voxels_too_spread"}};
   std::string out;
   for (const auto& [bit, name] : names)
     if (flags & bit) out += (out.empty() ? "" : ",") + std::string(name);
@@ -72,8 +74,9 @@ std::string flagNames(unsigned flags) {
 
 // Flags that say the pose of a frame may be wrong (limits and slow convergence are part
 // of normal tracking and are counted, not listed).
-constexpr unsigned kSuspectFlags =
-    kTrackNoVoxels | kTrackSegmentWithoutVoxels | kTrackNonFiniteStep | kTrackBadVoxelSize;
+constexpr unsigned kSuspectFlags = kTrackNoVoxels | kTrackSegmentWithoutVoxels |
+                                   kTrackNonFiniteStep | kTrackBadVoxelSize |
+                                   kTrackNonFiniteVoxels | kTrackVoxelsTooSpread;
 
 nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
                           const std::string& solver, bool rigid_torso) {
@@ -112,7 +115,7 @@ nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
   std::map<std::string, int> flag_counts;
   for (const PipelineFrame& f : r.frames) {
     if (!f.tracked || f.acquisition) continue;
-    for (unsigned bit = 1; bit <= kTrackBadVoxelSize; bit <<= 1)
+    for (unsigned bit = 1; bit <= kTrackVoxelsTooSpread; bit <<= 1)
       if (f.track.flags & bit) ++flag_counts[flagNames(bit)];
     if (f.track.flags & kSuspectFlags)
       flagged.push_back({{"frame", f.index},

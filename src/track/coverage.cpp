@@ -7,9 +7,9 @@
 namespace hulltrack::detail {
 
 void CoverageTerm::setCameras(const std::vector<Camera>& cameras) {
+  for (const Camera& camera : cameras) camera.validate();  // all before any is taken
   views_.clear();
   for (const Camera& camera : cameras) {
-    camera.validate();
     View view;
     view.rotation = camera.R.cast<float>();
     view.translation = camera.t.cast<float>();
@@ -58,8 +58,11 @@ void CoverageTerm::prepare(const VoxelFrame& frame) {
     const float depth = (r.row(2) * centroid).value() + t.z();
     if (!(depth > 1e-3f)) continue;
     // Cells of about one voxel's image at the body's distance from the camera, on a grid
-    // fixed to the image's corner.
-    const float size = float(frame.voxelSize()) / depth;
+    // fixed to the image's corner, at most kMaxCells along a side of the image (a tiny voxel far
+    // away would otherwise make the cell table huge).
+    constexpr float kMaxCells = 4096;
+    const float size =
+        std::max(float(frame.voxelSize()) / depth, (view.high - view.low).maxCoeff() / kMaxCells);
     z = r(2, 0) * X + r(2, 1) * Y + r(2, 2) * Z + t.z();
     x = (r(0, 0) * X + r(0, 1) * Y + r(0, 2) * Z + t.x()) / z;
     y = (r(1, 0) * X + r(1, 1) * Y + r(1, 2) * Z + t.y()) / z;

@@ -75,6 +75,7 @@ struct Tracker::Impl {
   detail::AllSegmentJacobians jacobians;
   detail::PosePullTerm pulls;
   detail::CoverageTerm coverage;
+  std::vector<Eigen::Vector3f> finite;  // a frame's finite voxels, where some are not
 };
 
 Tracker::Tracker(const BodyModel& model, const Pose& initial, const TrackerOptions& options) {
@@ -105,7 +106,27 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
     summary.flags |= kTrackBadVoxelSize;
     return summary;
   }
-  summary.surfaceVoxels = s.frame.prepare(voxels, voxel_size);
+  // A voxel with a NaN or infinite coordinate says nothing about the body; the frame is
+  // tracked on the others.
+  const std::vector<Eigen::Vector3f>* input = &voxels;
+  if (!std::all_of(voxels.begin(), voxels.end(),
+                   [](const Eigen::Vector3f& v) { return v.allFinite(); })) {
+    s.finite.clear();
+    for (const Eigen::Vector3f& v : voxels)
+      if (v.allFinite()) s.finite.push_back(v);
+    summary.flags |= kTrackNonFiniteVoxels;
+    if (s.finite.empty()) {
+      summary.flags |= kTrackNoVoxels;
+      return summary;
+    }
+    input = &s.finite;
+  }
+  summary.surfaceVoxels = s.frame.prepare(*input, voxel_size);
+  if (summary.surfaceVoxels < 0) {
+    summary.surfaceVoxels = 0;
+    summary.flags |= kTrackVoxelsTooSpread;
+    return summary;
+  }
   const bool second_order = opt.solver == TrackerOptions::Solver::GaussNewton;
   const bool cover = second_order && !s.coverage.empty() &&
                      (opt.silhouetteCoverageWeight > 0 || opt.silhouetteCoverageLegWeight > 0);

@@ -26,9 +26,17 @@ int VoxelFrame::prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel
   const int n = int(voxels.size());
   if (n == 0 || !(voxel_size > 0)) return 0;
   if (size_t(n) > x_.size()) reserve(n);
-  // Integer lattice coordinates relative to the first voxel (all share one grid).
+  // Integer lattice coordinates relative to the first voxel (all share one grid), after a
+  // check in floating point that the box fits the occupancy grid (and an int).
   const Eigen::Vector3f origin = voxels[0];
   const float inv = float(1.0 / voxel_size);
+  Eigen::Vector3f low = origin, high = origin;
+  for (const Eigen::Vector3f& v : voxels) {
+    low = low.cwiseMin(v);
+    high = high.cwiseMax(v);
+  }
+  const Eigen::Array3d extent = ((high - low).cast<double>() / voxel_size).array() + 5;
+  if (!(extent.maxCoeff() <= kMaxCellsPerAxis && extent.prod() <= double(kMaxCells))) return -1;
   Eigen::Vector3i lo = Eigen::Vector3i::Constant(1 << 30), hi = -lo;
   for (const Eigen::Vector3f& v : voxels) {
     const Eigen::Vector3i c = ((v - origin) * inv).array().round().cast<int>();
@@ -92,8 +100,15 @@ int VoxelFrame::prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel
 bool VoxelFrame::nearestOccupied(const Eigen::Vector3d& p, int reach,
                                  Eigen::Vector3d* centre) const {
   if (dims_.x() == 0) return false;
-  const Eigen::Vector3i c =
-      ((p.cast<float>() - origin_) / float(voxel_size_)).array().round().cast<int>();
+  // p's cell, and the shells that can hold a cell of the grid: none nearer than the grid's
+  // box, none beyond its farthest corner (a point far off a small grid, or a tiny voxel's
+  // reach of thousands of cells, then costs no more than the grid).
+  const Eigen::Array3f cell = (p.cast<float>() - origin_).array() / float(voxel_size_);
+  const Eigen::Array3f top = (dims_.array() - 1).cast<float>();
+  if (!((cell >= -0.5f - reach).all() && (cell <= top + 0.5f + reach).all())) return false;
+  const Eigen::Vector3i c = cell.round().cast<int>();
+  const int inside = (-c.array()).max(c.array() - (dims_.array() - 1)).max(0).maxCoeff();
+  const int farthest = c.array().max(dims_.array() - 1 - c.array()).maxCoeff();
   double best = 1e30;  // squared distance
   auto visit = [&](int x, int y, int z) {
     if (x < 0 || y < 0 || z < 0 || x >= dims_.x() || y >= dims_.y() || z >= dims_.z()) return;
@@ -108,7 +123,7 @@ bool VoxelFrame::nearestOccupied(const Eigen::Vector3d& p, int reach,
   // Shells of cells at Chebyshev distance r from p's cell, nearest first. p lies within
   // half a cell of its cell's centre, so every cell of shell r + 1 and beyond is at least
   // (r + 0.5) cells away: once the best is that near, the search is over.
-  for (int r = 0; r <= reach; ++r) {
+  for (int r = inside; r <= std::min(reach, farthest); ++r) {
     for (int dz = -r; dz <= r; ++dz)
       for (int dy = -r; dy <= r; ++dy) {
         const bool face = std::abs(dz) == r || std::abs(dy) == r;

@@ -16,8 +16,14 @@ namespace hulltrack::detail {
 
 class VoxelFrame {
  public:
+  // The largest box of cells the occupancy grid takes: 4096 cells a side (52 m at half-inch
+  // voxels) and 2^27 cells in all (128 MiB).
+  static constexpr int kMaxCellsPerAxis = 4096;
+  static constexpr long kMaxCells = 1L << 27;
+
   void reserve(int voxel_count);
-  // Returns the number of boundary voxels kept.
+  // Returns the number of boundary voxels kept, or -1 when the voxels spread over a larger
+  // box than the grid takes (the frame is then empty). The voxels must be finite.
   int prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel_size);
   int size() const { return size_; }
   // Structure of arrays, sorted by z (ascending). Only the first size() entries count.
