@@ -473,6 +473,9 @@ TEST(TrackForceDynamics, ForearmDoesNotPassThroughTheTorso) {
   for (bool guard : {true, false}) {
     TrackerOptions options;
     options.selfCollision = guard;
+    // The guard's mechanism at a tolerance the data's pose exceeds by centimetres (the
+    // default, 0.08 m, is as deep as the free fit ends here, 7 cm).
+    options.collisionTolerance = 0.05;
     Tracker tracker(model, start, options);
     unsigned flags = 0;
     for (int f = 0; f < 8; ++f) flags |= tracker.track(voxels, kOneInch).flags;

@@ -118,9 +118,14 @@ struct TrackerOptions {
   // them, the steps of the limb that led there (standard scene, mean joint error 2.85
   // -> 2.75 cm at two-inch and 2.64 -> 2.53 cm at one-inch from 0.02 to 0.04 m; with
   // the voxel-scaled association reach, 2.54 -> 2.39 and 2.17 -> 2.05 cm from 0.04 to
-  // 0.05 m, where it levels off: 0.07 m gave 2.38 and 2.05 cm).
+  // 0.05 m, where it levels off: 0.07 m gave 2.38 and 2.05 cm). With the silhouette
+  // coverage the standard scene's left wrist, which rests at the hip from frame ~120 on
+  // about 5 cm inside the slab, was the guard's: 0.05 -> 0.08 m took the left hand from
+  // 3.52 to 3.43 cm at two-inch (mean 1.93 -> 1.92; noise 4 + shadows 1.97 -> 1.96, the real
+  // room 2.07 -> 2.06) and left one-inch and half-inch bit for bit as they were; 0.07 gave
+  // 3.48, 0.1 3.43.
   bool selfCollision = true;
-  double collisionTolerance = 0.05;
+  double collisionTolerance = 0.08;
   // Voxel buffers are sized for this many voxels up front; a larger frame grows them
   // once (the only allocation outside construction).
   int expectedVoxelCount = 60000;
