@@ -48,8 +48,8 @@ class CoverageTerm {
     Eigen::Matrix3f rotation;  // world -> camera
     Eigen::Vector3f translation;
     Eigen::Vector2f low, high;  // the image's undistorted normalised coordinates
-    // This frame's voxels seen by the camera, grouped by cell (a counting sort): cell k
-    // holds order[runs[k]] .. order[runs[k + 1] - 1]. Each iteration then reads the
+    // This frame's voxels seen by the camera, grouped by cell (a counting sort): the k-th
+    // cell that has any holds order[runs[k]] .. order[runs[k + 1] - 1]. Each iteration reads the
     // voxels' distances in runs, where scattering them over a per-cell table cost more
     // than the association itself.
     std::vector<int> order;
