@@ -1,6 +1,8 @@
 // Acquisition from an initialisation T-pose sampled from a body of known measurements.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include "hulltrack/tracker.hpp"
@@ -155,6 +157,31 @@ TEST(Acquisition, ResultDoesNotDependOnTheVoxelOrder) {
   for (int s = 0; s < kSegmentCount; ++s)
     ASSERT_EQ(a.model->segment(s).shape.coreHalfExtent, b.model->segment(s).shape.coreHalfExtent)
         << "segment " << s;
+}
+
+// A NaN or infinite voxel, first in the list or anywhere, is left out: the body is measured
+// from the others exactly as without it.
+TEST(Acquisition, NonFiniteVoxelsAreLeftOut) {
+  const BodyModel truth = measuredBody();
+  std::mt19937 rng(4);
+  const Pose pose = tPose(truth, 0.1, 0.06, 0.14);
+  const auto voxels = test::sampledVoxels(truth, pose, rng);
+  auto odd = voxels;
+  odd.insert(odd.begin(), Eigen::Vector3f(std::nanf(""), 0, 1));
+  odd.push_back(Eigen::Vector3f(0, std::numeric_limits<float>::infinity(), 1));
+  const AcquisitionResult a = acquireBody(voxels, kOneInch);
+  const AcquisitionResult b = acquireBody(odd, kOneInch);
+  ASSERT_TRUE(a) << a.reason;
+  ASSERT_TRUE(b) << b.reason;
+  BodyData da, db;
+  forwardKinematics(*a.model, a.pose, da);
+  forwardKinematics(*b.model, b.pose, db);
+  for (std::size_t j = 0; j < da.jointCentre.size(); ++j)
+    ASSERT_EQ(da.jointCentre[j], db.jointCentre[j]) << "joint " << j;
+  const std::vector<Eigen::Vector3f> all_nan(300, Eigen::Vector3f::Constant(std::nanf("")));
+  const AcquisitionResult c = acquireBody(all_nan, kOneInch);
+  EXPECT_FALSE(c);
+  EXPECT_NE(c.reason.find("too few"), std::string::npos) << c.reason;
 }
 
 TEST(Acquisition, RefusesVoxelsNotInTheInitialisationPose) {

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <iterator>
 #include <tuple>
 #include <unordered_map>
 #include <vector>
@@ -228,9 +229,18 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   std::string why;
   if (!options.isValid(&why)) return refuse("invalid options: " + why);
   if (!(voxel_size > 0)) return refuse("voxel size must be positive");
-  if (voxels.size() < 200) return refuse("too few voxels for a person");
+  // A voxel with a NaN or infinite coordinate says nothing about the body (and would put
+  // every other voxel in one lattice cell, were it the first): the others are measured.
+  std::vector<Eigen::Vector3f> finite;
+  const bool all_finite = std::all_of(voxels.begin(), voxels.end(),
+                                      [](const Eigen::Vector3f& v) { return v.allFinite(); });
+  if (!all_finite)
+    std::copy_if(voxels.begin(), voxels.end(), std::back_inserter(finite),
+                 [](const Eigen::Vector3f& v) { return v.allFinite(); });
+  const std::vector<Eigen::Vector3f>& used = all_finite ? voxels : finite;
+  if (used.size() < 200) return refuse("too few voxels for a person");
   const double vs = voxel_size;
-  const Points body = largestComponent(voxels, vs);
+  const Points body = largestComponent(used, vs);
   if (body.size() < 200) return refuse("too few connected voxels for a person");
 
   // Body frame: arm span along the major horizontal axis (y, to the person's left),
