@@ -151,6 +151,9 @@ TEST(TrackCoverage, InvalidCamerasAndWeightsAreRefused) {
   options = {};
   options.coverageTolerance = std::nan("");
   EXPECT_FALSE(options.isValid(&why));
+  options = {};
+  options.coverageMinCell = -0.01;
+  EXPECT_FALSE(options.isValid(&why));
 }
 
 }  // namespace

@@ -99,6 +99,12 @@ struct TrackerOptions {
   double silhouetteCoverageWeight = 7;
   double silhouetteCoverageLegWeight = 0.7;
   double coverageTolerance = 0.87;  // voxels: half a voxel's diagonal (0.7: 1.96, 1.0: 2.00 cm)
+  // The cells are at least this wide at the body (m): what the coverage must see is an arm
+  // centimetres out of place, and finer cells only cost time. One inch leaves two-inch and
+  // one-inch voxels as they were; at half-inch it took tracking from 5.1-5.4 to 4.2-4.5 ms
+  // per frame and the mean from 1.54 to 1.51 cm (`hulltrack run --cpu --voxel 0.0127`,
+  // alternated).
+  double coverageMinCell = 0.0254;
   // k t^2 / 2: spring constant times the virtual time step squared over two (the
   // paper's time is arbitrary). With 1 a torso moves by the mean pull in one iteration;
   // but a surface pulls only along its normal (round a limb, half an offset on

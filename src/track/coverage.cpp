@@ -34,7 +34,7 @@ void CoverageTerm::setCameras(const std::vector<Camera>& cameras) {
   }
 }
 
-void CoverageTerm::prepare(const VoxelFrame& frame) {
+void CoverageTerm::prepare(const VoxelFrame& frame, double min_cell) {
   const int n = frame.size();
   voxels_ = n;
   for (View& view : views_) {
@@ -57,12 +57,12 @@ void CoverageTerm::prepare(const VoxelFrame& frame) {
     const Eigen::Vector3f& t = view.translation;
     const float depth = (r.row(2) * centroid).value() + t.z();
     if (!(depth > 1e-3f)) continue;
-    // Cells of about one voxel's image at the body's distance from the camera, on a grid
-    // fixed to the image's corner, at most kMaxCells along a side of the image (a tiny voxel far
-    // away would otherwise make the cell table huge).
+    // Cells of about one voxel's image (or min_cell's) at the body's distance from the camera, on a
+    // grid fixed to the image's corner, at most kMaxCells along a side of the image (a tiny voxel
+    // far away would otherwise make the cell table huge).
     constexpr float kMaxCells = 4096;
-    const float size =
-        std::max(float(frame.voxelSize()) / depth, (view.high - view.low).maxCoeff() / kMaxCells);
+    const float size = std::max(float(std::max(frame.voxelSize(), min_cell)) / depth,
+                                (view.high - view.low).maxCoeff() / kMaxCells);
     z = r(2, 0) * X + r(2, 1) * Y + r(2, 2) * Z + t.z();
     x = (r(0, 0) * X + r(0, 1) * Y + r(0, 2) * Z + t.x()) / z;
     y = (r(1, 0) * X + r(1, 1) * Y + r(1, 2) * Z + t.y()) / z;

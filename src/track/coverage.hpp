@@ -34,7 +34,8 @@ class CoverageTerm {
   void setCameras(const std::vector<Camera>& cameras);
   bool empty() const { return views_.empty(); }
   // Each frame, after frame.prepare(): the cell of every boundary voxel in every camera.
-  void prepare(const VoxelFrame& frame);
+  // Cells are the image of a voxel, or of min_cell (m) where that is larger.
+  void prepare(const VoxelFrame& frame, double min_cell);
   // Each iteration, after the association: for each bare cell, the pull of its voxel
   // nearest to the model on that voxel's segment s, by the distance beyond the tolerance
   // (m), as stiff as weight[s] voxel springs (0: none), added to the segment's Gauss-Newton

@@ -47,6 +47,8 @@ bool TrackerOptions::isValid(std::string* why) const {
     return fail("silhouette coverage weights must be >= 0");
   if (!(coverageTolerance >= 0 && coverageTolerance < 100))
     return fail("coverageTolerance must be in [0, 100) voxels");
+  if (!(coverageMinCell >= 0 && coverageMinCell < 1))
+    return fail("coverageMinCell must be in [0, 1) m");
   if (expectedVoxelCount < 1) return fail("expectedVoxelCount must be positive");
   return true;
 }
@@ -130,7 +132,7 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
   const bool second_order = opt.solver == TrackerOptions::Solver::GaussNewton;
   const bool cover = second_order && !s.coverage.empty() &&
                      (opt.silhouetteCoverageWeight > 0 || opt.silhouetteCoverageLegWeight > 0);
-  if (cover) s.coverage.prepare(s.frame);
+  if (cover) s.coverage.prepare(s.frame, opt.coverageMinCell);
   std::array<double, kSegmentCount> cover_weight{};
   for (int seg = kFirstLimbSegment; seg < kSegmentCount; ++seg)
     cover_weight[seg] =
