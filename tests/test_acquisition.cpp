@@ -136,17 +136,8 @@ TEST(Acquisition, MeasuresTheTrunksLean) {
 
 // The measurements do not depend on the order of the voxel list: the same voxels
 // shuffled give the same body and pose, bit for bit.
-TEST(Acquisition, ResultDoesNotDependOnTheVoxelOrder) {
-  const BodyModel truth = measuredBody();
-  std::mt19937 rng(9);
-  const Pose pose = tPose(truth, 0.3, 0.06, 0.14);
-  const auto voxels = test::sampledVoxels(truth, pose, rng);
-  auto shuffled = voxels;
-  std::shuffle(shuffled.begin(), shuffled.end(), rng);
-  AcquisitionOptions options;
-  options.facing = Eigen::Vector3d(std::cos(0.7), std::sin(0.7), 0.3);
-  const AcquisitionResult a = acquireBody(voxels, kOneInch, options);
-  const AcquisitionResult b = acquireBody(shuffled, kOneInch, options);
+// Both acquisitions found a body, and the same one bit for bit: joints and segment shapes.
+void expectTheSameBody(const AcquisitionResult& a, const AcquisitionResult& b) {
   ASSERT_TRUE(a) << a.reason;
   ASSERT_TRUE(b) << b.reason;
   BodyData da, db;
@@ -159,25 +150,32 @@ TEST(Acquisition, ResultDoesNotDependOnTheVoxelOrder) {
         << "segment " << s;
 }
 
+// The measured body's T-pose turned by `yaw`, sampled and degraded (test_track_voxels.hpp).
+std::vector<Eigen::Vector3f> sampledTPose(double yaw, unsigned seed) {
+  const BodyModel truth = measuredBody();
+  std::mt19937 rng(seed);
+  return test::sampledVoxels(truth, tPose(truth, yaw, 0.06, 0.14), rng);
+}
+
+TEST(Acquisition, ResultDoesNotDependOnTheVoxelOrder) {
+  const auto voxels = sampledTPose(0.3, 9);
+  auto shuffled = voxels;
+  std::mt19937 rng(9);
+  std::shuffle(shuffled.begin(), shuffled.end(), rng);
+  AcquisitionOptions options;
+  options.facing = Eigen::Vector3d(std::cos(0.7), std::sin(0.7), 0.3);
+  expectTheSameBody(acquireBody(voxels, kOneInch, options),
+                    acquireBody(shuffled, kOneInch, options));
+}
+
 // A NaN or infinite voxel, first in the list or anywhere, is left out: the body is measured
 // from the others exactly as without it.
 TEST(Acquisition, NonFiniteVoxelsAreLeftOut) {
-  const BodyModel truth = measuredBody();
-  std::mt19937 rng(4);
-  const Pose pose = tPose(truth, 0.1, 0.06, 0.14);
-  const auto voxels = test::sampledVoxels(truth, pose, rng);
+  const auto voxels = sampledTPose(0.1, 4);
   auto odd = voxels;
   odd.insert(odd.begin(), Eigen::Vector3f(std::nanf(""), 0, 1));
   odd.push_back(Eigen::Vector3f(0, std::numeric_limits<float>::infinity(), 1));
-  const AcquisitionResult a = acquireBody(voxels, kOneInch);
-  const AcquisitionResult b = acquireBody(odd, kOneInch);
-  ASSERT_TRUE(a) << a.reason;
-  ASSERT_TRUE(b) << b.reason;
-  BodyData da, db;
-  forwardKinematics(*a.model, a.pose, da);
-  forwardKinematics(*b.model, b.pose, db);
-  for (std::size_t j = 0; j < da.jointCentre.size(); ++j)
-    ASSERT_EQ(da.jointCentre[j], db.jointCentre[j]) << "joint " << j;
+  expectTheSameBody(acquireBody(voxels, kOneInch), acquireBody(odd, kOneInch));
   const std::vector<Eigen::Vector3f> all_nan(300, Eigen::Vector3f::Constant(std::nanf("")));
   const AcquisitionResult c = acquireBody(all_nan, kOneInch);
   EXPECT_FALSE(c);
