@@ -72,6 +72,7 @@ TEST(CliRun, SyntheticDatasetWritesJointsBvhReportOverlaysAndPly) {
   // Tracking ran beside the sensor (the default) with the frame callbacks writing the
   // overlays and the PLY; the steady state leaves the acquisition frame out.
   EXPECT_EQ(report["fps"]["overlap_tracking"], true);
+  EXPECT_EQ(report["silhouette_coverage"], true);  // the default
   EXPECT_EQ(report["fps"]["steady_frames"], 14);
   EXPECT_GT(report["fps"]["acquisition_frame_ms"].get<double>(), 0);
   for (const char* stage : {"upload", "background", "cleanup", "carve", "readback", "tracking"})
@@ -133,16 +134,18 @@ TEST(CliRun, SceneMotionBoxBackgroundAndSolverReachTheRun) {
   const fs::path dir = test::tempDir();
   writeBvh(standardMotion(), dir / "motion.bvh");  // the excerpt, as a user's file
   std::string log;
-  ASSERT_EQ(test::runCli("run --quick --quiet --motion " + (dir / "motion.bvh").string() +
-                             " --box -1.2,-1.2,0,1.2,1.2,2 --background black --out " +
-                             (dir / "lm").string(),
-                         &log),
-            0)
+  ASSERT_EQ(
+      test::runCli("run --quick --quiet --motion " + (dir / "motion.bvh").string() +
+                       " --box -1.2,-1.2,0,1.2,1.2,2 --background black --no-coverage --out " +
+                       (dir / "lm").string(),
+                   &log),
+      0)
       << log;
   auto report = nlohmann::json::parse(std::ifstream(dir / "lm" / "report.json"));
   EXPECT_NE(report["source"].get<std::string>().find("motion.bvh"), std::string::npos);
   EXPECT_EQ(report["grid"], nlohmann::json({48, 48, 40}));  // 2.4 m / two-inch, rounded up
   EXPECT_EQ(report["solver"], "lm");
+  EXPECT_EQ(report["silhouette_coverage"], false);  // --no-coverage
   // The larger box carves phantom voxels the bench box leaves out: 4.6 cm where the
   // default gives 4.1.
   EXPECT_LT(report["evaluation"]["mean_m"].get<double>(), 0.05);
@@ -163,6 +166,7 @@ TEST(CliRun, SceneMotionBoxBackgroundAndSolverReachTheRun) {
   EXPECT_NE(log.find("image scale: 2 (320x240 per camera; --image-scale 2)"), std::string::npos)
       << log;
   EXPECT_EQ(report["solver"], "force");
+  EXPECT_EQ(report["silhouette_coverage"], false);      // Levenberg-Marquardt's only
   EXPECT_EQ(report["fps"]["overlap_tracking"], false);  // --no-overlap
   EXPECT_EQ(report["frames"]["tracked"], report["frames"]["processed"]);
   EXPECT_GT(report["evaluation"]["frames"].get<int>(), 0);
@@ -269,6 +273,8 @@ TEST(CliBench, QuickTwoInchTablesGpuAndCpuAndWritesJson) {
   // GPU pipeline and CPU twins at the auto scale (2 at two-inch on the bench rig), then
   // both at full resolution for comparison.
   EXPECT_EQ(report["image_scale_option"], "auto");
+  EXPECT_EQ(report["silhouette_coverage"], true);
+  EXPECT_NE(log.find("silhouette coverage on"), std::string::npos) << log;
   ASSERT_EQ(report["results"].size(), 4u);
   EXPECT_EQ(report["results"][0]["pipeline"], "gpu");
   EXPECT_EQ(report["results"][1]["pipeline"], "cpu");

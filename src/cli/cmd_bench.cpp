@@ -20,7 +20,7 @@ namespace {
 
 struct BenchArgs {
   std::string json, device, voxels = "two-inch,one-inch,half-inch", image_scale = "auto";
-  bool quick = false, no_cpu = false, quiet = false, no_overlap = false;
+  bool quick = false, no_cpu = false, quiet = false, no_overlap = false, no_coverage = false;
 };
 
 struct BenchRow {
@@ -100,6 +100,8 @@ void runBench(const BenchArgs& a) {
     options.sensor.image_scale = scale;
     options.acquisition.facing = sceneFacing(*scene);
     options.overlap_tracking = !a.no_overlap;
+    if (a.no_coverage)
+      options.tracker.silhouetteCoverageWeight = options.tracker.silhouetteCoverageLegWeight = 0;
     BenchRow row{use_gpu ? "gpu" : "cpu", size, nullptr, 1, comparison, {}};
     row.runner = std::make_unique<Pipeline>(rig, options, use_gpu ? gpu : nullptr);
     row.runner->learnBackground(*source);
@@ -143,9 +145,9 @@ void runBench(const BenchArgs& a) {
   fmt::print(
       "\nEnd to end, frames in host memory to pose out: {} cameras {}x{}, {} x {} frames "
       "of the short standard scene, passes interleaved over the rows\ndevice: {}; "
-      "--image-scale {}\n\n",
+      "--image-scale {}; silhouette coverage {}\n\n",
       rig.size(), rig.cameras[0].width, rig.cameras[0].height, passes, scene->frameCount(),
-      gpu->device().name, a.image_scale);
+      gpu->device().name, a.image_scale, a.no_coverage ? "off (--no-coverage)" : "on");
   fmt::print(
       "{:<10} {:<5} {:>5} {:>7} {:>8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>6} "
       "{:>6}\n",
@@ -155,6 +157,7 @@ void runBench(const BenchArgs& a) {
   nlohmann::json report;
   report["hulltrack_bench"] = 1;
   report["device"] = gpu->device().name;
+  report["silhouette_coverage"] = !a.no_coverage;
   report["cameras"] = rig.size();
   report["image_size"] = {rig.cameras[0].width, rig.cameras[0].height};
   report["frames"] = passes * scene->frameCount();
@@ -236,6 +239,7 @@ void addBenchCommand(CLI::App& app) {
   cmd->add_option("--device", a->device, "Vulkan device: name substring or index");
   cmd->add_flag("--no-cpu", a->no_cpu, "Leave out the CPU-twin pipeline");
   cmd->add_flag("--no-overlap", a->no_overlap, kNoOverlapHelp);
+  cmd->add_flag("--no-coverage", a->no_coverage, kNoCoverageHelp);
   cmd->add_flag("--quiet", a->quiet, "No progress bars");
   cmd->callback([a] { runBench(*a); });
 }

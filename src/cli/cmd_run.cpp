@@ -34,7 +34,7 @@ struct RunArgs {
   double noise = 0;
   int background_frames = 0;
   bool cpu = false, quick = false, quiet = false, shadows = false, rigid_torso = false;
-  bool no_overlap = false;
+  bool no_overlap = false, no_coverage = false;
 };
 
 // "all", or a comma-separated list of frame numbers and A:B ranges (B exclusive).
@@ -79,7 +79,7 @@ constexpr unsigned kSuspectFlags = kTrackNoVoxels | kTrackSegmentWithoutVoxels |
                                    kTrackNonFiniteVoxels | kTrackVoxelsTooSpread;
 
 nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
-                          const std::string& solver, bool rigid_torso) {
+                          const std::string& solver, bool rigid_torso, bool coverage) {
   nlohmann::json j;
   j["hulltrack_run"] = 1;
   j["source"] = source;
@@ -88,6 +88,7 @@ nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
   j["voxel_size"] = voxelSizeName(r.voxel_size);
   j["solver"] = solver;
   j["rigid_torso"] = rigid_torso;
+  j["silhouette_coverage"] = coverage;
   j["grid"] = {r.grid.nx, r.grid.ny, r.grid.nz};
   // The scale the sensors ran at (what auto chose); the acquisition's is null without one.
   j["image_scale"] = r.image_scale;
@@ -145,7 +146,9 @@ void writeOutputs(const PipelineResult& r, const RunArgs& a, const fs::path& dir
     const double units = a.bvh_units == "cm" ? 100.0 : 1.0;
     writeBvh(resultBvh(r, units), dir / "motion.bvh");
   }
-  nlohmann::json report = reportJson(r, source, a.solver, a.rigid_torso);
+  // The coverage belongs to the Levenberg-Marquardt solver.
+  const bool coverage = !a.no_coverage && a.solver == "lm";
+  nlohmann::json report = reportJson(r, source, a.solver, a.rigid_torso, coverage);
   if (evaluation) {
     writeEvaluationJson(*evaluation, dir / "eval.json");
     report["evaluation"] = {{"mean_m", evaluation->mean_m},
@@ -247,6 +250,8 @@ int runCommand(const RunArgs& a) {
   if (!a.facing.empty()) options.acquisition.facing = parseDirection(a.facing);
   options.acquisition.rigidTorso = a.rigid_torso;
   options.overlap_tracking = !a.no_overlap;
+  if (a.no_coverage)
+    options.tracker.silhouetteCoverageWeight = options.tracker.silhouetteCoverageLegWeight = 0;
   if (a.solver == "force") {
     options.tracker.solver = TrackerOptions::Solver::ForceDynamics;
   } else if (a.solver != "lm") {
@@ -425,6 +430,7 @@ void addRunCommand(CLI::App& app) {
                   "Capture volume x0,y0,z0,x1,y1,z1 in metres (default: the dataset's, or the "
                   "bench box [-1,1]x[-1,1]x[0,2])");
   cmd->add_flag("--no-overlap", a->no_overlap, kNoOverlapHelp);
+  cmd->add_flag("--no-coverage", a->no_coverage, kNoCoverageHelp);
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->callback([a] {
     const int code = runCommand(*a);

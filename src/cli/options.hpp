@@ -18,6 +18,11 @@ inline constexpr const char* kNoOverlapHelp =
     "Track each frame before sensing the next (default: tracking runs on a second thread "
     "beside the next frame's sensor; the results are the same)";
 
+// The help of --no-coverage (hulltrack run and bench: TrackerOptions' silhouette coverage).
+inline constexpr const char* kNoCoverageHelp =
+    "Track on the voxels alone, without asking the model to cover each camera's image of the "
+    "hull (faster; an arm may bend in the wrong plane)";
+
 // "two-inch" | "2in" | "one-inch" | "1in" | "half-inch" | "0.5in" | metres ("0.03").
 double parseVoxelSize(const std::string& text);
 // "x0,y0,z0,x1,y1,z1" in metres.
