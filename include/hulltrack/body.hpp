@@ -200,6 +200,12 @@ void pointJacobian(const BodyModel& model, const BodyData& data, int segment,
 double signedDistance(const SegmentShape& shape, const Eigen::Vector3d& local,
                       Eigen::Vector3d* surface_point = nullptr, Eigen::Vector3d* normal = nullptr);
 
+// The voxels with finite coordinates: `voxels` itself when all are, otherwise `scratch`,
+// filled with the finite ones (a NaN or infinite voxel says nothing about the body; the
+// tracker and the acquisition leave such voxels out).
+const std::vector<Eigen::Vector3f>& finiteVoxels(const std::vector<Eigen::Vector3f>& voxels,
+                                                 std::vector<Eigen::Vector3f>& scratch);
+
 // Voxel centres of the grid cells (side voxel_size, centres at integer multiples of it
 // plus grid_offset) whose centre lies inside the posed body. Ground truth for tests,
 // benchmarks and the synthetic pipeline.

@@ -11,7 +11,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
-#include <iterator>
 #include <tuple>
 #include <unordered_map>
 #include <vector>
@@ -231,13 +230,8 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   if (!(voxel_size > 0)) return refuse("voxel size must be positive");
   // A voxel with a NaN or infinite coordinate says nothing about the body (and would put
   // every other voxel in one lattice cell, were it the first): the others are measured.
-  std::vector<Eigen::Vector3f> finite;
-  const bool all_finite = std::all_of(voxels.begin(), voxels.end(),
-                                      [](const Eigen::Vector3f& v) { return v.allFinite(); });
-  if (!all_finite)
-    std::copy_if(voxels.begin(), voxels.end(), std::back_inserter(finite),
-                 [](const Eigen::Vector3f& v) { return v.allFinite(); });
-  const std::vector<Eigen::Vector3f>& used = all_finite ? voxels : finite;
+  std::vector<Eigen::Vector3f> scratch;
+  const std::vector<Eigen::Vector3f>& used = finiteVoxels(voxels, scratch);
   if (used.size() < 200) return refuse("too few voxels for a person");
   const double vs = voxel_size;
   const Points body = largestComponent(used, vs);

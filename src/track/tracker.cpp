@@ -110,20 +110,15 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
   }
   // A voxel with a NaN or infinite coordinate says nothing about the body; the frame is
   // tracked on the others.
-  const std::vector<Eigen::Vector3f>* input = &voxels;
-  if (!std::all_of(voxels.begin(), voxels.end(),
-                   [](const Eigen::Vector3f& v) { return v.allFinite(); })) {
-    s.finite.clear();
-    for (const Eigen::Vector3f& v : voxels)
-      if (v.allFinite()) s.finite.push_back(v);
+  const std::vector<Eigen::Vector3f>& input = finiteVoxels(voxels, s.finite);
+  if (input.size() < voxels.size()) {
     summary.flags |= kTrackNonFiniteVoxels;
-    if (s.finite.empty()) {
+    if (input.empty()) {
       summary.flags |= kTrackNoVoxels;
       return summary;
     }
-    input = &s.finite;
   }
-  summary.surfaceVoxels = s.frame.prepare(*input, voxel_size);
+  summary.surfaceVoxels = s.frame.prepare(input, voxel_size);
   if (summary.surfaceVoxels < 0) {
     summary.surfaceVoxels = 0;
     summary.flags |= kTrackVoxelsTooSpread;
