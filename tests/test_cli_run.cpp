@@ -273,7 +273,6 @@ TEST(CliBench, QuickTwoInchTablesGpuAndCpuAndWritesJson) {
   // GPU pipeline and CPU twins at the auto scale (2 at two-inch on the bench rig), then
   // both at full resolution for comparison.
   EXPECT_EQ(report["image_scale_option"], "auto");
-  EXPECT_EQ(report["silhouette_coverage"], true);
   EXPECT_NE(log.find("silhouette coverage on"), std::string::npos) << log;
   ASSERT_EQ(report["results"].size(), 4u);
   EXPECT_EQ(report["results"][0]["pipeline"], "gpu");
@@ -285,6 +284,7 @@ TEST(CliBench, QuickTwoInchTablesGpuAndCpuAndWritesJson) {
   EXPECT_NE(log.find("scale"), std::string::npos) << log;
   for (const auto& row : report["results"]) {
     EXPECT_TRUE(row["acquired"].get<bool>());
+    EXPECT_EQ(row["silhouette_coverage"], true);
     EXPECT_GT(row["fps"].get<double>(), 0);
     EXPECT_GT(row["stage_ms_per_frame"]["tracking"].get<double>(), 0);
     EXPECT_FALSE(row["largest_stage"].get<std::string>().empty());

@@ -4,6 +4,7 @@
 // without losing what it computed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <sstream>
 
 #include "hulltrack/error.hpp"
@@ -17,11 +18,12 @@ namespace {
 // silhouettes, Levenberg-Marquardt tracker, the default image scale (s = 2 at two-inch),
 // measured 2026-12-13 after the chest began to turn on the torso, acquisition measured
 // the trunk's lean and the arms were kept inside the hull: mean 2.59 cm, worst joint mean
-// 3.84 cm (right hand), no lost frame (2.57 and 3.81 cm since a hidden elbow relaxes) (2.76
-// and 4.24 cm at s = 1; before those changes 3.26 and 5.21 cm, right shoulder). The bounds leave
-// 20% and 22% headroom, and hold at s = 1 too. The issue asks for 2.0 cm and 3.5 cm per joint; the
-// quick clip blends out of the T-pose in 0.3 s, and the arms' fast swing is where the tracker still
-// falls behind (see the printed table).
+// 3.84 cm (right hand), no lost frame (2.57 and 3.81 cm since a hidden elbow relaxes; 2.35
+// and 3.33 cm, right foot, with the silhouette coverage and the 0.08 m collision tolerance) (2.76
+// and 4.24 cm at s = 1; before those changes 3.26 and 5.21 cm, right shoulder). The bounds, set
+// at 2.59 / 3.84 cm, leave them 20% and 22% headroom, and hold at s = 1 too. The issue asks for 2.0
+// cm and 3.5 cm per joint; the quick clip blends out of the T-pose in 0.3 s, and the arms' fast
+// swing is where the tracker still falls behind (see the printed table).
 constexpr double kMeanBound = 0.031;
 constexpr double kJointBound = 0.047;
 
@@ -138,9 +140,30 @@ TEST_F(PipelineQuickScene, AcquiresOnTheTPoseAndTracksEveryFrameWithinTheErrorBo
             << r.device << "\n";
   EXPECT_EQ(e.frames, scene_->frameCount());
   EXPECT_EQ(e.lost_frames, 0);
+  // The tracker got the sensor's cameras and checked the silhouettes (its last iteration
+  // left cells bare somewhere: the model's rigid shapes never fit the hull everywhere).
+  EXPECT_TRUE(r.silhouette_coverage);
+  EXPECT_TRUE(std::any_of(r.frames.begin() + 1, r.frames.end(),
+                          [](const PipelineFrame& f) { return f.track.bareCells > 0; }));
   EXPECT_LE(e.mean_m, kMeanBound);
   for (int j = 0; j < kTableOneJointCount; ++j)
     EXPECT_LE(e.joints[j].mean_m, kJointBound) << kJointNames[j];
+}
+
+// With the coverage weights at 0 (--no-coverage) no cell is checked, and the result says so.
+TEST_F(PipelineQuickScene, CoverageOffChecksNoCell) {
+  PipelineOptions options;
+  options.voxel_size = kTwoInch;
+  options.acquisition.facing = sceneFacing(*scene_);
+  options.tracker.silhouetteCoverageWeight = options.tracker.silhouetteCoverageLegWeight = 0;
+  options.end_frame = 12;
+  Pipeline pipeline(scene_->rig(), options, nullptr);
+  auto source = makeSceneSource(*scene_);
+  pipeline.learnBackground(*source);
+  const PipelineResult r = pipeline.run(*source);
+  ASSERT_TRUE(r.acquired()) << r.acquisitionReport();
+  EXPECT_FALSE(r.silhouette_coverage);
+  for (const PipelineFrame& f : r.frames) EXPECT_EQ(f.track.bareCells, 0) << "frame " << f.index;
 }
 
 // Tracked joints against the joints of the exported BVH, read back by readBvh() and

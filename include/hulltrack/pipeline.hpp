@@ -160,6 +160,9 @@ struct PipelineResult {
   std::string error;
   double wall_seconds = 0;        // the processing loop, reading included
   bool overlap_tracking = false;  // PipelineOptions::overlap_tracking of the run
+  // Whether the tracker ran the silhouette coverage (TrackerOptions::usesSilhouetteCoverage;
+  // the pipeline gives the tracker the sensor's cameras).
+  bool silhouette_coverage = false;
 
   bool acquired() const { return model.has_value(); }
   // The steady state: the frames tracked after the acquisition frame, which the frames

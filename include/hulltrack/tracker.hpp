@@ -137,6 +137,12 @@ struct TrackerOptions {
   int expectedVoxelCount = 60000;
 
   bool isValid(std::string* why) const;
+  // The solver and weights ask for the silhouette coverage (it then runs once the tracker
+  // has cameras).
+  bool usesSilhouetteCoverage() const {
+    return solver == Solver::GaussNewton &&
+           (silhouetteCoverageWeight > 0 || silhouetteCoverageLegWeight > 0);
+  }
 };
 
 // Bits of TrackSummary::flags.

@@ -100,8 +100,7 @@ void runBench(const BenchArgs& a) {
     options.sensor.image_scale = scale;
     options.acquisition.facing = sceneFacing(*scene);
     options.overlap_tracking = !a.no_overlap;
-    if (a.no_coverage)
-      options.tracker.silhouetteCoverageWeight = options.tracker.silhouetteCoverageLegWeight = 0;
+    if (a.no_coverage) turnOffCoverage(options.tracker);
     BenchRow row{use_gpu ? "gpu" : "cpu", size, nullptr, 1, comparison, {}};
     row.runner = std::make_unique<Pipeline>(rig, options, use_gpu ? gpu : nullptr);
     row.runner->learnBackground(*source);
@@ -157,7 +156,6 @@ void runBench(const BenchArgs& a) {
   nlohmann::json report;
   report["hulltrack_bench"] = 1;
   report["device"] = gpu->device().name;
-  report["silhouette_coverage"] = !a.no_coverage;
   report["cameras"] = rig.size();
   report["image_size"] = {rig.cameras[0].width, rig.cameras[0].height};
   report["frames"] = passes * scene->frameCount();
@@ -200,6 +198,7 @@ void runBench(const BenchArgs& a) {
          {"steady_frames", r.steadyFrameCount()},
          {"acquisition_frame_ms", r.acquisitionMs()},
          {"overlap_tracking", r.overlap_tracking},
+         {"silhouette_coverage", r.silhouette_coverage},
          {"target_fps", target > 0 ? nlohmann::json(target) : nlohmann::json()},
          {"largest_stage", stage},
          {"voxels_per_frame", voxels},

@@ -79,7 +79,7 @@ constexpr unsigned kSuspectFlags = kTrackNoVoxels | kTrackSegmentWithoutVoxels |
                                    kTrackNonFiniteVoxels | kTrackVoxelsTooSpread;
 
 nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
-                          const std::string& solver, bool rigid_torso, bool coverage) {
+                          const std::string& solver, bool rigid_torso) {
   nlohmann::json j;
   j["hulltrack_run"] = 1;
   j["source"] = source;
@@ -88,7 +88,7 @@ nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
   j["voxel_size"] = voxelSizeName(r.voxel_size);
   j["solver"] = solver;
   j["rigid_torso"] = rigid_torso;
-  j["silhouette_coverage"] = coverage;
+  j["silhouette_coverage"] = r.silhouette_coverage;
   j["grid"] = {r.grid.nx, r.grid.ny, r.grid.nz};
   // The scale the sensors ran at (what auto chose); the acquisition's is null without one.
   j["image_scale"] = r.image_scale;
@@ -146,9 +146,7 @@ void writeOutputs(const PipelineResult& r, const RunArgs& a, const fs::path& dir
     const double units = a.bvh_units == "cm" ? 100.0 : 1.0;
     writeBvh(resultBvh(r, units), dir / "motion.bvh");
   }
-  // The coverage belongs to the Levenberg-Marquardt solver.
-  const bool coverage = !a.no_coverage && a.solver == "lm";
-  nlohmann::json report = reportJson(r, source, a.solver, a.rigid_torso, coverage);
+  nlohmann::json report = reportJson(r, source, a.solver, a.rigid_torso);
   if (evaluation) {
     writeEvaluationJson(*evaluation, dir / "eval.json");
     report["evaluation"] = {{"mean_m", evaluation->mean_m},
@@ -250,8 +248,7 @@ int runCommand(const RunArgs& a) {
   if (!a.facing.empty()) options.acquisition.facing = parseDirection(a.facing);
   options.acquisition.rigidTorso = a.rigid_torso;
   options.overlap_tracking = !a.no_overlap;
-  if (a.no_coverage)
-    options.tracker.silhouetteCoverageWeight = options.tracker.silhouetteCoverageLegWeight = 0;
+  if (a.no_coverage) turnOffCoverage(options.tracker);
   if (a.solver == "force") {
     options.tracker.solver = TrackerOptions::Solver::ForceDynamics;
   } else if (a.solver != "lm") {

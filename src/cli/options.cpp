@@ -91,6 +91,10 @@ std::string voxelSizeName(double m) {
   return fmt::format("{:.4f} m", m);
 }
 
+void turnOffCoverage(TrackerOptions& tracker) {
+  tracker.silhouetteCoverageWeight = tracker.silhouetteCoverageLegWeight = 0;
+}
+
 nlohmann::json stageJson(const StageTimes& s) {
   return {{"read", s.read_ms},         {"upload", s.upload_ms}, {"background", s.background_ms},
           {"cleanup", s.cleanup_ms},   {"carve", s.carve_ms},   {"readback", s.readback_ms},

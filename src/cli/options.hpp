@@ -9,6 +9,7 @@ namespace hulltrack {
 struct Rig;
 struct StageTimes;
 struct SynthOptions;
+struct TrackerOptions;
 }  // namespace hulltrack
 
 namespace hulltrack::cli {
@@ -22,6 +23,9 @@ inline constexpr const char* kNoOverlapHelp =
 inline constexpr const char* kNoCoverageHelp =
     "Track on the voxels alone, without asking the model to cover each camera's image of the "
     "hull (faster; an arm may bend in the wrong plane)";
+
+// What --no-coverage does: the tracker's silhouette coverage weights set to 0.
+void turnOffCoverage(TrackerOptions& tracker);
 
 // "two-inch" | "2in" | "one-inch" | "1in" | "half-inch" | "0.5in" | metres ("0.03").
 double parseVoxelSize(const std::string& text);

@@ -328,6 +328,7 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
   } pending;
   std::optional<detail::Worker> worker;
   result.overlap_tracking = o.overlap_tracking;
+  result.silhouette_coverage = o.tracker.usesSilhouetteCoverage();
   if (o.overlap_tracking) worker.emplace();
   // Waits for the pending frame's tracking, or tracks it here when it was never handed
   // over (the last frame, or a run stopped by an error).

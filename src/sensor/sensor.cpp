@@ -28,7 +28,8 @@ double msSince(Clock::time_point& t) {
 // pixels.
 cv::Mat sensorRegion(const VoxelLut& lut, const VoxelList& surface, const Camera& camera,
                      std::size_t c) {
-  cv::Mat region = projectHull(surface, lut.grid().voxel_size, camera);  // volumeFootprint
+  // volumeFootprint(lut, camera), from the surface found once for all cameras
+  cv::Mat region = projectHull(surface, lut.grid().voxel_size, camera);
   const std::size_t k = lut.candidates().size();
   const uint32_t* pixels = lut.pixels().data() + c * k;
   for (std::size_t j = 0; j < k; ++j)

@@ -32,7 +32,7 @@ PoseTangent forceDynamicsStep(const BodyModel& model, const BodyData& data,
 // floor. hidden_mass[s] > 0 adds as many virtual voxels that pull segment s (s > 0) towards
 // where it is held relative to its parent, `to_hold` being the tangent from the current pose
 // to the hold's pose (the frame's first pose, a hidden elbow relaxed a step). `pulls` adds
-// further point pulls (the hull containment, the silhouette coverage).
+// further point pulls (the hull containment; the silhouette coverage adds to `sums`).
 PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
                             const AllSegmentSums& sums, const AllSegmentJacobians& jacobians,
                             double damping, double minimum_mass,

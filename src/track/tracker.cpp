@@ -66,6 +66,9 @@ struct Tracker::Impl {
   Impl(const BodyModel& m, const Pose& p, const TrackerOptions& o) : model(m), options(o), pose(p) {
     frame.reserve(options.expectedVoxelCount);
     associator.reserve(options.expectedVoxelCount);
+    for (int seg = kFirstLimbSegment; seg < kSegmentCount; ++seg)
+      cover_weight[seg] = isArmSegment(seg) ? options.silhouetteCoverageWeight
+                                            : options.silhouetteCoverageLegWeight;
   }
   BodyModel model;
   TrackerOptions options;
@@ -77,7 +80,8 @@ struct Tracker::Impl {
   detail::AllSegmentJacobians jacobians;
   detail::PosePullTerm pulls;
   detail::CoverageTerm coverage;
-  std::vector<Eigen::Vector3f> finite;  // a frame's finite voxels, where some are not
+  std::array<double, kSegmentCount> cover_weight{};  // per segment; the trunk and head none
+  std::vector<Eigen::Vector3f> finite;               // a frame's finite voxels, where some are not
 };
 
 Tracker::Tracker(const BodyModel& model, const Pose& initial, const TrackerOptions& options) {
@@ -125,13 +129,8 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
     return summary;
   }
   const bool second_order = opt.solver == TrackerOptions::Solver::GaussNewton;
-  const bool cover = second_order && !s.coverage.empty() &&
-                     (opt.silhouetteCoverageWeight > 0 || opt.silhouetteCoverageLegWeight > 0);
+  const bool cover = opt.usesSilhouetteCoverage() && !s.coverage.empty();
   if (cover) s.coverage.prepare(s.frame, opt.coverageMinCell);
-  std::array<double, kSegmentCount> cover_weight{};
-  for (int seg = kFirstLimbSegment; seg < kSegmentCount; ++seg)
-    cover_weight[seg] =
-        isArmSegment(seg) ? opt.silhouetteCoverageWeight : opt.silhouetteCoverageLegWeight;
   const Pose frame_start = s.pose;
   // Where a hidden arm segment is held (hiddenSegmentFraction): the frame's start,
   // relative to its parent, with a forearm's elbow a step towards the rest angle.
@@ -178,7 +177,7 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
         detail::addContainment(s.model, s.data, s.frame, opt.hullContainmentWeight, s.pulls);
       if (cover)
         summary.bareCells =
-            s.coverage.accumulate(s.model, s.data, s.frame, s.associator, cover_weight,
+            s.coverage.accumulate(s.model, s.data, s.frame, s.associator, s.cover_weight,
                                   opt.coverageTolerance * voxel_size, s.sums);
       dq = detail::gaussNewtonStep(s.model, s.data, s.sums, s.jacobians, opt.damping,
                                    opt.minimumSegmentMass, hidden_mass,
