@@ -82,6 +82,9 @@ void BM_Sensor(benchmark::State& state, bool use_gpu, double voxel_size, int ima
   state.counters["voxels"] = double(voxels);
   state.counters["fps"] = benchmark::Counter(n, benchmark::Counter::kIsRate);
   state.counters["image_scale"] = sensor.imageScale();
+  double classified = 0;  // pixels the background stage classifies per frame
+  for (const cv::Mat& r : sensor.regions()) classified += cv::countNonZero(r);
+  state.counters["classified_px"] = classified;
   state.SetLabel(sensor.deviceName() + ", image scale " + std::to_string(sensor.imageScale()));
 }
 

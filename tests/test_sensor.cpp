@@ -95,49 +95,55 @@ TEST(Sensor, GpuPipelineEqualsCpuTwinsFrameByFrame) {
 // Restricting the work to the image of the capture volume changes nothing a voxel can
 // see: the same hull, the same masks inside the regions, nothing outside them; and the
 // regions are a fraction of the images on the bench rig.
+// At full and at half resolution: the restricted sensor reduces and uploads only the
+// rectangle around its region, which must give the whole images' pixels there.
 TEST(Sensor, VolumeRegionsKeepTheHullAndSkipTheRest) {
   const Rig rig = makeBenchRig(4);
-  std::mt19937 rng(3);
-  std::vector<std::vector<cv::Mat>> learning(rig.size());
-  for (int k = 0; k < 4; ++k) {
-    const auto e = emptyScene(rig, rng);
-    for (std::size_t c = 0; c < rig.size(); ++c) learning[c].push_back(e[c]);
-  }
-  SensorOptions whole_options;
-  whole_options.restrict_to_volume = false;
-  Sensor restricted(rig, VoxelGrid::benchVolume(kTwoInch), {}, nullptr);
-  Sensor whole(rig, VoxelGrid::benchVolume(kTwoInch), whole_options, nullptr);
-  ASSERT_EQ(restricted.regions().size(), rig.size());
-  EXPECT_TRUE(whole.regions().empty());
-  const VoxelLut& lut = restricted.lut();
-  for (std::size_t c = 0; c < rig.size(); ++c) {
-    const cv::Mat& region = restricted.regions()[c];
-    const double share = double(cv::countNonZero(region)) / double(region.total());
-    EXPECT_GT(share, 0.2);
-    EXPECT_LT(share, 0.6) << "camera " << c;
-    const std::size_t k = lut.candidates().size();
-    for (std::size_t j = 0; j < k; ++j) {
-      const uint32_t p = lut.pixels()[c * k + j];
-      if (p != VoxelLut::kNotSeen) ASSERT_NE(region.data[p], 0) << "a LUT pixel outside";
+  for (int scale : {1, 2}) {
+    SCOPED_TRACE("image scale " + std::to_string(scale));
+    std::mt19937 rng(3);
+    std::vector<std::vector<cv::Mat>> learning(rig.size());
+    for (int k = 0; k < 4; ++k) {
+      const auto e = emptyScene(rig, rng);
+      for (std::size_t c = 0; c < rig.size(); ++c) learning[c].push_back(e[c]);
     }
-    restricted.learnBackground(c, learning[c]);
-    whole.learnBackground(c, learning[c]);
+    SensorOptions restricted_options, whole_options;
+    restricted_options.image_scale = whole_options.image_scale = scale;
+    whole_options.restrict_to_volume = false;
+    Sensor restricted(rig, VoxelGrid::benchVolume(kTwoInch), restricted_options, nullptr);
+    Sensor whole(rig, VoxelGrid::benchVolume(kTwoInch), whole_options, nullptr);
+    ASSERT_EQ(restricted.regions().size(), rig.size());
+    EXPECT_TRUE(whole.regions().empty());
+    const VoxelLut& lut = restricted.lut();
+    for (std::size_t c = 0; c < rig.size(); ++c) {
+      const cv::Mat& region = restricted.regions()[c];
+      const double share = double(cv::countNonZero(region)) / double(region.total());
+      EXPECT_GT(share, 0.2);
+      EXPECT_LT(share, 0.6) << "camera " << c;
+      const std::size_t k = lut.candidates().size();
+      for (std::size_t j = 0; j < k; ++j) {
+        const uint32_t p = lut.pixels()[c * k + j];
+        if (p != VoxelLut::kNotSeen) ASSERT_NE(region.data[p], 0) << "a LUT pixel outside";
+      }
+      restricted.learnBackground(c, learning[c]);
+      whole.learnBackground(c, learning[c]);
+    }
+    // Balls in the volume, and one outside it (x = 1.6 m) that only the whole images see.
+    const auto frames = sceneWithBalls(
+        rig, emptyScene(rig, rng), {{0.2, 0, 1.4, 0.15}, {0, 0.1, 0.8, 0.25}, {1.6, 0, 1.0, 0.2}});
+    const SensorFrame& r = restricted.process(frames);
+    const SensorFrame& w = whole.process(frames);
+    EXPECT_GT(r.voxels.size(), 100u);
+    EXPECT_EQ(r.voxels.indices, w.voxels.indices);
+    std::size_t cut = 0;
+    for (std::size_t c = 0; c < rig.size(); ++c) {
+      const cv::Mat& region = restricted.regions()[c];
+      EXPECT_EQ(cv::countNonZero(r.masks[c] & ~region), 0);
+      EXPECT_EQ(cv::countNonZero((r.masks[c] != w.masks[c]) & region), 0) << "camera " << c;
+      cut += std::size_t(cv::countNonZero(w.masks[c] & ~region));
+    }
+    EXPECT_GT(cut, 100u / std::size_t(scale * scale));  // the outside ball, skipped restricted
   }
-  // Balls in the volume, and one outside it (x = 1.6 m) that only the whole images see.
-  const auto frames = sceneWithBalls(
-      rig, emptyScene(rig, rng), {{0.2, 0, 1.4, 0.15}, {0, 0.1, 0.8, 0.25}, {1.6, 0, 1.0, 0.2}});
-  const SensorFrame& r = restricted.process(frames);
-  const SensorFrame& w = whole.process(frames);
-  EXPECT_GT(r.voxels.size(), 100u);
-  EXPECT_EQ(r.voxels.indices, w.voxels.indices);
-  std::size_t cut = 0;
-  for (std::size_t c = 0; c < rig.size(); ++c) {
-    const cv::Mat& region = restricted.regions()[c];
-    EXPECT_EQ(cv::countNonZero(r.masks[c] & ~region), 0);
-    EXPECT_EQ(cv::countNonZero((r.masks[c] != w.masks[c]) & region), 0) << "camera " << c;
-    cut += std::size_t(cv::countNonZero(w.masks[c] & ~region));
-  }
-  EXPECT_GT(cut, 100u);  // the outside ball was seen whole and skipped restricted
 }
 
 TEST(Sensor, BadFramesAreClearErrors) {

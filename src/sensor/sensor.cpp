@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstring>
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "gpu/buffer.hpp"
 #include "gpu/sequence.hpp"
@@ -36,6 +37,15 @@ cv::Mat sensorRegion(const VoxelLut& lut, const VoxelList& surface, const Camera
     if (pixels[j] != VoxelLut::kNotSeen) region.data[pixels[j]] = 255;
   detail::widenToPixelGroups(region);
   return region;
+}
+
+// The rectangle of the input image whose reduction by `scale` covers `region` (a mask at
+// the reduced size; empty: the whole image), in reduced pixels. The frames are reduced and
+// uploaded only there: no stage reads a pixel outside the region (on the bench rig the
+// rectangle is 58 % of the image).
+cv::Rect uploadRect(const cv::Mat& region, cv::Size reduced) {
+  if (region.empty()) return cv::Rect(cv::Point(0, 0), reduced);
+  return cv::boundingRect(region);
 }
 
 }  // namespace
@@ -96,6 +106,9 @@ struct Sensor::Impl {
       for (std::size_t c = 0; c < rig.size(); ++c)
         regions.push_back(sensorRegion(lut, surface, rig.cameras[c], c));
     }
+    for (std::size_t c = 0; c < rig.size(); ++c)
+      upload_rects.push_back(
+          uploadRect(region(c), cv::Size(rig.cameras[c].width, rig.cameras[c].height)));
   }
   // Camera c's region, or an empty Mat (every pixel) when the option is off.
   cv::Mat region(std::size_t c) const { return regions.empty() ? cv::Mat() : regions[c]; }
@@ -120,11 +133,29 @@ struct Sensor::Impl {
     }
   }
 
+  // Camera c's frame reduced by the image scale into `out` (CV_8UC3 of the reduced
+  // size), within its upload rectangle only: the pixels outside are left as they are.
+  // Reducing a rectangle at whole blocks of the scale gives the same pixels as reducing
+  // the whole image (each reduced pixel is the mean of its own block).
+  void reduceInto(std::size_t c, const cv::Mat& frame, cv::Mat& out) const {
+    const cv::Rect r = upload_rects[c];
+    cv::Mat into = out(r);
+    if (scale == 1) {
+      frame(r).copyTo(into);
+      return;
+    }
+    const cv::Mat blocks = frame(cv::Rect(r.x * scale, r.y * scale, r.width * scale, r.height * scale));
+    cv::resize(blocks, into, into.size(), 0, 0, cv::INTER_AREA);
+  }
   // The frames reduced by the image scale (sharing the caller's images at scale 1): both
   // twins read these, so they see the same pixels.
   // The cameras in parallel: at s = 2 the four reductions are a tenth of the frame.
   const std::vector<cv::Mat>& reduce(const std::vector<cv::Mat>& frames) {
-    forEachCamera(frames.size(), [&](std::size_t c) { reduceImage(frames[c], scale, reduced[c]); });
+    if (scale == 1) return frames;
+    forEachCamera(frames.size(), [&](std::size_t c) {
+      reduced[c].create(rig.cameras[c].height, rig.cameras[c].width, CV_8UC3);
+      reduceInto(c, frames[c], reduced[c]);
+    });
     return reduced;
   }
   template <typename F>
@@ -142,6 +173,7 @@ struct Sensor::Impl {
   std::shared_ptr<GpuContext> gpu;
   std::vector<bool> learnt;
   std::vector<cv::Mat> regions;  // per camera; empty when restrict_to_volume is off
+  std::vector<cv::Rect> upload_rects;  // per camera, in reduced pixels (uploadRect)
   std::vector<cv::Mat> reduced;  // per camera, the last frame reduced
   SensorFrame frame;
 };
@@ -237,19 +269,9 @@ struct GpuSensor final : Sensor::Impl {
     SensorTimings& times = frame.timings;
     // Straight into the upload memory: reduced there, or copied at full resolution.
     forEachCamera(rig.size(), [&](std::size_t c) {
-      const cv::Mat& f = input_frames[c];
-      uint8_t* dst = upload.as<uint8_t>() + background.frameOffset(c);
-      if (scale > 1) {
-        cv::Mat into(rig.cameras[c].height, rig.cameras[c].width, CV_8UC3, dst);
-        reduceImage(f, scale, into);
-        return;
-      }
-      const std::size_t row = std::size_t(f.cols) * 3;
-      if (f.isContinuous()) {
-        std::memcpy(dst, f.data, row * f.rows);
-      } else {
-        for (int y = 0; y < f.rows; ++y) std::memcpy(dst + row * y, f.ptr(y), row);
-      }
+      cv::Mat into(rig.cameras[c].height, rig.cameras[c].width, CV_8UC3,
+                   upload.as<uint8_t>() + background.frameOffset(c));
+      reduceInto(c, input_frames[c], into);
     });
     upload.flushHostWrites();
     times.upload_ms = msSince(t);
