@@ -14,13 +14,19 @@
 // volume's image cost nothing.
 layout(local_size_x = 256) in;
 
+// false: the pipeline of the frames between model updates (BackgroundOptions::
+// update_interval), which only classifies. A specialization constant, so the update and
+// the model's write-back are compiled out there (an `if` on a push constant would still
+// run them masked on lavapipe).
+layout(constant_id = 0) const bool kUpdateModel = true;
+
 // All cameras' frames, BGR8 packed, rows contiguous: group g is words 3g..3g+2.
 layout(std430, binding = 0) readonly buffer Frames { uint frame_words[]; };
 // All cameras' masks, 1 byte per pixel (0 or 255): group g is word g.
 layout(std430, binding = 1) writeonly buffer Masks { uint mask_words[]; };
 // Per pixel 2 words: M_B | M_G << 16, M_R | N << 16 (8.8 fixed point means, the noise N
 // of the shadow test, which the update leaves alone), so group g is uvec4s 2g and 2g + 1.
-// Read and written (the adaptive update).
+// Read, and written on update frames (the adaptive update).
 layout(std430, binding = 2) buffer Means { uvec4 means[]; };
 // Per pixel 3 words of Q15 int16 pairs: L00 | L10 << 16, L20 | L11 << 16, L21 | L22 << 16,
 // so group g is uvec4s 3g..3g+2: each invocation reads and writes its model with 16-byte
@@ -61,10 +67,12 @@ uint classifyPixel(ivec3 colour, inout uint m_lo, inout uint m_hi, uint w0, uint
     candidate = g.x * g.x + g.y * g.y + g.z * g.z > (1 << 28);
   }
   if (!candidate) {
-    // sign(0) = 0 and the step of d = 0 is 0, as the CPU twin's d < 0 ? -step : step.
-    const ivec3 updated = mean + sign(d) * ((abs(d) * int(rate_q12) + 2048) >> 12);
-    m_lo = uint(updated.x) | (uint(updated.y) << 16);
-    m_hi = uint(updated.z) | (m_hi & 0xFFFF0000u);
+    if (kUpdateModel) {
+      // sign(0) = 0 and the step of d = 0 is 0, as the CPU twin's d < 0 ? -step : step.
+      const ivec3 updated = mean + sign(d) * ((abs(d) * int(rate_q12) + 2048) >> 12);
+      m_lo = uint(updated.x) | (uint(updated.y) << 16);
+      m_hi = uint(updated.z) | (m_hi & 0xFFFF0000u);
+    }
     return 0u;
   }
   if (detect_shadows != 0u) {
@@ -106,7 +114,9 @@ void main() {
   mask |= classifyPixel(p2, mb.x, mb.y, wb.z, wb.w, wc.x) << 16;
   mask |= classifyPixel(p3, mb.z, mb.w, wc.y, wc.z, wc.w) << 24;
   if (n < 4u) mask &= (1u << (8u * n)) - 1u;
-  means[group * 2u] = ma;
-  means[group * 2u + 1u] = mb;
+  if (kUpdateModel) {
+    means[group * 2u] = ma;
+    means[group * 2u + 1u] = mb;
+  }
   mask_words[group] = mask;
 }

@@ -209,16 +209,42 @@ TEST(Background, AdaptiveUpdateFollowsSlowDrift) {
 }
 
 TEST(Background, UpdateArithmeticIsTheDocumentedFixedPoint) {
-  // M = 100 * 256 = 25600, a = round(0.01 * 4096) = 41. For I = 105, d = 1280 and
-  // step = (1280 * 41 + 2048) >> 12 = 13; for I = 95 the same step down.
+  // M = 100 * 256 = 25600; by default the model is updated every 4th frame at 4 times the
+  // rate: a = round(min(1, 0.01 * 4) * 4096) = 164. For I = 105, d = 1280 and
+  // step = (1280 * 164 + 2048) >> 12 = 51; for I = 95 the same step down.
   std::vector<cv::Mat> frames(3, cv::Mat(2, 2, CV_8UC3, cv::Scalar::all(100)));
   BackgroundModel model;
+  ASSERT_EQ(model.options().update_interval, 4);
   model.learn(frames);
   EXPECT_EQ(model.means().at<cv::Vec3w>(0, 0), cv::Vec3w(25600, 25600, 25600));
+  const cv::Mat frame(2, 2, CV_8UC3, cv::Scalar(105, 100, 95));
   cv::Mat mask;
-  model.classify(cv::Mat(2, 2, CV_8UC3, cv::Scalar(105, 100, 95)), mask);
+  model.classify(frame, mask);  // frame 0 since learning: an update frame
   EXPECT_EQ(cv::countNonZero(mask), 0);
-  EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25613, 25600, 25587));
+  EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25651, 25600, 25549));
+  for (int k = 1; k < 4; ++k) {  // frames 1-3 only classify
+    model.classify(frame, mask);
+    EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25651, 25600, 25549)) << k;
+  }
+  // Frame 4 updates: d = 26880 - 25651 = 1229, step = (1229 * 164 + 2048) >> 12 = 49.
+  model.classify(frame, mask);
+  EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25700, 25600, 25500));
+  // The caller's choice overrides the cadence and leaves the model's count alone.
+  model.classify(frame, mask, cv::Mat(), false);
+  EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25700, 25600, 25500));
+  // Learning again restarts the cadence; an interval of 1 updates every frame at the
+  // plain rate, a = round(0.01 * 4096) = 41, step = (1280 * 41 + 2048) >> 12 = 13.
+  BackgroundOptions every_frame;
+  every_frame.update_interval = 1;
+  BackgroundModel plain(every_frame);
+  plain.learn(frames);
+  for (uint16_t expected : {25613, 25626}) {
+    plain.classify(frame, mask);
+    EXPECT_EQ(plain.means().at<cv::Vec3w>(1, 1)[0], expected);
+  }
+  model.learn(frames);
+  model.classify(frame, mask);
+  EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25651, 25600, 25549));
   // Whitening of a noiseless pixel: Q = I / min_threshold^2, L = I / 12 in Q15.
   const cv::Vec<int16_t, 6> l = model.whitening().at<cv::Vec<int16_t, 6>>(0, 0);
   EXPECT_EQ(l, (cv::Vec<int16_t, 6>(2731, 0, 0, 2731, 0, 2731)));
@@ -252,6 +278,9 @@ TEST(Background, RefusesBadInput) {
   o = {};
   o.learning_rate = 1.5;
   expectInvalid(o, "learning_rate");
+  o = {};
+  o.update_interval = 0;
+  expectInvalid(o, "update_interval");
   o = {};
   o.min_learning_frames = 1;
   expectInvalid(o, "min_learning_frames");

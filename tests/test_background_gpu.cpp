@@ -192,22 +192,27 @@ TEST(BackgroundGpu, RecordsIntoACallersSequenceWithDeviceBuffers) {
   EXPECT_EQ(gpu.frameOffset(1), 30u * 20 * 3);
   EXPECT_EQ(gpu.maskOffset(1), 600u);
   EXPECT_EQ(gpu.maskBytes(), 600u + 232);  // 231 rounded up to a word
-  gpu::Sequence seq(*ctx);
-  seq.begin();
-  seq.copy(upload, frames, gpu.frameBytes());
-  seq.barrier();
-  gpu.record(seq, frames, masks);
-  seq.copy(masks, readback, gpu.maskBytes());
-  seq.barrier();
-  seq.end();
-  for (int frame = 0; frame < 4; ++frame) {
+  // One recording with the models' update and one without, replayed on the update
+  // frames and the others (the cadence of BackgroundModel::classify).
+  gpu::Sequence with_update(*ctx), without(*ctx);
+  for (bool update : {true, false}) {
+    gpu::Sequence& seq = update ? with_update : without;
+    seq.begin();
+    seq.copy(upload, frames, gpu.frameBytes());
+    seq.barrier();
+    gpu.record(seq, frames, masks, update);
+    seq.copy(masks, readback, gpu.maskBytes());
+    seq.barrier();
+    seq.end();
+  }
+  for (int frame = 0; frame < 9; ++frame) {
     std::vector<cv::Mat> f;
     for (std::size_t c = 0; c < 2; ++c) {
       f.push_back(scene(sizes[c], frame, rng));
       std::memcpy(upload.as<uint8_t>() + gpu.frameOffset(c), f[c].data, f[c].total() * 3);
     }
     upload.flushHostWrites();
-    seq.run();
+    (gpu.options().updatesOn(std::size_t(frame)) ? with_update : without).run();
     readback.invalidateForHostReads();
     for (std::size_t c = 0; c < 2; ++c) {
       cv::Mat cpu_mask;
@@ -217,6 +222,8 @@ TEST(BackgroundGpu, RecordsIntoACallersSequenceWithDeviceBuffers) {
       EXPECT_GT(cv::countNonZero(cpu_mask), 0);
     }
   }
+  for (std::size_t c = 0; c < 2; ++c)
+    EXPECT_EQ(cv::countNonZero(gpu.means(c).reshape(1) != cpu[c].means().reshape(1)), 0);
   EXPECT_EQ(ctx->validationMessages(), 0u);
 }
 

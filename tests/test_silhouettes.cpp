@@ -93,6 +93,8 @@ TEST(Silhouettes, RefusesBadInput) {
   // Invalid options are refused up front.
   EXPECT_EQ(run(both + " --learning-rate 2 --cpu", &out), 1);
   EXPECT_NE(out.find("learning_rate"), std::string::npos) << out;
+  EXPECT_EQ(run(both + " --update-interval 0 --cpu", &out), 1);
+  EXPECT_NE(out.find("update_interval"), std::string::npos) << out;
   EXPECT_FALSE(std::filesystem::exists(dir / "out" / "000000.png"));
 }
 

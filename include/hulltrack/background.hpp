@@ -50,7 +50,9 @@
 //      |I_c / S_I - m_c / S_M| <= chroma + shadow_noise_sigmas sigma / S_I, cross-
 //      multiplied so no division is needed.
 //   3. foreground = candidate && !shadow              (mask 255, else 0)
-//   4. if !candidate: M_c += sign(d_c) * ((|d_c| a + 2048) >> 12), a = round(rate * 4096)
+//   4. on an update frame (every update_interval-th frame, the first after learning
+//      included), if !candidate: M_c += sign(d_c) * ((|d_c| a + 2048) >> 12), with
+//      a = round(min(1, learning_rate * update_interval) * 4096)
 //      (shadow and foreground pixels leave the model alone, so a person standing still
 //      or their shadow is not learnt into the background; the covariance stays as learnt).
 #include <cstdint>
@@ -85,6 +87,15 @@ struct BackgroundOptions {
   // Fraction of the difference by which a background pixel's mean moves towards the
   // current frame each frame (0 freezes the model). 0.01 follows drift over seconds.
   double learning_rate = 0.01;
+  // The model is updated on every update_interval-th frame only, by learning_rate *
+  // update_interval (at most 1), so it follows drift as fast as one updated every frame.
+  // The frames between are only classified: the GPU stage then writes no model back,
+  // which on lavapipe is about a sixth of the stage's time. 1 updates every frame.
+  int update_interval = 4;
+  // Whether the `frame`-th frame classified since learning (from 0) updates the model.
+  bool updatesOn(std::size_t frame) const {
+    return update_interval > 0 && frame % std::size_t(update_interval) == 0;
+  }
 
   // Fewer empty-scene frames than this give no usable standard deviation.
   int min_learning_frames = 2;
@@ -116,11 +127,15 @@ class BackgroundModel {
   void learn(const std::vector<cv::Mat>& empty_frames);
 
   // Classifies `bgr` (CV_8UC3, the learnt size) into `mask` (CV_8U, 255 = foreground,
-  // 0 = background) and applies the adaptive update. With a `region` (CV_8U, the learnt
-  // size) only its non-zero pixels are classified and updated; the others are 0 in the
-  // mask and keep their model (the sensor skips pixels no voxel can see). Throws
-  // hulltrack::Error before learn() or for a frame or region of the wrong size or type.
+  // 0 = background) and, on the update frames (BackgroundOptions::updatesOn, counted from
+  // learn()), applies the adaptive update. With a `region` (CV_8U, the learnt size) only
+  // its non-zero pixels are classified and updated; the others are 0 in the mask and
+  // keep their model (the sensor skips pixels no voxel can see). Throws hulltrack::Error
+  // before learn() or for a frame or region of the wrong size or type.
   void classify(const cv::Mat& bgr, cv::Mat& mask, const cv::Mat& region = cv::Mat());
+  // The same with the update chosen by the caller, who keeps the cadence (the sensor
+  // keeps one for all its cameras); the model's own count is left alone.
+  void classify(const cv::Mat& bgr, cv::Mat& mask, const cv::Mat& region, bool update);
 
   bool learned() const { return !means_.empty(); }
   cv::Size size() const { return means_.size(); }
@@ -134,6 +149,7 @@ class BackgroundModel {
 
  private:
   BackgroundOptions options_;
+  std::size_t frames_since_learn_ = 0;  // classify() calls that kept the cadence
   cv::Mat means_;
   cv::Mat whitening_;
   cv::Mat noise_;
@@ -147,7 +163,7 @@ struct BackgroundFixedPoint {
   uint32_t shadow_hi_q10;      // round(shadow_max_brightness * 1024)
   uint32_t shadow_chroma_q10;  // round(shadow_max_chroma * 1024)
   uint32_t shadow_noise_q6;    // round(shadow_noise_sigmas * 64)
-  uint32_t rate_q12;           // round(learning_rate * 4096)
+  uint32_t rate_q12;           // round(min(1, learning_rate * update_interval) * 4096)
 };
 BackgroundFixedPoint toFixedPoint(const BackgroundOptions& options);
 

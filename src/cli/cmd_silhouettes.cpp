@@ -141,6 +141,9 @@ void addSilhouettesCommand(CLI::App& app) {
   cmd->add_option("--learning-rate", bo.learning_rate,
                   "Adaptive update: fraction of the difference learnt per frame")
       ->capture_default_str();
+  cmd->add_option("--update-interval", bo.update_interval,
+                  "Adaptive update on every N-th frame only, by N times the learning rate")
+      ->capture_default_str();
   cmd->add_flag("--no-shadows{false}", bo.detect_shadows,
                 "Do not treat darker, same-chromaticity pixels as background");
   cmd->add_option("--min-blob", a->cleanup.min_blob_area,

@@ -7,7 +7,7 @@ namespace hulltrack::gpu {
 
 Kernel::Kernel(GpuContext& context, std::span<const uint32_t> spirv,
                uint32_t storage_buffer_count, uint32_t push_constant_bytes,
-               uint32_t uniform_buffer_count)
+               uint32_t uniform_buffer_count, std::span<const uint32_t> specialization)
     : ctx_(context.impl()),
       storage_count_(storage_buffer_count),
       push_bytes_(push_constant_bytes),
@@ -46,6 +46,12 @@ Kernel::Kernel(GpuContext& context, std::span<const uint32_t> spirv,
     pipeline.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
     pipeline.stage.module = module_;
     pipeline.stage.pName = "main";
+    std::vector<VkSpecializationMapEntry> entries;
+    for (uint32_t i = 0; i < specialization.size(); ++i)
+      entries.push_back({i, uint32_t(i * sizeof(uint32_t)), sizeof(uint32_t)});
+    const VkSpecializationInfo constants{uint32_t(entries.size()), entries.data(),
+                                         specialization.size_bytes(), specialization.data()};
+    if (!specialization.empty()) pipeline.stage.pSpecializationInfo = &constants;
     pipeline.layout = layout_;
     HT_VK(vkCreateComputePipelines(ctx_.device, VK_NULL_HANDLE, 1, &pipeline, nullptr,
                                    &pipeline_));

@@ -2,7 +2,7 @@
 // A compute pipeline built from embedded SPIR-V, and the descriptor sets that bind
 // buffers to it. All bindings are in set 0: storage buffers first (bindings 0..s-1), then
 // uniform buffers (s..s+u-1); the entry point is "main"; parameters travel as push
-// constants.
+// constants, and variants of one shader as specialization constants.
 #include <vulkan/vulkan.h>
 
 #include <cstdint>
@@ -15,8 +15,11 @@ namespace hulltrack::gpu {
 
 class Kernel {
  public:
+  // `specialization[i]` is the value of the shader's specialization constant with
+  // constant_id i (32 bits each; a bool is 0 or 1); without it the shader's defaults.
   Kernel(GpuContext& context, std::span<const uint32_t> spirv, uint32_t storage_buffer_count,
-         uint32_t push_constant_bytes, uint32_t uniform_buffer_count = 0);
+         uint32_t push_constant_bytes, uint32_t uniform_buffer_count = 0,
+         std::span<const uint32_t> specialization = {});
   ~Kernel();
   Kernel(const Kernel&) = delete;
   Kernel& operator=(const Kernel&) = delete;

@@ -3,6 +3,7 @@
 // shaders/background.comp mirrors line for line. See include/hulltrack/background.hpp
 // for the exact arithmetic.
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -44,6 +45,9 @@ bool BackgroundOptions::isValid(std::string* why) const {
                 std::to_string(shadow_noise_sigmas));
   if (!(learning_rate >= 0.0 && learning_rate <= 1.0))
     return fail("learning_rate must be in [0, 1], got " + std::to_string(learning_rate));
+  if (!(update_interval >= 1 && update_interval <= 1000))
+    return fail("update_interval must be in [1, 1000] frames, got " +
+                std::to_string(update_interval));
   if (min_learning_frames < 2)
     return fail("min_learning_frames must be at least 2 (a stddev needs two frames), got " +
                 std::to_string(min_learning_frames));
@@ -57,7 +61,7 @@ BackgroundFixedPoint toFixedPoint(const BackgroundOptions& o) {
       .shadow_hi_q10 = q(o.shadow_max_brightness, 1024.0),
       .shadow_chroma_q10 = q(o.shadow_max_chroma, 1024.0),
       .shadow_noise_q6 = q(o.shadow_noise_sigmas, 64.0),
-      .rate_q12 = q(o.learning_rate, 4096.0),
+      .rate_q12 = q(std::min(1.0, o.learning_rate * std::max(1, o.update_interval)), 4096.0),
   };
 }
 
@@ -167,9 +171,16 @@ void BackgroundModel::learn(const std::vector<cv::Mat>& frames) {
   means_ = means;
   whitening_ = whitening;
   noise_ = noise;
+  frames_since_learn_ = 0;
 }
 
 void BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& mask, const cv::Mat& region) {
+  classify(bgr, mask, region, options_.updatesOn(frames_since_learn_));
+  ++frames_since_learn_;
+}
+
+void BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& mask, const cv::Mat& region,
+                               bool update) {
   if (!learned()) throw Error("background classify: the model has not learnt a background yet");
   if (bgr.type() != CV_8UC3)
     throw Error("background classify: frame is not 8-bit 3-channel BGR (OpenCV type " +
@@ -210,7 +221,7 @@ void BackgroundModel::classify(const cv::Mat& bgr, cv::Mat& mask, const cv::Mat&
       }
       if (!candidate) {
         out[x] = 0;
-        for (int c = 0; c < 3; ++c) {
+        for (int c = 0; c < 3 && update; ++c) {
           const int32_t step = (std::abs(d[c]) * a + 2048) >> 12;
           m[c] = uint16_t(int32_t(m[c]) + (d[c] < 0 ? -step : step));
         }

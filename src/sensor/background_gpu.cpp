@@ -18,6 +18,8 @@ struct Params {
 
 constexpr uint32_t kGroupSize = 256;  // local_size_x: invocations of 4 pixels each
 constexpr std::size_t kMeanWords = 2, kWhiteningWords = 3;
+// The shader's specialization constant kUpdateModel (constant_id 0).
+constexpr uint32_t kUpdateModel[] = {1}, kClassifyOnly[] = {0};
 
 std::size_t roundUp4(std::size_t n) { return (n + 3) & ~std::size_t(3); }
 
@@ -89,7 +91,8 @@ GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size
       means_(context, total_pixels_ * kMeanWords * 4, gpu::MemoryUse::DeviceOnly),
       whitening_(context, total_pixels_ * kWhiteningWords * 4, gpu::MemoryUse::DeviceOnly),
       groups_(context, total_pixels_ / 4 * sizeof(uint32_t), gpu::MemoryUse::DeviceOnly),
-      kernel_(context, background_spv, 5, sizeof(Params)) {
+      update_kernel_(context, background_spv, 5, sizeof(Params), 0, kUpdateModel),
+      classify_kernel_(context, background_spv, 5, sizeof(Params), 0, kClassifyOnly) {
   // Every camera padded to whole groups of 4 pixels in frames, masks and models alike, so
   // that the shader finds all of a group's data from its index alone.
   std::size_t pixels = 0;
@@ -161,19 +164,21 @@ void GpuBackgroundStage::learn(std::size_t camera, const std::vector<cv::Mat>& f
   upload(context_, whitening.data(), whitening.size() * 4, whitening_,
          first_pixel_[camera] * kWhiteningWords * 4);
   learned_[camera] = true;
+  frames_since_learn_ = 0;
 }
 
-const gpu::Bindings& GpuBackgroundStage::bindingsFor(const gpu::Buffer& frames,
+const gpu::Bindings& GpuBackgroundStage::bindingsFor(const gpu::Kernel& kernel,
+                                                     const gpu::Buffer& frames,
                                                      const gpu::Buffer& masks) {
-  auto& slot = bindings_[{frames.handle(), masks.handle()}];
+  auto& slot = bindings_[{&kernel, frames.handle(), masks.handle()}];
   if (!slot)
     slot = std::make_unique<gpu::Bindings>(
-        kernel_,
-        std::vector<const gpu::Buffer*>{&frames, &masks, &means_, &whitening_, &groups_});
+        kernel, std::vector<const gpu::Buffer*>{&frames, &masks, &means_, &whitening_, &groups_});
   return *slot;
 }
 
-void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, gpu::Buffer& masks) {
+void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, gpu::Buffer& masks,
+                                bool update) {
   for (std::size_t c = 0; c < sizes_.size(); ++c)
     if (!learned_[c])
       throw Error("GpuBackgroundStage::record: " + cameraText(c) + " has not learnt a background");
@@ -185,7 +190,8 @@ void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, g
     throw Error("GpuBackgroundStage::record: the mask buffer holds " +
                 std::to_string(masks.size()) + " bytes, the cameras need " +
                 std::to_string(maskBytes()));
-  const gpu::Bindings& bindings = bindingsFor(frames, masks);
+  const gpu::Kernel& kernel = update ? update_kernel_ : classify_kernel_;
+  const gpu::Bindings& bindings = bindingsFor(kernel, frames, masks);
   const BackgroundFixedPoint fp = toFixedPoint(options_);
   // One dispatch for all cameras (each dispatch costs lavapipe a round of its thread
   // pool): their lists, one after the other.
@@ -196,7 +202,7 @@ void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, g
     const Params params{fp.detect_shadows,    fp.shadow_lo_q10, fp.shadow_hi_q10,
                         fp.shadow_chroma_q10, fp.rate_q12,      uint32_t(all.size()),
                         fp.shadow_noise_q6};
-    seq.dispatch(kernel_, bindings, &params, sizeof params,
+    seq.dispatch(kernel, bindings, &params, sizeof params,
                  uint32_t((all.size() + kGroupSize - 1) / kGroupSize));
   }
   seq.barrier();
@@ -216,17 +222,21 @@ std::vector<cv::Mat> GpuBackgroundStage::classify(const std::vector<cv::Mat>& fr
                   sizeText(frames[c].size()) + " but the camera's images are " +
                   sizeText(sizes_[c]));
   }
-  if (!own_sequence_) {
+  if (!own_update_) {
     own_frames_ = std::make_unique<gpu::Buffer>(context_, frameBytes(), gpu::MemoryUse::Upload);
     own_masks_ = std::make_unique<gpu::Buffer>(context_, maskBytes(), gpu::MemoryUse::Readback);
     // Pixels outside a region are never written: they read as background.
     std::memset(own_masks_->mapped(), 0, maskBytes());
     own_masks_->flushHostWrites();
-    auto seq = std::make_unique<gpu::Sequence>(context_);
-    seq->begin();
-    record(*seq, *own_frames_, *own_masks_);
-    seq->end();
-    own_sequence_ = std::move(seq);
+    auto recorded = [&](bool update) {
+      auto seq = std::make_unique<gpu::Sequence>(context_);
+      seq->begin();
+      record(*seq, *own_frames_, *own_masks_, update);
+      seq->end();
+      return seq;
+    };
+    own_classify_ = recorded(false);
+    own_update_ = recorded(true);
   }
   for (std::size_t c = 0; c < frames.size(); ++c) {
     uint8_t* dst = own_frames_->as<uint8_t>() + frameOffset(c);
@@ -235,7 +245,8 @@ std::vector<cv::Mat> GpuBackgroundStage::classify(const std::vector<cv::Mat>& fr
       std::memcpy(dst + y * row, frames[c].ptr<uint8_t>(y), row);
   }
   own_frames_->flushHostWrites();
-  own_sequence_->run();
+  (options_.updatesOn(frames_since_learn_) ? own_update_ : own_classify_)->run();
+  ++frames_since_learn_;
   own_masks_->invalidateForHostReads();
   std::vector<cv::Mat> masks;
   for (std::size_t c = 0; c < frames.size(); ++c)

@@ -5,6 +5,7 @@
 // is BackgroundModel (hulltrack/background.hpp); on the same frames both give identical
 // masks and models (tests/test_background_gpu.cpp).
 #include <map>
+#include <tuple>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -45,12 +46,14 @@ class GpuBackgroundStage {
   // Records into `seq` one dispatch for all cameras: reads `frames` (camera i's BGR8 pixels,
   // 3 bytes each, rows contiguous with no padding, from byte frameOffset(i)) and writes
   // `masks` (camera i's, 1 byte per pixel, 0 or 255, from byte maskOffset(i)), updating
-  // the models (adaptive). The caller makes the frames visible first (a barrier after
+  // the models (adaptive) when `update`; the owner replays an update recording on the
+  // update frames (BackgroundOptions::updatesOn) and one without on the others. The caller makes the frames visible first (a barrier after
   // its upload copy); record() ends with a barrier, so the masks and models are visible
   // to whatever is recorded next. Every camera must have learnt; throws otherwise, or
   // when a buffer is smaller than frameBytes() / maskBytes(). The buffers must outlive
   // the recording's replays.
-  void record(gpu::Sequence& seq, const gpu::Buffer& frames, gpu::Buffer& masks);
+  void record(gpu::Sequence& seq, const gpu::Buffer& frames, gpu::Buffer& masks,
+              bool update = true);
 
   // Byte offsets (multiples of 4) and total sizes of the frame and mask layouts: every
   // camera padded to whole groups of 4 pixels (12 frame bytes, 4 mask bytes).
@@ -61,10 +64,13 @@ class GpuBackgroundStage {
   std::size_t cameraCount() const { return sizes_.size(); }
   const std::vector<cv::Size>& sizes() const { return sizes_; }
   bool learned(std::size_t camera) const { return learned_.at(camera); }
+  const BackgroundOptions& options() const { return options_; }
 
   // Standalone use (tests, the CLI): uploads one frame per camera (CV_8UC3, the
-  // camera's size), runs the stage and returns the masks (CV_8U). The lead's Sensor
-  // records into its own sequence instead.
+  // camera's size), runs the stage and returns the masks (CV_8U), updating the models on
+  // the update frames counted from the last learn() of any camera (so it keeps
+  // BackgroundModel::classify's cadence when every camera learns before the first frame).
+  // The lead's Sensor records into its own sequences instead.
   std::vector<cv::Mat> classify(const std::vector<cv::Mat>& frames);
 
   // Reads camera `camera`'s current means back (CV_16UC3, 8.8 fixed point), to compare
@@ -72,7 +78,8 @@ class GpuBackgroundStage {
   cv::Mat means(std::size_t camera);
 
  private:
-  const gpu::Bindings& bindingsFor(const gpu::Buffer& frames, const gpu::Buffer& masks);
+  const gpu::Bindings& bindingsFor(const gpu::Kernel& kernel, const gpu::Buffer& frames,
+                                   const gpu::Buffer& masks);
   // Camera `camera`'s group `group` of 4 pixels as an entry of the shader's list.
   uint32_t groupEntry(std::size_t camera, std::size_t group) const;
 
@@ -92,13 +99,17 @@ class GpuBackgroundStage {
   std::vector<std::vector<uint32_t>> lists_;
   gpu::Buffer groups_;
   bool recorded_ = false;
-  gpu::Kernel kernel_;
-  // One descriptor set per (frames, masks) pair seen by record(); kept for the stage's
+  gpu::Kernel update_kernel_;    // classifies and updates the models
+  gpu::Kernel classify_kernel_;  // only classifies (the frames between updates)
+  // One descriptor set per (kernel, frames, masks) seen by record(); kept for the stage's
   // life because recorded sequences refer to them.
-  std::map<std::pair<VkBuffer, VkBuffer>, std::unique_ptr<gpu::Bindings>> bindings_;
-  // For classify(): upload and readback buffers and a sequence recorded on first use.
+  std::map<std::tuple<const gpu::Kernel*, VkBuffer, VkBuffer>, std::unique_ptr<gpu::Bindings>>
+      bindings_;
+  // For classify(): upload and readback buffers, a sequence with and one without the
+  // update, recorded on first use, and the frames classified since the last learn().
   std::unique_ptr<gpu::Buffer> own_frames_, own_masks_;
-  std::unique_ptr<gpu::Sequence> own_sequence_;
+  std::unique_ptr<gpu::Sequence> own_update_, own_classify_;
+  std::size_t frames_since_learn_ = 0;
 };
 
 }  // namespace hulltrack::detail

@@ -165,6 +165,10 @@ struct Sensor::Impl {
     });
   }
 
+  // Whether this frame updates the background models: one cadence for every camera,
+  // counted from the last learnt background, the same for both twins.
+  bool updatesModels() const { return options.background.updatesOn(frames_since_learn); }
+
   Rig input;  // the cameras the frames come from
   int scale;
   Rig rig;                // `input` at 1/scale: the masks', LUT's and regions' cameras
@@ -172,6 +176,7 @@ struct Sensor::Impl {
   VoxelLut lut;
   std::shared_ptr<GpuContext> gpu;
   std::vector<bool> learnt;
+  std::size_t frames_since_learn = 0;  // frames processed since a camera last learnt
   std::vector<cv::Mat> regions;  // per camera; empty when restrict_to_volume is off
   std::vector<cv::Rect> upload_rects;  // per camera, in reduced pixels (uploadRect)
   std::vector<cv::Mat> reduced;  // per camera, the last frame reduced
@@ -195,8 +200,9 @@ struct CpuSensor final : Sensor::Impl {
     const std::vector<cv::Mat>& frames = reduce(input_frames);
     times.upload_ms = msSince(t);
     frame.masks.resize(rig.size());
+    const bool update = updatesModels();
     for (std::size_t c = 0; c < rig.size(); ++c)
-      models[c].classify(frames[c], frame.masks[c], region(c));
+      models[c].classify(frames[c], frame.masks[c], region(c), update);
     times.background_ms = msSince(t);
     if (options.cleanup_enabled)
       forEachCamera(rig.size(), [&](std::size_t c) {
@@ -222,6 +228,7 @@ struct GpuSensor final : Sensor::Impl {
         upload(*gpu, background.frameBytes(), gpu::MemoryUse::Upload),
         masks(*gpu, background.maskBytes(), gpu::MemoryUse::Readback),
         first(*gpu),
+        first_classify_only(*gpu),
         second(*gpu) {
     // Where the upload memory is not device-local (a discrete GPU), the frames are
     // copied into device memory as an explicit operation of their own.
@@ -239,14 +246,17 @@ struct GpuSensor final : Sensor::Impl {
   // camera has a model.
   void recordSequences() {
     const gpu::Buffer& frames = device_frames ? *device_frames : upload;
-    first.begin();
-    if (device_frames) {
-      first.copy(upload, *device_frames, upload.size());
-      first.barrier();
+    for (bool update : {true, false}) {
+      gpu::Sequence& seq = update ? first : first_classify_only;
+      seq.begin();
+      if (device_frames) {
+        seq.copy(upload, *device_frames, upload.size());
+        seq.barrier();
+      }
+      background.record(seq, frames, masks, update);
+      seq.barrier();
+      seq.end();
     }
-    background.record(first, frames, masks);
-    first.barrier();
-    first.end();
     second.begin();
     carve.record(second);
     second.end();
@@ -276,7 +286,7 @@ struct GpuSensor final : Sensor::Impl {
     upload.flushHostWrites();
     times.upload_ms = msSince(t);
     if (!recorded) recordSequences();
-    first.run();
+    (updatesModels() ? first : first_classify_only).run();
     masks.invalidateForHostReads();
     frame.masks.resize(rig.size());
     for (std::size_t c = 0; c < rig.size(); ++c)
@@ -302,7 +312,8 @@ struct GpuSensor final : Sensor::Impl {
   detail::GpuCarveStage carve;
   gpu::Buffer upload, masks;
   std::unique_ptr<gpu::Buffer> device_frames;
-  gpu::Sequence first, second;
+  // Upload + background with the models' update, the same without it, and carving.
+  gpu::Sequence first, first_classify_only, second;
   bool recorded = false;
 };
 
@@ -338,11 +349,13 @@ void Sensor::learnBackground(std::size_t camera, const std::vector<cv::Mat>& emp
   }
   impl_->learn(camera, reduced);
   impl_->learnt[camera] = true;
+  impl_->frames_since_learn = 0;
 }
 
 const SensorFrame& Sensor::process(const std::vector<cv::Mat>& frames) {
   impl_->checkFrames(frames);
   impl_->process(frames);
+  ++impl_->frames_since_learn;
   return impl_->frame;
 }
 
