@@ -8,8 +8,11 @@ layout(local_size_x = 64) in;
 layout(std430, binding = 0) readonly buffer Occupancy { uvec4 occupancy[]; };
 layout(std430, binding = 1) readonly buffer Offsets { uint offsets[]; };
 layout(std430, binding = 2) readonly buffer Candidates { uint candidates[]; };  // grid indices
-layout(std430, binding = 3) writeonly buffer OutIndices { uint out_indices[]; };
-layout(std430, binding = 4) writeonly buffer OutPositions { float out_positions[]; };  // xyz
+// Per voxel of the list: its grid index and the bits of its centre's x, y, z. One 16-byte
+// store per voxel: on lavapipe every storage-buffer store is a loop over the SIMD lanes,
+// whatever its width, and an index and three floats stored apiece took four (the host
+// splits the list into indices and positions as it reads it back).
+layout(std430, binding = 3) writeonly buffer OutVoxels { uvec4 out_voxels[]; };
 
 layout(push_constant) uniform Params {
   uint group_count;  // carve invocations
@@ -30,15 +33,12 @@ uint writeWord(uint w, uint bits, uint at) {
     const uint x = index % nx;
     const uint y = (index / nx) % ny;
     const uint z = index / (nx * ny);
-    out_indices[at] = index;
     // `precise`: no fused multiply-add, so the CPU twin (VoxelGrid::centreFloat) rounds
     // each step as here and lists the same positions bit for bit.
     precise float px = origin_x + (float(x) + 0.5) * voxel_size;
     precise float py = origin_y + (float(y) + 0.5) * voxel_size;
     precise float pz = origin_z + (float(z) + 0.5) * voxel_size;
-    out_positions[3u * at + 0u] = px;
-    out_positions[3u * at + 1u] = py;
-    out_positions[3u * at + 2u] = pz;
+    out_voxels[at] = uvec4(index, floatBitsToUint(px), floatBitsToUint(py), floatBitsToUint(pz));
     ++at;
   }
   return at;

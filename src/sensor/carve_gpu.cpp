@@ -169,14 +169,13 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
       total_(context, 4, gpu::MemoryUse::Readback),
       // Worst case every candidate is occupied. The list is written straight into
       // host-visible memory so that reading it back costs only the voxels there are.
-      out_indices_(context, candidate_count_ * 4, gpu::MemoryUse::Readback),
-      out_positions_(context, candidate_count_ * 12, gpu::MemoryUse::Readback),
+      out_voxels_(context, std::size_t(candidate_count_) * 16, gpu::MemoryUse::Readback),
       carve_(context, carve_spv, 5, sizeof(CarveParams), 2 * kPiecesPerDispatch),
       scan_(context, scan_spv, 3, sizeof(ScanParams)),
-      compact_(context, compact_spv, 5, sizeof(CompactParams)),
+      compact_(context, compact_spv, 4, sizeof(CompactParams)),
       scan_bindings_(scan_, {&counts_, &offsets_, &total_}),
       compact_bindings_(
-          compact_, {&occupancy_, &offsets_, candidates_.get(), &out_indices_, &out_positions_}) {
+          compact_, {&occupancy_, &offsets_, candidates_.get(), &out_voxels_}) {
   const VkPhysicalDeviceLimits& limits = context_.impl().properties.limits;
   if (limits.maxUniformBufferRange < kPieceBytes)
     throw Error("GpuCarveStage: the device's uniform buffers hold " +
@@ -284,13 +283,15 @@ std::size_t GpuCarveStage::occupiedCount() const {
 
 void GpuCarveStage::read(VoxelList& out) const {
   const std::size_t n = occupiedCount();
-  out_indices_.invalidateForHostReads();
-  out_positions_.invalidateForHostReads();
+  out_voxels_.invalidateForHostReads();
   out.indices.resize(n);
   out.positions.resize(n);
-  std::memcpy(out.indices.data(), out_indices_.mapped(), n * 4);
-  static_assert(sizeof(Eigen::Vector3f) == 12, "positions are copied as packed xyz floats");
-  std::memcpy(static_cast<void*>(out.positions.data()), out_positions_.mapped(), n * 12);
+  // Each voxel is 4 words: its index, then its centre's x, y, z as float bits.
+  const uint32_t* words = out_voxels_.as<uint32_t>();
+  for (std::size_t i = 0; i < n; ++i, words += 4) {
+    out.indices[i] = words[0];
+    std::memcpy(out.positions[i].data(), words + 1, 12);
+  }
 }
 
 void GpuCarveStage::carve(const std::vector<cv::Mat>& masks, VoxelList& out) {

@@ -57,7 +57,7 @@ class GpuCarveStage {
   // Host-visible; each piece a whole uniform-buffer range: the masks' bits, and the
   // masks dilated over the cull window.
   gpu::Buffer mask_bits_, window_bits_;
-  gpu::Buffer occupancy_, counts_, offsets_, total_, out_indices_, out_positions_;
+  gpu::Buffer occupancy_, counts_, offsets_, total_, out_voxels_;
   // setMasks()'s per-camera bits and dilated bits, kept so that a frame allocates nothing.
   std::vector<uint32_t> scratch_bits_, scratch_window_;
   gpu::Kernel carve_, scan_, compact_;
