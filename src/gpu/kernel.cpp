@@ -5,9 +5,9 @@
 
 namespace hulltrack::gpu {
 
-Kernel::Kernel(GpuContext& context, std::span<const uint32_t> spirv,
-               uint32_t storage_buffer_count, uint32_t push_constant_bytes,
-               uint32_t uniform_buffer_count, std::span<const uint32_t> specialization)
+Kernel::Kernel(GpuContext& context, std::span<const uint32_t> spirv, uint32_t storage_buffer_count,
+               uint32_t push_constant_bytes, uint32_t uniform_buffer_count,
+               std::span<const uint32_t> specialization)
     : ctx_(context.impl()),
       storage_count_(storage_buffer_count),
       push_bytes_(push_constant_bytes),

@@ -5,8 +5,8 @@
 // is BackgroundModel (hulltrack/background.hpp); on the same frames both give identical
 // masks and models (tests/test_background_gpu.cpp).
 #include <map>
-#include <tuple>
 #include <memory>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -47,11 +47,11 @@ class GpuBackgroundStage {
   // 3 bytes each, rows contiguous with no padding, from byte frameOffset(i)) and writes
   // `masks` (camera i's, 1 byte per pixel, 0 or 255, from byte maskOffset(i)), updating
   // the models (adaptive) when `update`; the owner replays an update recording on the
-  // update frames (BackgroundOptions::updatesOn) and one without on the others. The caller makes the frames visible first (a barrier after
-  // its upload copy); record() ends with a barrier, so the masks and models are visible
-  // to whatever is recorded next. Every camera must have learnt; throws otherwise, or
-  // when a buffer is smaller than frameBytes() / maskBytes(). The buffers must outlive
-  // the recording's replays.
+  // update frames (BackgroundOptions::updatesOn) and one without on the others. The
+  // caller makes the frames visible first (a barrier after its upload copy); record()
+  // ends with a barrier, so the masks and models are visible to whatever is recorded
+  // next. Every camera must have learnt; throws otherwise, or when a buffer is smaller
+  // than frameBytes() / maskBytes(). The buffers must outlive the recording's replays.
   void record(gpu::Sequence& seq, const gpu::Buffer& frames, gpu::Buffer& masks,
               bool update = true);
 

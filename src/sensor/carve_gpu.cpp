@@ -174,8 +174,7 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
       scan_(context, scan_spv, 3, sizeof(ScanParams)),
       compact_(context, compact_spv, 4, sizeof(CompactParams)),
       scan_bindings_(scan_, {&counts_, &offsets_, &total_}),
-      compact_bindings_(
-          compact_, {&occupancy_, &offsets_, candidates_.get(), &out_voxels_}) {
+      compact_bindings_(compact_, {&occupancy_, &offsets_, candidates_.get(), &out_voxels_}) {
   const VkPhysicalDeviceLimits& limits = context_.impl().properties.limits;
   if (limits.maxUniformBufferRange < kPieceBytes)
     throw Error("GpuCarveStage: the device's uniform buffers hold " +

@@ -144,7 +144,8 @@ struct Sensor::Impl {
       frame(r).copyTo(into);
       return;
     }
-    const cv::Mat blocks = frame(cv::Rect(r.x * scale, r.y * scale, r.width * scale, r.height * scale));
+    const cv::Mat blocks =
+        frame(cv::Rect(r.x * scale, r.y * scale, r.width * scale, r.height * scale));
     cv::resize(blocks, into, into.size(), 0, 0, cv::INTER_AREA);
   }
   // The frames reduced by the image scale (sharing the caller's images at scale 1): both
@@ -177,9 +178,9 @@ struct Sensor::Impl {
   std::shared_ptr<GpuContext> gpu;
   std::vector<bool> learnt;
   std::size_t frames_since_learn = 0;  // frames processed since a camera last learnt
-  std::vector<cv::Mat> regions;  // per camera; empty when restrict_to_volume is off
+  std::vector<cv::Mat> regions;        // per camera; empty when restrict_to_volume is off
   std::vector<cv::Rect> upload_rects;  // per camera, in reduced pixels (uploadRect)
-  std::vector<cv::Mat> reduced;  // per camera, the last frame reduced
+  std::vector<cv::Mat> reduced;        // per camera, the last frame reduced
   SensorFrame frame;
 };
 
