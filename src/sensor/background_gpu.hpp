@@ -1,7 +1,8 @@
 #pragma once
 // The GPU background stage: one fixed-point model per camera on the device, and one
-// dispatch of shaders/background.comp per camera each frame, turning the BGR8 frames in
-// one buffer into 0/255 masks in another and updating the models in place. Its CPU twin
+// dispatch of shaders/background.comp for all cameras each frame, turning the BGR8 frames
+// in one buffer into 0/255 masks in another and, on the update frames
+// (BackgroundOptions::update_interval), updating the models in place. Its CPU twin
 // is BackgroundModel (hulltrack/background.hpp); on the same frames both give identical
 // masks and models (tests/test_background_gpu.cpp).
 #include <map>
