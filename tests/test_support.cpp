@@ -52,7 +52,11 @@ std::filesystem::path tempDir() {
 }
 
 int runCli(const std::string& args, std::string* output) {
-  const std::string cmd = std::string("\"") + HULLTRACK_CLI_PATH + "\" " + args + " 2>&1";
+  return runCommand(std::string("\"") + HULLTRACK_CLI_PATH + "\" " + args, output);
+}
+
+int runCommand(const std::string& command_line, std::string* output) {
+  const std::string cmd = command_line + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return -1;
   std::array<char, 4096> buf;

@@ -22,8 +22,10 @@ bool dataAvailable(std::string* why);
 // A fresh, empty temporary directory unique to the running test.
 std::filesystem::path tempDir();
 
-// Runs the hulltrack command line with `args`; returns the exit code and fills `output`
-// (stdout and stderr together).
+// Runs `command_line` through the shell; returns the exit code (-1 when it did not exit)
+// and fills `output` (stdout and stderr together).
+int runCommand(const std::string& command_line, std::string* output);
+// Runs the hulltrack command line with `args`, as runCommand.
 int runCli(const std::string& args, std::string* output);
 
 // OpenCV's projection of world points through `cam` (cv::projectPoints with the camera's
