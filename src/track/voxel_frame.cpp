@@ -30,6 +30,9 @@ int VoxelFrame::prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel
   // check in floating point that the box fits the occupancy grid (and an int).
   const Eigen::Vector3f origin = voxels[0];
   const float inv = float(1.0 / voxel_size);
+  auto lattice = [&](const Eigen::Vector3f& v) -> Eigen::Vector3i {
+    return ((v - origin) * inv).array().round().cast<int>();
+  };
   Eigen::Vector3f low = origin, high = origin;
   for (const Eigen::Vector3f& v : voxels) {
     low = low.cwiseMin(v);
@@ -37,12 +40,9 @@ int VoxelFrame::prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel
   }
   const Eigen::Array3d extent = ((high - low).cast<double>() / voxel_size).array() + 5;
   if (!(extent.maxCoeff() <= kMaxCellsPerAxis && extent.prod() <= double(kMaxCells))) return -1;
-  Eigen::Vector3i lo = Eigen::Vector3i::Constant(1 << 30), hi = -lo;
-  for (const Eigen::Vector3f& v : voxels) {
-    const Eigen::Vector3i c = ((v - origin) * inv).array().round().cast<int>();
-    lo = lo.cwiseMin(c);
-    hi = hi.cwiseMax(c);
-  }
+  // The lattice box is the float box's: subtracting, scaling by a positive factor and
+  // rounding all keep the order of each coordinate.
+  const Eigen::Vector3i lo = lattice(low), hi = lattice(high);
   // Two empty layers around the box so every neighbour lookup is in range.
   const Eigen::Vector3i dims = hi - lo + Eigen::Vector3i::Constant(5);
   const size_t cells = size_t(dims.x()) * dims.y() * dims.z();
@@ -53,9 +53,7 @@ int VoxelFrame::prepare(const std::vector<Eigen::Vector3f>& voxels, double voxel
   occupied_ = n;
   int first = 0;  // the voxel of the lowest cell
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3i c =
-        Eigen::Vector3i(((voxels[i] - origin) * inv).array().round().cast<int>()) - lo +
-        Eigen::Vector3i::Constant(2);
+    const Eigen::Vector3i c = lattice(voxels[i]) - lo + Eigen::Vector3i::Constant(2);
     cell_[i] = c.x() * sx + c.y() * sy + c.z() * sz;
     occupancy_[cell_[i]] = 1;
     if (cell_[i] < cell_[first]) first = i;
