@@ -54,20 +54,22 @@ std::set<int> parseFrameList(const std::string& text, int count) {
   return frames;
 }
 
+// Every tracker flag with its name in report.json.
+constexpr std::pair<unsigned, const char*> kFlagNames[] = {
+    {kTrackNoVoxels, "no_voxels"},
+    {kTrackSegmentWithoutVoxels, "segment_without_voxels"},
+    {kTrackJointLimit, "joint_limit"},
+    {kTrackVelocityLimit, "velocity_limit"},
+    {kTrackSelfCollision, "self_collision"},
+    {kTrackNotConverged, "not_converged"},
+    {kTrackNonFiniteStep, "non_finite_step"},
+    {kTrackBadVoxelSize, "bad_voxel_size"},
+    {kTrackNonFiniteVoxels, "non_finite_voxels"},
+    {kTrackVoxelsTooSpread, "voxels_too_spread"}};
+
 std::string flagNames(unsigned flags) {
-  static const std::pair<unsigned, const char*> names[] = {
-      {kTrackNoVoxels, "no_voxels"},
-      {kTrackSegmentWithoutVoxels, "segment_without_voxels"},
-      {kTrackJointLimit, "joint_limit"},
-      {kTrackVelocityLimit, "velocity_limit"},
-      {kTrackSelfCollision, "self_collision"},
-      {kTrackNotConverged, "not_converged"},
-      {kTrackNonFiniteStep, "non_finite_step"},
-      {kTrackBadVoxelSize, "bad_voxel_size"},
-      {kTrackNonFiniteVoxels, "non_finite_voxels"},
-      {kTrackVoxelsTooSpread, "voxels_too_spread"}};
   std::string out;
-  for (const auto& [bit, name] : names)
+  for (const auto& [bit, name] : kFlagNames)
     if (flags & bit) out += (out.empty() ? "" : ",") + std::string(name);
   return out;
 }
@@ -116,8 +118,8 @@ nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
   std::map<std::string, int> flag_counts;
   for (const PipelineFrame& f : r.frames) {
     if (!f.tracked || f.acquisition) continue;
-    for (unsigned bit = 1; bit <= kTrackVoxelsTooSpread; bit <<= 1)
-      if (f.track.flags & bit) ++flag_counts[flagNames(bit)];
+    for (const auto& [bit, name] : kFlagNames)
+      if (f.track.flags & bit) ++flag_counts[name];
     if (f.track.flags & kSuspectFlags)
       flagged.push_back({{"frame", f.index},
                          {"flags", flagNames(f.track.flags)},
