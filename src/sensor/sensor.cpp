@@ -3,7 +3,7 @@
 #include <chrono>
 #include <cstring>
 #include <opencv2/core/utility.hpp>
-#include <opencv2/imgproc.hpp>
+#include <opencv2/imgproc.hpp>  // cv::boundingRect
 
 #include "gpu/buffer.hpp"
 #include "gpu/sequence.hpp"
@@ -140,13 +140,12 @@ struct Sensor::Impl {
   void reduceInto(std::size_t c, const cv::Mat& frame, cv::Mat& out) const {
     const cv::Rect r = upload_rects[c];
     cv::Mat into = out(r);
-    if (scale == 1) {
-      frame(r).copyTo(into);
-      return;
-    }
     const cv::Mat blocks =
         frame(cv::Rect(r.x * scale, r.y * scale, r.width * scale, r.height * scale));
-    cv::resize(blocks, into, into.size(), 0, 0, cv::INTER_AREA);
+    if (scale == 1)
+      blocks.copyTo(into);  // reduceImage would only share `blocks`
+    else
+      reduceImage(blocks, scale, into);  // into `into`'s memory: the sizes match
   }
   // The frames reduced by the image scale (sharing the caller's images at scale 1): both
   // twins read these, so they see the same pixels.
