@@ -92,6 +92,53 @@ TEST(Sensor, GpuPipelineEqualsCpuTwinsFrameByFrame) {
   }
 }
 
+// Both twins update their background models on the same frames: the sensor keeps one
+// cadence for every camera (BackgroundOptions::update_interval 4, frames 0 and 4 since the
+// background was learnt). The scene brightens by 4 levels a frame, and an update moves a
+// background pixel all the way to the frame (learning_rate 0.25 x 4): a model updated
+// every frame follows the drift, one updated every 4th falls 12 levels behind by frame 3
+// and sees the whole volume's image change, so the twins' masks match only when they
+// update on the same frames.
+TEST(Sensor, BothTwinsUpdateTheModelsOnTheSameFrames) {
+  const Rig rig = makeBenchRig(4);
+  std::mt19937 rng(4);
+  std::vector<std::vector<cv::Mat>> learning(rig.size());
+  for (int k = 0; k < 4; ++k) {
+    const auto e = emptyScene(rig, rng);
+    for (std::size_t c = 0; c < rig.size(); ++c) learning[c].push_back(e[c]);
+  }
+  SensorOptions options;
+  options.background.learning_rate = 0.25;
+  SensorOptions every_frame = options;  // the same drift followed on every frame
+  every_frame.background.update_interval = 1;
+  every_frame.background.learning_rate = 1.0;
+  auto ctx = GpuContext::create({"", true});
+  Sensor gpu(rig, VoxelGrid::benchVolume(kTwoInch), options, ctx);
+  Sensor cpu(rig, VoxelGrid::benchVolume(kTwoInch), options, nullptr);
+  Sensor follower(rig, VoxelGrid::benchVolume(kTwoInch), every_frame, nullptr);
+  for (std::size_t c = 0; c < rig.size(); ++c) {
+    gpu.learnBackground(c, learning[c]);
+    cpu.learnBackground(c, learning[c]);
+    follower.learnBackground(c, learning[c]);
+  }
+  const std::vector<cv::Mat> empty = emptyScene(rig, rng);
+  std::size_t behind = 0;  // foreground pixels of the twins' frame 3 that the follower has not
+  for (int frame = 0; frame < 6; ++frame) {
+    std::vector<cv::Mat> frames;
+    for (const cv::Mat& e : empty) frames.push_back(e + cv::Scalar::all(4 * frame));
+    const SensorFrame& g = gpu.process(frames);
+    const SensorFrame& c = cpu.process(frames);
+    const SensorFrame& f = follower.process(frames);
+    for (std::size_t k = 0; k < rig.size(); ++k) {
+      ASSERT_EQ(cv::countNonZero(g.masks[k] != c.masks[k]), 0)
+          << "camera " << k << " frame " << frame;
+      if (frame == 3) behind += cv::countNonZero(c.masks[k] & ~f.masks[k]);
+    }
+  }
+  EXPECT_GT(behind, 10000u) << "the cadence did not show in the masks";
+  EXPECT_EQ(ctx->validationMessages(), 0u);
+}
+
 // Restricting the work to the image of the capture volume changes nothing a voxel can
 // see: the same hull, the same masks inside the regions, nothing outside them; and the
 // regions are a fraction of the images on the bench rig.
