@@ -2,7 +2,8 @@
 // 4 pixels per invocation) against the least a shader must do per frame, reading the
 // BGR8 frames and writing the masks and nothing else (4 or 16 pixels per invocation),
 // and against the real shader's memory traffic without its arithmetic, over the same
-// pixels in one dispatch. `pixels` is 4 x 640 x 480 (whole images) or 552,960 (45 %, what the sensor
+// pixels in one dispatch; and the real shader's classify-only pipeline, which the frames
+// between model updates run (BackgroundOptions::update_interval). `pixels` is 4 x 640 x 480 (whole images) or 552,960 (45 %, what the sensor
 // classifies on the bench rig). Synthetic data: on lavapipe every branch runs masked, so
 // the cost hardly depends on the pixel values.
 #include <benchmark/benchmark.h>
@@ -55,7 +56,9 @@ struct Buffers {
   gpu::Buffer frames, masks, means, whitening, groups;
 };
 
-enum class Shader { Floor4, Floor16, ModelIo, Background4 };
+// Background4ClassifyOnly: the real shader's pipeline of the frames between model
+// updates (its specialization constant kUpdateModel false: no update, no write-back).
+enum class Shader { Floor4, Floor16, ModelIo, Background4, Background4ClassifyOnly };
 
 void BM_Background(benchmark::State& state, Shader shader) {
   const uint32_t pixels = uint32_t(state.range(0));
@@ -72,10 +75,14 @@ void BM_Background(benchmark::State& state, Shader shader) {
   const BackgroundParams params{fp.detect_shadows,    fp.shadow_lo_q10, fp.shadow_hi_q10,
                                 fp.shadow_chroma_q10, fp.rate_q12,      group_count,
                                 fp.shadow_noise_q6};
-  if (shader == Shader::Background4) b.fullGroups();
+  const bool background = shader == Shader::Background4 || shader == Shader::Background4ClassifyOnly;
+  if (background) b.fullGroups();
   const void* push = floor ? static_cast<const void*>(&group_count) : static_cast<const void*>(&params);
   const std::size_t push_bytes = floor ? 4 : sizeof params;
-  gpu::Kernel kernel(ctx, spirv, floor ? 2 : 5, uint32_t(push_bytes));
+  const uint32_t classify_only[] = {0};  // kUpdateModel = false
+  gpu::Kernel kernel(ctx, spirv, floor ? 2 : 5, uint32_t(push_bytes), 0,
+                     shader == Shader::Background4ClassifyOnly ? std::span<const uint32_t>(classify_only)
+                                                               : std::span<const uint32_t>());
   const std::vector<const gpu::Buffer*> buffers =
       floor ? std::vector<const gpu::Buffer*>{&b.frames, &b.masks}
             : std::vector<const gpu::Buffer*>{&b.frames, &b.masks, &b.means, &b.whitening, &b.groups};
@@ -103,6 +110,7 @@ HT_FLOOR(floor_read_frames_write_masks, Shader::Floor4);
 HT_FLOOR(floor_16px_per_invocation, Shader::Floor16);
 HT_FLOOR(model_io_no_arithmetic, Shader::ModelIo);
 HT_FLOOR(background_4px, Shader::Background4);
+HT_FLOOR(background_4px_classify_only, Shader::Background4ClassifyOnly);
 // Tried and dropped (README, sensor section): the background shader at 16 pixels per
 // invocation, with 16-byte frame and mask accesses and a quarter of the list entries,
 // was slower than background_4px in every A/B run; its copy of the shader is gone.

@@ -5,7 +5,9 @@
 // whole sensor, on the Vulkan device (lavapipe on CI) and on the CPU twins in the same run, plus
 // OpenCV's MOG2 on the same four frames as the peer a user would otherwise pick. The sensor runs at
 // the image scale the pipeline picks (auto: s = 2 at two-inch and one-inch on this rig, 1 at
-// half-inch); the *_full rows run two-inch and one-inch at full resolution (s = 1) beside it.
+// half-inch); the *_full rows run two-inch and one-inch at full resolution (s = 1) beside it,
+// the *_update_every_frame rows update the background model on every frame instead of every
+// 4th, and BM_CarvePasses times the GPU carving's passes alone.
 // Compare them within one run with
 // --benchmark_enable_random_interleaving --benchmark_repetitions=N.
 //
@@ -16,9 +18,11 @@
 #include <map>
 #include <opencv2/video/background_segm.hpp>
 
+#include "gpu/sequence.hpp"
 #include "hulltrack/pipeline.hpp"
 #include "hulltrack/sensor.hpp"
 #include "hulltrack/synth.hpp"
+#include "sensor/carve_gpu.hpp"
 
 namespace hulltrack {
 namespace {
@@ -54,11 +58,15 @@ std::shared_ptr<GpuContext> gpu() {
   return ctx;
 }
 
-void BM_Sensor(benchmark::State& state, bool use_gpu, double voxel_size, int image_scale) {
+// `update_interval`: BackgroundOptions' (the *_update_every_frame rows set 1 against the
+// default's 4, to time what the update cadence saves).
+void BM_Sensor(benchmark::State& state, bool use_gpu, double voxel_size, int image_scale,
+               int update_interval = BackgroundOptions{}.update_interval) {
   const BenchScene& s = scene();
   std::shared_ptr<GpuContext> ctx = use_gpu ? gpu() : nullptr;
   SensorOptions options;
   options.image_scale = image_scale;
+  options.background.update_interval = update_interval;
   Sensor sensor(s.rig, VoxelGrid::benchVolume(voxel_size), options, ctx);
   for (std::size_t c = 0; c < s.rig.size(); ++c) sensor.learnBackground(c, s.empty[c]);
   sensor.process(s.frame);  // warm-up: first submission, page faults
@@ -86,6 +94,37 @@ void BM_Sensor(benchmark::State& state, bool use_gpu, double voxel_size, int ima
   for (const cv::Mat& r : sensor.regions()) classified += cv::countNonZero(r);
   state.counters["classified_px"] = classified;
   state.SetLabel(sensor.deviceName() + ", image scale " + std::to_string(sensor.imageScale()));
+}
+
+// The GPU carving stage alone on the sensor's masks of the bench frame, each pass timed
+// by GPU timestamps (counters carve_ms, scan_ms, compact_ms; the benchmark's own time
+// includes the submission and the host's wait).
+void BM_CarvePasses(benchmark::State& state, double voxel_size) {
+  const BenchScene& s = scene();
+  SensorOptions options;
+  options.image_scale = kAutoImageScale;
+  Sensor sensor(s.rig, VoxelGrid::benchVolume(voxel_size), options, nullptr);
+  for (std::size_t c = 0; c < s.rig.size(); ++c) sensor.learnBackground(c, s.empty[c]);
+  const SensorFrame& frame = sensor.process(s.frame);
+  std::vector<cv::Mat> masks;
+  for (const cv::Mat& m : frame.masks) masks.push_back(m.clone());
+  detail::GpuCarveStage carve(*gpu(), sensor.lut());
+  carve.setMasks(masks);
+  gpu::Sequence seq(*gpu());
+  seq.begin();
+  seq.timestamp("start");
+  carve.record(seq, true);
+  seq.end();
+  seq.run();  // warm-up
+  std::map<std::string, double> ms;
+  for (auto _ : state) {
+    seq.run();
+    for (const gpu::Sequence::Timing& t : seq.timings()) ms[t.label] += t.ms;
+  }
+  for (const char* pass : {"carve", "scan", "compact"})
+    state.counters[std::string(pass) + "_ms"] = ms[pass] / double(state.iterations());
+  state.counters["voxels"] = double(frame.voxels.size());
+  state.SetLabel(gpu()->device().name + ", image scale " + std::to_string(sensor.imageScale()));
 }
 
 void BM_Mog2FourCameras(benchmark::State& state) {
@@ -120,6 +159,15 @@ HULLTRACK_SENSOR_CASE(cpu_two_inch_full, false, kTwoInch, 1);
 HULLTRACK_SENSOR_CASE(cpu_one_inch, false, kOneInch, kAutoImageScale);
 HULLTRACK_SENSOR_CASE(cpu_one_inch_full, false, kOneInch, 1);
 HULLTRACK_SENSOR_CASE(cpu_half_inch, false, kHalfInch, kAutoImageScale);
+BENCHMARK_CAPTURE(BM_Sensor, gpu_two_inch_update_every_frame, true, kTwoInch, kAutoImageScale, 1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Sensor, cpu_two_inch_update_every_frame, false, kTwoInch, kAutoImageScale, 1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_CarvePasses, two_inch, kTwoInch)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_CarvePasses, one_inch, kOneInch)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_CarvePasses, half_inch, kHalfInch)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Mog2FourCameras)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

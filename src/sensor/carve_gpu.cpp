@@ -239,7 +239,10 @@ void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
   window_bits_.flushHostWrites();
 }
 
-void GpuCarveStage::record(gpu::Sequence& seq) const {
+void GpuCarveStage::record(gpu::Sequence& seq, bool timestamps) const {
+  auto mark = [&](const char* pass) {
+    if (timestamps) seq.timestamp(pass);
+  };
   const uint32_t invocations = padded_words_ / kWordsPerInvocation;
   for (std::size_t d = 0; d < carve_bindings_.size(); ++d) {
     const std::size_t first = d * kPiecesPerDispatch;
@@ -259,10 +262,12 @@ void GpuCarveStage::record(gpu::Sequence& seq) const {
     seq.dispatch(carve_, *carve_bindings_[d], &carve, sizeof carve,
                  groups(invocations, kCarveGroup));
     seq.barrier();
+    mark("carve");
   }
   const ScanParams scan{invocations};
   seq.dispatch(scan_, scan_bindings_, &scan, sizeof scan, 1);
   seq.barrier();
+  mark("scan");
   const CompactParams compact{invocations,
                               uint32_t(grid_.nx),
                               uint32_t(grid_.ny),
@@ -273,6 +278,7 @@ void GpuCarveStage::record(gpu::Sequence& seq) const {
   seq.dispatch(compact_, compact_bindings_, &compact, sizeof compact,
                groups(invocations, kCompactGroup));
   seq.barrier();
+  mark("compact");
 }
 
 std::size_t GpuCarveStage::occupiedCount() const {

@@ -28,8 +28,10 @@ class GpuCarveStage {
   // the carve passes read as uniform buffers (see shaders/carve.comp). Call before each
   // replay of the recorded work.
   void setMasks(const std::vector<cv::Mat>& masks);
-  // Records the carve passes, scan and compact, with barriers, into `seq`.
-  void record(gpu::Sequence& seq) const;
+  // Records the carve passes, scan and compact, with barriers, into `seq`; with
+  // `timestamps`, a GPU timestamp after each ("carve" per carve dispatch, "scan",
+  // "compact"), so that Sequence::timings() times the passes (bench_sensor).
+  void record(gpu::Sequence& seq, bool timestamps = false) const;
   // After the recorded work has run: the occupied voxels.
   std::size_t occupiedCount() const;
   void read(VoxelList& out) const;
