@@ -90,7 +90,8 @@ struct BackgroundOptions {
   // The model is updated on every update_interval-th frame only, by learning_rate *
   // update_interval (at most 1), so it follows drift as fast as one updated every frame.
   // The frames between are only classified: the GPU stage then writes no model back,
-  // which on lavapipe is about a sixth of the stage's time. 1 updates every frame.
+  // which on lavapipe saves about a fifth of the dispatch (bench_floor's
+  // background_4px_classify_only). 1 updates every frame.
   int update_interval = 4;
   // Whether the `frame`-th frame classified since learning (from 0) updates the model.
   bool updatesOn(std::size_t frame) const {
