@@ -194,16 +194,22 @@ void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, g
   const gpu::Bindings& bindings = bindingsFor(kernel, frames, masks);
   const BackgroundFixedPoint fp = toFixedPoint(options_);
   // One dispatch for all cameras (each dispatch costs lavapipe a round of its thread
-  // pool): their lists, one after the other.
-  std::vector<uint32_t> all;
-  for (const std::vector<uint32_t>& list : lists_) all.insert(all.end(), list.begin(), list.end());
-  if (!all.empty()) {
+  // pool): their lists, one after the other, uploaded by the first recording (the regions
+  // are fixed from then on; the owner records one sequence with the update, one without).
+  std::size_t count = 0;
+  for (const std::vector<uint32_t>& list : lists_) count += list.size();
+  if (count > 0 && !recorded_) {
+    std::vector<uint32_t> all;
+    all.reserve(count);
+    for (const std::vector<uint32_t>& list : lists_) all.insert(all.end(), list.begin(), list.end());
     upload(context_, all.data(), all.size() * sizeof(uint32_t), groups_, 0);
+  }
+  if (count > 0) {
     const Params params{fp.detect_shadows,    fp.shadow_lo_q10, fp.shadow_hi_q10,
-                        fp.shadow_chroma_q10, fp.rate_q12,      uint32_t(all.size()),
+                        fp.shadow_chroma_q10, fp.rate_q12,      uint32_t(count),
                         fp.shadow_noise_q6};
     seq.dispatch(kernel, bindings, &params, sizeof params,
-                 uint32_t((all.size() + kGroupSize - 1) / kGroupSize));
+                 uint32_t((count + kGroupSize - 1) / kGroupSize));
   }
   seq.barrier();
   recorded_ = true;
