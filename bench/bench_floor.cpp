@@ -31,7 +31,7 @@ std::shared_ptr<GpuContext> gpu() {
 // Push constants of shaders/background.comp.
 struct BackgroundParams {
   uint32_t detect_shadows, shadow_lo_q10, shadow_hi_q10, shadow_chroma_q10, rate_q12;
-  uint32_t group_count, shadow_noise_q6;
+  uint32_t group_count, shadow_noise_q6, certain_q2;
 };
 
 struct Buffers {
@@ -74,7 +74,7 @@ void BM_Background(benchmark::State& state, Shader shader) {
   const BackgroundFixedPoint fp = toFixedPoint(BackgroundOptions{});
   const BackgroundParams params{fp.detect_shadows,    fp.shadow_lo_q10, fp.shadow_hi_q10,
                                 fp.shadow_chroma_q10, fp.rate_q12,      group_count,
-                                fp.shadow_noise_q6};
+                                fp.shadow_noise_q6,   fp.certain_q2};
   const bool background = shader == Shader::Background4 || shader == Shader::Background4ClassifyOnly;
   if (background) b.fullGroups();
   const void* push = floor ? static_cast<const void*>(&group_count) : static_cast<const void*>(&params);

@@ -46,47 +46,52 @@ layout(push_constant) uniform Params {
   uint rate_q12;
   uint group_count;  // entries of groups
   uint shadow_noise_q6;
+  // Squared quarter-level distance within which a pixel is background by its mean alone.
+  uint certain_q2;
 };
 
 int lowHalf(uint w) { return int(w << 16) >> 16; }  // sign-extended int16
 int highHalf(uint w) { return int(w) >> 16; }
 
-// Classifies one pixel of colour `colour` (B, G, R) against its mean (words m_lo, m_hi,
-// updated in place by the adaptive step) and whitening (words w0 w1 w2); returns 255 or
-// 0. Written with vectors and no dynamically indexed local arrays: lavapipe (llvmpipe)
-// would spill those to memory.
-uint classifyPixel(ivec3 colour, inout uint m_lo, inout uint m_hi, uint w0, uint w1, uint w2) {
-  const ivec3 mean = ivec3(int(m_lo & 0xFFFFu), int(m_lo >> 16), int(m_hi & 0xFFFFu));
-  const ivec3 d = colour * 256 - mean;
-  const ivec3 q = (d + 32) >> 6;  // arithmetic shift: quarter levels
+// The colour difference of a pixel to its mean, d = 256 colour - mean, and its quarter
+// levels q = (d + 32) >> 6 (arithmetic shift), from the mean's words.
+ivec3 meanOf(uint m_lo, uint m_hi) {
+  return ivec3(int(m_lo & 0xFFFFu), int(m_lo >> 16), int(m_hi & 0xFFFFu));
+}
+ivec3 quarterLevels(ivec3 d) { return (d + 32) >> 6; }
+uint squaredLength(ivec3 q) { return uint(q.x * q.x + q.y * q.y + q.z * q.z); }
+
+// Whether a pixel of quarter-level difference q is a candidate (header comment, step 1),
+// by its whitening words w0 w1 w2. Written with vectors and no dynamically indexed local
+// arrays: lavapipe (llvmpipe) would spill those to memory.
+bool candidate(ivec3 q, uint w0, uint w1, uint w2) {
   const ivec3 e = abs(ivec3(lowHalf(w0) * q.x + highHalf(w0) * q.y + lowHalf(w1) * q.z,
                             highHalf(w1) * q.y + lowHalf(w2) * q.z, highHalf(w2) * q.z));
-  bool candidate = max(e.x, max(e.y, e.z)) > (1 << 17);
-  if (!candidate) {
-    const ivec3 g = e >> 3;
-    candidate = g.x * g.x + g.y * g.y + g.z * g.z > (1 << 28);
-  }
-  if (!candidate) {
-    if (kUpdateModel) {
-      // sign(0) = 0 and the step of d = 0 is 0, as the CPU twin's d < 0 ? -step : step.
-      const ivec3 updated = mean + sign(d) * ((abs(d) * int(rate_q12) + 2048) >> 12);
-      m_lo = uint(updated.x) | (uint(updated.y) << 16);
-      m_hi = uint(updated.z) | (m_hi & 0xFFFF0000u);
-    }
-    return 0u;
-  }
-  if (detect_shadows != 0u) {
-    const uvec3 mi = (uvec3(mean) + 128u) >> 8;
-    const uvec3 c = uvec3(colour);
-    const uint s_i = c.x + c.y + c.z;
-    const uint s_m = mi.x + mi.y + mi.z;
-    if (s_i < s_m && 1024u * s_i >= shadow_lo_q10 * s_m && 1024u * s_i <= shadow_hi_q10 * s_m) {
-      const uvec3 diff = uvec3(abs(ivec3(c * s_m) - ivec3(mi * s_i)));
-      const uint bound = shadow_chroma_q10 * s_i * s_m + shadow_noise_q6 * (m_hi >> 16) * s_m;
-      if (all(lessThanEqual(1024u * diff, uvec3(bound)))) return 0u;
-    }
-  }
-  return 255u;
+  if (max(e.x, max(e.y, e.z)) > (1 << 17)) return true;
+  const ivec3 g = e >> 3;
+  return g.x * g.x + g.y * g.y + g.z * g.z > (1 << 28);
+}
+
+// Whether a candidate pixel of colour `colour` is a shadow of its mean (step 2).
+bool shadow(ivec3 colour, ivec3 mean, uint m_hi) {
+  if (detect_shadows == 0u) return false;
+  const uvec3 mi = (uvec3(mean) + 128u) >> 8;
+  const uvec3 c = uvec3(colour);
+  const uint s_i = c.x + c.y + c.z;
+  const uint s_m = mi.x + mi.y + mi.z;
+  if (!(s_i < s_m && 1024u * s_i >= shadow_lo_q10 * s_m && 1024u * s_i <= shadow_hi_q10 * s_m))
+    return false;
+  const uvec3 diff = uvec3(abs(ivec3(c * s_m) - ivec3(mi * s_i)));
+  const uint bound = shadow_chroma_q10 * s_i * s_m + shadow_noise_q6 * (m_hi >> 16) * s_m;
+  return all(lessThanEqual(1024u * diff, uvec3(bound)));
+}
+
+// The adaptive update of a background pixel's mean words (step 4): sign(0) = 0 and the
+// step of d = 0 is 0, as the CPU twin's d < 0 ? -step : step.
+void update(ivec3 mean, ivec3 d, inout uint m_lo, inout uint m_hi) {
+  const ivec3 updated = mean + sign(d) * ((abs(d) * int(rate_q12) + 2048) >> 12);
+  m_lo = uint(updated.x) | (uint(updated.y) << 16);
+  m_hi = uint(updated.z) | (m_hi & 0xFFFF0000u);
 }
 
 void main() {
@@ -107,14 +112,36 @@ void main() {
   const ivec3 p2 = n >= 3u ? ivec3((w1 >> 16) & 0xFFu, w1 >> 24, w2 & 0xFFu) : ivec3(0);
   const ivec3 p3 = n >= 4u ? ivec3((w2 >> 8) & 0xFFu, (w2 >> 16) & 0xFFu, w2 >> 24) : ivec3(0);
   uvec4 ma = means[group * 2u], mb = means[group * 2u + 1u];
-  const uvec4 wa = whitening[group * 3u], wb = whitening[group * 3u + 1u],
-              wc = whitening[group * 3u + 2u];
-  uint mask = classifyPixel(p0, ma.x, ma.y, wa.x, wa.y, wa.z);
-  mask |= classifyPixel(p1, ma.z, ma.w, wa.w, wb.x, wb.y) << 8;
-  mask |= classifyPixel(p2, mb.x, mb.y, wb.z, wb.w, wc.x) << 16;
-  mask |= classifyPixel(p3, mb.z, mb.w, wc.y, wc.z, wc.w) << 24;
+  const ivec3 mean0 = meanOf(ma.x, ma.y), mean1 = meanOf(ma.z, ma.w), mean2 = meanOf(mb.x, mb.y),
+              mean3 = meanOf(mb.z, mb.w);
+  const ivec3 d0 = p0 * 256 - mean0, d1 = p1 * 256 - mean1, d2 = p2 * 256 - mean2,
+              d3 = p3 * 256 - mean3;
+  const ivec3 q0 = quarterLevels(d0), q1 = quarterLevels(d1), q2 = quarterLevels(d2),
+              q3 = quarterLevels(d3);
+  // Pixels within certain_q2 of their mean are background whatever their whitening (the
+  // floor bounds every whitening matrix; BackgroundFixedPoint::certain_q2), so a group of
+  // such pixels, most of the image, skips the whitening's three 16-byte loads (on
+  // lavapipe the loads of the lanes that skip them are not made).
+  const uvec4 near =
+      uvec4(squaredLength(q0), squaredLength(q1), squaredLength(q2), squaredLength(q3));
+  bvec4 cand = bvec4(false);
+  if (any(greaterThan(near, uvec4(certain_q2)))) {
+    const uvec4 wa = whitening[group * 3u], wb = whitening[group * 3u + 1u],
+                wc = whitening[group * 3u + 2u];
+    cand = bvec4(candidate(q0, wa.x, wa.y, wa.z), candidate(q1, wa.w, wb.x, wb.y),
+                 candidate(q2, wb.z, wb.w, wc.x), candidate(q3, wc.y, wc.z, wc.w));
+  }
+  uint mask = 0u;
+  if (cand.x && !shadow(p0, mean0, ma.y)) mask |= 0xFFu;
+  if (cand.y && !shadow(p1, mean1, ma.w)) mask |= 0xFF00u;
+  if (cand.z && !shadow(p2, mean2, mb.y)) mask |= 0xFF0000u;
+  if (cand.w && !shadow(p3, mean3, mb.w)) mask |= 0xFF000000u;
   if (n < 4u) mask &= (1u << (8u * n)) - 1u;
   if (kUpdateModel) {
+    if (!cand.x) update(mean0, d0, ma.x, ma.y);
+    if (!cand.y) update(mean1, d1, ma.z, ma.w);
+    if (!cand.z) update(mean2, d2, mb.x, mb.y);
+    if (!cand.w) update(mean3, d3, mb.z, mb.w);
     means[group * 2u] = ma;
     means[group * 2u + 1u] = mb;
   }

@@ -250,6 +250,64 @@ TEST(Background, UpdateArithmeticIsTheDocumentedFixedPoint) {
   EXPECT_EQ(l, (cv::Vec<int16_t, 6>(2731, 0, 0, 2731, 0, 2731)));
 }
 
+// Every colour in the cube of +-13 levels around a noiseless grey, one per pixel of a
+// 27 x 27 x 27-pixel image (the deviation (b, g, r) at pixel b + 27 (g + 27 r)), and the
+// constant empty scene it deviates from.
+cv::Mat deviationCube(int grey) {
+  cv::Mat f(27 * 27, 27, CV_8UC3);
+  for (int r = 0; r < 27; ++r)
+    for (int g = 0; g < 27; ++g)
+      for (int b = 0; b < 27; ++b)
+        f.at<cv::Vec3b>(g + 27 * r, b) = cv::Vec3b(uint8_t(grey + b - 13), uint8_t(grey + g - 13),
+                                                   uint8_t(grey + r - 13));
+  return f;
+}
+
+TEST(Background, CertainRadiusHoldsNoCandidate) {
+  // The shortcut the GPU stage takes (BackgroundFixedPoint::certain_q2): a pixel whose
+  // quarter-level difference q has q . q <= certain_q2 is background without its
+  // whitening. The tightest whitening is a noiseless pixel's (Q = I / min_threshold^2),
+  // and there q = 4 d exactly, so every colour of the cube within the radius must be
+  // background, and some just outside it (the floor's 12 levels) foreground.
+  for (double floor : {12.0, 5.0, 9.5}) {
+    BackgroundOptions o;
+    o.min_threshold = floor;
+    o.detect_shadows = false;
+    o.learning_rate = 0;
+    const uint32_t certain = toFixedPoint(o).certain_q2;
+    const int grey = 128;
+    const int reach = std::min(13, int(floor) + 1);
+    std::vector<cv::Mat> empty(3, cv::Mat(27 * 27, 27, CV_8UC3, cv::Scalar::all(grey)));
+    BackgroundModel model(o);
+    model.learn(empty);
+    cv::Mat mask;
+    model.classify(deviationCube(grey), mask);
+    int inside = 0, outside_foreground = 0;
+    for (int r = 0; r < 27; ++r)
+      for (int g = 0; g < 27; ++g)
+        for (int b = 0; b < 27; ++b) {
+          const int db = b - 13, dg = g - 13, dr = r - 13;
+          const uint32_t q2 = uint32_t(16 * (db * db + dg * dg + dr * dr));
+          const bool fg = mask.at<uint8_t>(g + 27 * r, b) != 0;
+          if (q2 <= certain) {
+            ++inside;
+            EXPECT_FALSE(fg) << "floor " << floor << ": (" << db << ", " << dg << ", " << dr
+                             << ") is within the certain radius but a candidate";
+          } else if (fg && q2 <= uint32_t(16 * reach * reach)) {
+            ++outside_foreground;
+          }
+        }
+    EXPECT_GT(inside, 100) << floor;
+    // The radius is the floor's to within a level: a colour a level beyond it differs.
+    EXPECT_GT(outside_foreground, 0) << floor;
+    EXPECT_GE(double(certain), 16 * (floor - 0.2) * (floor - 0.2)) << floor;
+  }
+  // A floor of about a level would let the Q15 whitening clamp: no shortcut but q = 0.
+  BackgroundOptions one;
+  one.min_threshold = 1.0;
+  EXPECT_EQ(toFixedPoint(one).certain_q2, 0u);
+}
+
 TEST(Background, RefusesBadInput) {
   BackgroundOptions o;
   std::string why;

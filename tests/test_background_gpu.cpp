@@ -80,6 +80,54 @@ TEST(BackgroundGpu, MasksAndModelsEqualTheCpuTwin) {
   EXPECT_EQ(ctx->validationMessages(), 0u);
 }
 
+TEST(BackgroundGpu, CertainRadiusShortcutKeepsTheCpuTwinsMasks) {
+  // Colours in a cube of +-13 levels about each mean, so that groups of 4 pixels fall
+  // inside the certain radius (BackgroundFixedPoint::certain_q2, where the shader skips
+  // the whitening), outside it, and across it, over a noiseless and a noisy background:
+  // the masks and updated models must be the CPU twin's, which never takes the shortcut.
+  auto ctx = GpuContext::create({"", true});
+  const cv::Size size(27, 27 * 27);
+  BackgroundOptions options;
+  options.learning_rate = 0.05;
+  options.update_interval = 1;
+  detail::GpuBackgroundStage gpu(*ctx, {size, size}, options);
+  std::vector<BackgroundModel> cpu(2, BackgroundModel(options));
+  cv::RNG rng(5);
+  for (std::size_t c = 0; c < 2; ++c) {
+    std::vector<cv::Mat> empty;
+    for (int k = 0; k < 10; ++k) {
+      cv::Mat f(size, CV_8UC3, cv::Scalar::all(128));
+      if (c == 1) {
+        cv::Mat noise(size, CV_8UC3);
+        rng.fill(noise, cv::RNG::UNIFORM, 0, 7);
+        f += noise;
+      }
+      empty.push_back(f);
+    }
+    gpu.learn(c, empty);
+    cpu[c].learn(empty);
+  }
+  cv::Mat cube(size, CV_8UC3);
+  for (int r = 0; r < 27; ++r)
+    for (int g = 0; g < 27; ++g)
+      for (int b = 0; b < 27; ++b)
+        cube.at<cv::Vec3b>(g + 27 * r, b) =
+            cv::Vec3b(uint8_t(115 + b), uint8_t(115 + g), uint8_t(115 + r));
+  for (int frame = 0; frame < 3; ++frame) {
+    const std::vector<cv::Mat> masks = gpu.classify({cube, cube});
+    for (std::size_t c = 0; c < 2; ++c) {
+      cv::Mat expected;
+      cpu[c].classify(cube, expected);
+      ASSERT_EQ(cv::countNonZero(masks[c] != expected), 0) << "camera " << c << " frame " << frame;
+      EXPECT_GT(cv::countNonZero(expected), 1000) << c;
+      EXPECT_GT(int(expected.total()) - cv::countNonZero(expected), 1000) << c;
+    }
+  }
+  for (std::size_t c = 0; c < 2; ++c)
+    EXPECT_EQ(cv::countNonZero(gpu.means(c).reshape(1) != cpu[c].means().reshape(1)), 0) << c;
+  EXPECT_EQ(ctx->validationMessages(), 0u);
+}
+
 // The sensor's regions: only the pixels of a region (whole groups of 4 in row-major
 // order) are classified, by both twins alike; outside it the masks are 0 and the models
 // keep what they learnt.

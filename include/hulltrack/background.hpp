@@ -165,6 +165,12 @@ struct BackgroundFixedPoint {
   uint32_t shadow_chroma_q10;  // round(shadow_max_chroma * 1024)
   uint32_t shadow_noise_q6;    // round(shadow_noise_sigmas * 64)
   uint32_t rate_q12;           // round(min(1, learning_rate * update_interval) * 4096)
+  // A pixel with q . q <= certain_q2 (step 1's quarter levels) is never a candidate,
+  // whatever its whitening, so a twin may skip the whitening there (the GPU stage does):
+  // the floor makes Q <= I / min_threshold^2, so every stored L (Q15, rounded) has a norm
+  // of at most 32768 / min_threshold + 1.25, and |E| <= 2^17 rules out both tests. 0
+  // (no shortcut but q = 0) when min_threshold <= 1.0001, where entries of L may clamp.
+  uint32_t certain_q2;
 };
 BackgroundFixedPoint toFixedPoint(const BackgroundOptions& options);
 

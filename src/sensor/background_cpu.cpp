@@ -54,6 +54,20 @@ bool BackgroundOptions::isValid(std::string* why) const {
   return true;
 }
 
+namespace {
+
+// BackgroundFixedPoint::certain_q2: |E| <= norm |q| <= 2^17 for |q|^2 <= (2^17 / norm)^2,
+// with the norm bound widened by a millionth for the learning's floating point and the
+// square's floor lowered by one for its own.
+uint32_t certainQ2(double min_threshold) {
+  if (!(min_threshold > 1.0001)) return 0;
+  const double norm = 32768.0 / min_threshold * (1 + 1e-6) + 1.25;
+  const double radius = 131072.0 / norm;
+  return uint32_t(std::floor(radius * radius)) - 1;
+}
+
+}  // namespace
+
 BackgroundFixedPoint toFixedPoint(const BackgroundOptions& o) {
   return BackgroundFixedPoint{
       .detect_shadows = o.detect_shadows ? 1u : 0u,
@@ -62,6 +76,7 @@ BackgroundFixedPoint toFixedPoint(const BackgroundOptions& o) {
       .shadow_chroma_q10 = q(o.shadow_max_chroma, 1024.0),
       .shadow_noise_q6 = q(o.shadow_noise_sigmas, 64.0),
       .rate_q12 = q(std::min(1.0, o.learning_rate * std::max(1, o.update_interval)), 4096.0),
+      .certain_q2 = certainQ2(o.min_threshold),
   };
 }
 

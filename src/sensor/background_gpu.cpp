@@ -13,7 +13,7 @@ namespace {
 // Push constants of shaders/background.comp, in its order.
 struct Params {
   uint32_t detect_shadows, shadow_lo_q10, shadow_hi_q10, shadow_chroma_q10, rate_q12;
-  uint32_t group_count, shadow_noise_q6;
+  uint32_t group_count, shadow_noise_q6, certain_q2;
 };
 
 constexpr uint32_t kGroupSize = 256;  // local_size_x: invocations of 4 pixels each
@@ -207,7 +207,7 @@ void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, g
   if (count > 0) {
     const Params params{fp.detect_shadows,    fp.shadow_lo_q10, fp.shadow_hi_q10,
                         fp.shadow_chroma_q10, fp.rate_q12,      uint32_t(count),
-                        fp.shadow_noise_q6};
+                        fp.shadow_noise_q6,   fp.certain_q2};
     seq.dispatch(kernel, bindings, &params, sizeof params,
                  uint32_t((count + kGroupSize - 1) / kGroupSize));
   }
