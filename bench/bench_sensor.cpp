@@ -7,7 +7,7 @@
 // the image scale the pipeline picks (auto: s = 2 at two-inch and one-inch on this rig, 1 at
 // half-inch); the *_full rows run two-inch and one-inch at full resolution (s = 1) beside it,
 // the *_update_every_frame rows update the background model on every frame instead of every
-// 4th, and BM_CarvePasses times the GPU carving's passes alone.
+// 4th, and BM_CarvePasses times the GPU carving's dispatches alone.
 // Compare them within one run with
 // --benchmark_enable_random_interleaving --benchmark_repetitions=N.
 //
@@ -96,9 +96,9 @@ void BM_Sensor(benchmark::State& state, bool use_gpu, double voxel_size, int ima
   state.SetLabel(sensor.deviceName() + ", image scale " + std::to_string(sensor.imageScale()));
 }
 
-// The GPU carving stage alone on the sensor's masks of the bench frame, each pass timed
-// by GPU timestamps (counters carve_ms, scan_ms, compact_ms; the benchmark's own time
-// includes the submission and the host's wait).
+// The GPU carving stage alone on the sensor's masks of the bench frame, its dispatches
+// (carving and listing the voxels) timed by GPU timestamps (counter carve_ms; the
+// benchmark's own time includes the submission and the host's wait).
 void BM_CarvePasses(benchmark::State& state, double voxel_size) {
   const BenchScene& s = scene();
   SensorOptions options;
@@ -121,8 +121,7 @@ void BM_CarvePasses(benchmark::State& state, double voxel_size) {
     seq.run();
     for (const gpu::Sequence::Timing& t : seq.timings()) ms[t.label] += t.ms;
   }
-  for (const char* pass : {"carve", "scan", "compact"})
-    state.counters[std::string(pass) + "_ms"] = ms[pass] / double(state.iterations());
+  state.counters["carve_ms"] = ms["carve"] / double(state.iterations());
   state.counters["voxels"] = double(frame.voxels.size());
   state.SetLabel(gpu()->device().name + ", image scale " + std::to_string(sensor.imageScale()));
 }

@@ -1,13 +1,19 @@
 #version 450
-// Visual-hull carving, pass 1 of 3 (carve -> scan -> compact). One dispatch carves up to
-// four pieces of masks (a piece is one camera's mask, or a 64 KiB part of a larger one;
-// a rig with more pieces takes several dispatches). One invocation owns 4 words of 32
-// slots, a word per block of voxels (VoxelLut: 4x4x2 voxels), and keeps their occupancy
-// as bits in registers across its pieces: the first dispatch starts from the slots that
-// hold a candidate, every piece clears the voxels whose pixel in it is background, and
-// the last dispatch writes the invocation's population count for the scan. A voxel is
+// Visual-hull carving and compaction in one pass. One dispatch carves up to four pieces
+// of masks (a piece is one camera's mask, or a 64 KiB part of a larger one; a rig with
+// more pieces takes several dispatches). One invocation owns 4 words of 32 slots, a word
+// per block of voxels (VoxelLut: 4x4x2 voxels), and keeps their occupancy as bits in
+// registers across its pieces: the first dispatch starts from the slots that hold a
+// candidate, every piece clears the voxels whose pixel in it is background, and the
+// last dispatch appends the invocation's occupied voxels to the list. A voxel is
 // occupied when its pixel is foreground in every camera that sees it (the paper's
 // Section 2), which does not depend on the order of the pieces.
+//
+// The list is compacted by one atomic add per invocation with voxels, which reserves its
+// run of entries; each invocation also records where its run went, so the host reads
+// the runs in invocation order and the list comes out in the LUT's candidate order,
+// every frame the same (and the CPU twin's). A scan of the counts and a compaction pass
+// cost lavapipe two more dispatches, the scan's barriers making it run as coroutines.
 //
 // Most blocks are nowhere near the person. Each piece first reads, per word, one bit of
 // the silhouette dilated over a window that holds all the block's pixels: background
@@ -32,26 +38,40 @@ layout(local_size_x = 64) in;
 // A word per block of voxels (VoxelLut::blockStarts), 32 slots; 4 words per invocation.
 // [camera][slot], each camera's entries padded to whole invocations (128 slots).
 layout(std430, binding = 0) readonly buffer Lut { uvec4 pixels[]; };
+// Between dispatches (a rig of more than four pieces), each invocation's 128 slots.
 layout(std430, binding = 1) buffer Occupancy { uvec4 occupancy[]; };
-// Per invocation, its 128 slots' occupied count (written by the last dispatch).
-layout(std430, binding = 2) writeonly buffer Counts { uint counts[]; };
+// The list's length so far (zeroed before the first dispatch; the atomic counter), then
+// per invocation the first entry and the length of its run (written by the last
+// dispatch; the length 0 for an invocation without voxels).
+layout(std430, binding = 2) buffer Placement {
+  uint listed;
+  uint unused;
+  uvec2 runs[];
+};
 // Per invocation, its 4 words' slots that hold a candidate (where the first dispatch
 // starts).
 layout(std430, binding = 3) readonly buffer Valid { uvec4 valid[]; };
 // [camera][invocation]: per word, the pixel at the corner of the window holding all its
 // voxels' pixels in that camera, or 0xFFFFFFFF (no cull: not all seen, or too spread).
 layout(std430, binding = 4) readonly buffer Corners { uvec4 corners[]; };
+// Per slot the candidate's grid index (VoxelLut::candidates, padded like the slots).
+layout(std430, binding = 5) readonly buffer Candidates { uint candidates[]; };
+// Per voxel of the list: its grid index and the bits of its centre's x, y, z. One 16-byte
+// store per voxel: on lavapipe every storage-buffer store is a loop over the SIMD lanes,
+// whatever its width, and an index and three floats stored apiece took four (the host
+// splits the list into indices and positions as it reads it back).
+layout(std430, binding = 6) writeonly buffer Voxels { uvec4 voxels[]; };
 // Piece k's mask: bit i of word j is pixel piece_first[k] + 32 j + i (1 = foreground);
 // then the same piece of the mask dilated over the window (bit p = any foreground in
 // the window whose corner is p; sensor/carve_gpu.cpp).
-layout(std140, binding = 5) uniform MaskBits0 { uvec4 mask_bits0[4096]; };
-layout(std140, binding = 6) uniform MaskBits1 { uvec4 mask_bits1[4096]; };
-layout(std140, binding = 7) uniform MaskBits2 { uvec4 mask_bits2[4096]; };
-layout(std140, binding = 8) uniform MaskBits3 { uvec4 mask_bits3[4096]; };
-layout(std140, binding = 9) uniform WindowBits0 { uvec4 window_bits0[4096]; };
-layout(std140, binding = 10) uniform WindowBits1 { uvec4 window_bits1[4096]; };
-layout(std140, binding = 11) uniform WindowBits2 { uvec4 window_bits2[4096]; };
-layout(std140, binding = 12) uniform WindowBits3 { uvec4 window_bits3[4096]; };
+layout(std140, binding = 7) uniform MaskBits0 { uvec4 mask_bits0[4096]; };
+layout(std140, binding = 8) uniform MaskBits1 { uvec4 mask_bits1[4096]; };
+layout(std140, binding = 9) uniform MaskBits2 { uvec4 mask_bits2[4096]; };
+layout(std140, binding = 10) uniform MaskBits3 { uvec4 mask_bits3[4096]; };
+layout(std140, binding = 11) uniform WindowBits0 { uvec4 window_bits0[4096]; };
+layout(std140, binding = 12) uniform WindowBits1 { uvec4 window_bits1[4096]; };
+layout(std140, binding = 13) uniform WindowBits2 { uvec4 window_bits2[4096]; };
+layout(std140, binding = 14) uniform WindowBits3 { uvec4 window_bits3[4096]; };
 
 layout(push_constant) uniform Params {
   uint invocation_count;  // words / 4
@@ -62,6 +82,13 @@ layout(push_constant) uniform Params {
   uvec4 corner_first;     // per piece: its camera's first uvec4 in corners
   uvec4 piece_first;      // per piece: its first pixel
   uvec4 piece_pixels;     // per piece: its pixel count (at most 4096 * 128)
+  // The grid, for the listed voxels' centres (VoxelGrid::centreFloat).
+  uint nx;
+  uint ny;
+  float voxel_size;
+  float origin_x;
+  float origin_y;
+  float origin_z;
 };
 
 // The bits of 4 pixels in a piece's bit block BITS: j their words (clamped into the
@@ -106,6 +133,27 @@ CARVE(1, mask_bits1, window_bits1)
 CARVE(2, mask_bits2, window_bits2)
 CARVE(3, mask_bits3, window_bits3)
 
+// Writes word w's occupied voxels into the list from entry `at` on; returns the entry
+// after them.
+uint listWord(uint w, uint bits, uint at) {
+  while (bits != 0u) {
+    const uint b = uint(findLSB(bits));
+    bits &= bits - 1u;
+    const uint index = candidates[w * 32u + b];
+    const uint x = index % nx;
+    const uint y = (index / nx) % ny;
+    const uint z = index / (nx * ny);
+    // `precise`: no fused multiply-add, so the CPU twin (VoxelGrid::centreFloat) rounds
+    // each step as here and lists the same positions bit for bit.
+    precise float px = origin_x + (float(x) + 0.5) * voxel_size;
+    precise float py = origin_y + (float(y) + 0.5) * voxel_size;
+    precise float pz = origin_z + (float(z) + 0.5) * voxel_size;
+    voxels[at] = uvec4(index, floatBitsToUint(px), floatBitsToUint(py), floatBitsToUint(pz));
+    ++at;
+  }
+  return at;
+}
+
 void main() {
   const uint i = gl_GlobalInvocationID.x;
   if (i >= invocation_count) return;
@@ -124,7 +172,16 @@ void main() {
   if (piece_count > 1u) bits = carve1(i, bits);
   if (piece_count > 2u) bits = carve2(i, bits);
   if (piece_count > 3u) bits = carve3(i, bits);
-  occupancy[i] = bits;
-  if (last_dispatch != 0u)
-    counts[i] = bitCount(bits.x) + bitCount(bits.y) + bitCount(bits.z) + bitCount(bits.w);
+  if (last_dispatch == 0u) {
+    occupancy[i] = bits;
+    return;
+  }
+  const uint n = bitCount(bits.x) + bitCount(bits.y) + bitCount(bits.z) + bitCount(bits.w);
+  uint at = 0u;
+  if (n != 0u) at = atomicAdd(listed, n);
+  runs[i] = uvec2(at, n);
+  at = listWord(4u * i, bits.x, at);
+  at = listWord(4u * i + 1u, bits.y, at);
+  at = listWord(4u * i + 2u, bits.z, at);
+  listWord(4u * i + 3u, bits.w, at);
 }

@@ -7,10 +7,8 @@
 #endif
 
 #include "carve_spv.h"
-#include "compact_spv.h"
 #include "gpu/context_impl.hpp"
 #include "hulltrack/error.hpp"
-#include "scan_spv.h"
 
 namespace hulltrack::detail {
 
@@ -32,18 +30,17 @@ struct CarveParams {
   uint32_t invocation_count, piece_count, first_dispatch, last_dispatch;
   uint32_t lut_first[kPiecesPerDispatch], corner_first[kPiecesPerDispatch],
       piece_first[kPiecesPerDispatch], piece_pixels[kPiecesPerDispatch];
-};
-static_assert(sizeof(CarveParams) == 80);
-constexpr uint32_t kWordsPerInvocation = 4;  // of 32 candidates each
-struct ScanParams {
-  uint32_t entry_count;
-};
-struct CompactParams {
-  uint32_t group_count, nx, ny;
+  uint32_t nx, ny;
   float voxel_size, origin_x, origin_y, origin_z;
 };
+static_assert(sizeof(CarveParams) == 104);  // within the 128 bytes every device allows
+constexpr uint32_t kWordsPerInvocation = 4;  // of 32 candidates each
+constexpr uint32_t kStorageBuffers = 7;      // bindings 0-6 of shaders/carve.comp
+// shaders/carve.comp's Placement: the list's length and a spare word, then per
+// invocation (first entry, length) of its run.
+constexpr std::size_t kPlacementHeaderWords = 2;
 
-constexpr uint32_t kCarveGroup = 64, kCompactGroup = 64;
+constexpr uint32_t kCarveGroup = 64;
 
 // A piece of a mask is one uniform buffer of shaders/carve.comp (uvec4 mask_bits[4096]):
 // 64 KiB, one bit per pixel. A 640x480 mask is one piece; larger ones take several.
@@ -164,18 +161,20 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
       mask_bits_(context, totalPieces(sizes_) * kPieceBytes, gpu::MemoryUse::Upload),
       window_bits_(context, totalPieces(sizes_) * kPieceBytes, gpu::MemoryUse::Upload),
       occupancy_(context, padded_words_ * 4, gpu::MemoryUse::DeviceOnly),
-      counts_(context, padded_words_ / kWordsPerInvocation * 4, gpu::MemoryUse::DeviceOnly),
-      offsets_(context, padded_words_ / kWordsPerInvocation * 4, gpu::MemoryUse::DeviceOnly),
-      total_(context, 4, gpu::MemoryUse::Readback),
+      placement_(context,
+                 (kPlacementHeaderWords + 2 * std::size_t(padded_words_ / kWordsPerInvocation)) * 4,
+                 gpu::MemoryUse::Readback),
       // Worst case every candidate is occupied. The list is written straight into
       // host-visible memory so that reading it back costs only the voxels there are.
-      out_voxels_(context, std::size_t(candidate_count_) * 16, gpu::MemoryUse::Readback),
-      carve_(context, carve_spv, 5, sizeof(CarveParams), 2 * kPiecesPerDispatch),
-      scan_(context, scan_spv, 3, sizeof(ScanParams)),
-      compact_(context, compact_spv, 4, sizeof(CompactParams)),
-      scan_bindings_(scan_, {&counts_, &offsets_, &total_}),
-      compact_bindings_(compact_, {&occupancy_, &offsets_, candidates_.get(), &out_voxels_}) {
+      out_voxels_(context, std::max<std::size_t>(candidate_count_, 1) * 16,
+                  gpu::MemoryUse::Readback),
+      carve_(context, carve_spv, kStorageBuffers, sizeof(CarveParams), 2 * kPiecesPerDispatch) {
   const VkPhysicalDeviceLimits& limits = context_.impl().properties.limits;
+  if (limits.maxPerStageDescriptorStorageBuffers < kStorageBuffers)
+    throw Error("GpuCarveStage: the device allows " +
+                std::to_string(limits.maxPerStageDescriptorStorageBuffers) +
+                " storage buffers per shader stage, carving needs " +
+                std::to_string(kStorageBuffers));
   if (limits.maxUniformBufferRange < kPieceBytes)
     throw Error("GpuCarveStage: the device's uniform buffers hold " +
                 std::to_string(limits.maxUniformBufferRange) + " bytes, carving needs " +
@@ -197,8 +196,9 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
   // Pieces in dispatches of kPiecesPerDispatch; a dispatch with fewer binds its first
   // piece to the unused blocks (never read: piece_count says how many there are).
   for (std::size_t first = 0; first < pieces_.size(); first += kPiecesPerDispatch) {
-    std::vector<gpu::BufferRange> ranges{
-        {lut_.get()}, {&occupancy_}, {&counts_}, {valid_.get()}, {corners_.get()}};
+    std::vector<gpu::BufferRange> ranges{{lut_.get()},    {&occupancy_},        {&placement_},
+                                         {valid_.get()},  {corners_.get()},     {candidates_.get()},
+                                         {&out_voxels_}};
     for (const gpu::Buffer* bits : {&mask_bits_, &window_bits_})
       for (std::size_t k = 0; k < kPiecesPerDispatch; ++k) {
         const Piece& p = pieces_[first + k < pieces_.size() ? first + k : first];
@@ -240,10 +240,10 @@ void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
 }
 
 void GpuCarveStage::record(gpu::Sequence& seq, bool timestamps) const {
-  auto mark = [&](const char* pass) {
-    if (timestamps) seq.timestamp(pass);
-  };
   const uint32_t invocations = padded_words_ / kWordsPerInvocation;
+  // The list starts empty: its length is the last dispatch's atomic counter.
+  seq.fill(placement_, 0);
+  seq.barrier();
   for (std::size_t d = 0; d < carve_bindings_.size(); ++d) {
     const std::size_t first = d * kPiecesPerDispatch;
     const std::size_t count = std::min<std::size_t>(kPiecesPerDispatch, pieces_.size() - first);
@@ -259,31 +259,22 @@ void GpuCarveStage::record(gpu::Sequence& seq, bool timestamps) const {
       carve.piece_first[k] = p.first;
       carve.piece_pixels[k] = p.pixels;
     }
+    carve.nx = uint32_t(grid_.nx);
+    carve.ny = uint32_t(grid_.ny);
+    carve.voxel_size = float(grid_.voxel_size);
+    carve.origin_x = float(grid_.origin.x());
+    carve.origin_y = float(grid_.origin.y());
+    carve.origin_z = float(grid_.origin.z());
     seq.dispatch(carve_, *carve_bindings_[d], &carve, sizeof carve,
                  groups(invocations, kCarveGroup));
     seq.barrier();
-    mark("carve");
+    if (timestamps) seq.timestamp("carve");
   }
-  const ScanParams scan{invocations};
-  seq.dispatch(scan_, scan_bindings_, &scan, sizeof scan, 1);
-  seq.barrier();
-  mark("scan");
-  const CompactParams compact{invocations,
-                              uint32_t(grid_.nx),
-                              uint32_t(grid_.ny),
-                              float(grid_.voxel_size),
-                              float(grid_.origin.x()),
-                              float(grid_.origin.y()),
-                              float(grid_.origin.z())};
-  seq.dispatch(compact_, compact_bindings_, &compact, sizeof compact,
-               groups(invocations, kCompactGroup));
-  seq.barrier();
-  mark("compact");
 }
 
 std::size_t GpuCarveStage::occupiedCount() const {
-  total_.invalidateForHostReads();
-  return std::min<std::size_t>(*total_.as<uint32_t>(), candidate_count_);
+  placement_.invalidateForHostReads();
+  return std::min<std::size_t>(placement_.as<uint32_t>()[0], candidate_count_);
 }
 
 void GpuCarveStage::read(VoxelList& out) const {
@@ -291,12 +282,24 @@ void GpuCarveStage::read(VoxelList& out) const {
   out_voxels_.invalidateForHostReads();
   out.indices.resize(n);
   out.positions.resize(n);
-  // Each voxel is 4 words: its index, then its centre's x, y, z as float bits.
+  // The invocations' runs in invocation order: the LUT's candidate order, whatever order
+  // the atomic counter handed them out in. Each voxel is 4 words: its index, then its
+  // centre's x, y, z as float bits.
+  const uint32_t* runs = placement_.as<uint32_t>() + kPlacementHeaderWords;
   const uint32_t* words = out_voxels_.as<uint32_t>();
-  for (std::size_t i = 0; i < n; ++i, words += 4) {
-    out.indices[i] = words[0];
-    std::memcpy(out.positions[i].data(), words + 1, 12);
+  std::size_t listed = 0;
+  for (uint32_t i = 0; i < padded_words_ / kWordsPerInvocation; ++i) {
+    const std::size_t at = runs[2 * i], length = runs[2 * i + 1];
+    if (length == 0) continue;
+    if (at + length > n || listed + length > n)
+      throw Error("GpuCarveStage: the device's list is inconsistent (a run past its end)");
+    for (std::size_t k = 0; k < length; ++k, ++listed) {
+      const uint32_t* voxel = words + 4 * (at + k);
+      out.indices[listed] = voxel[0];
+      std::memcpy(out.positions[listed].data(), voxel + 1, 12);
+    }
   }
+  if (listed != n) throw Error("GpuCarveStage: the device's list is inconsistent (runs short)");
 }
 
 void GpuCarveStage::carve(const std::vector<cv::Mat>& masks, VoxelList& out) {

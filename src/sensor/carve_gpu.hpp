@@ -1,9 +1,9 @@
 #pragma once
 // The GPU carving stage: the voxel LUT lives on the device, a word of 32 slots per block
 // of voxels (VoxelLut::blockStarts); each frame the host packs the masks into bits and
-// dilates them over a window (setMasks), and the recorded carve -> scan -> compact turns
-// them into the compacted list (grid indices and world centres, in the LUT's candidate
-// order) in host-visible memory. Carving first tests each block against the dilated
+// dilates them over a window (setMasks), and the recorded carving turns them into the
+// compacted list (grid indices and world centres) in host-visible memory, which read()
+// puts in the LUT's candidate order. Carving first tests each block against the dilated
 // silhouette at the corner of the block's pixels, one bit for 32 voxels, and reads the
 // voxels' own pixels only where that bit is foreground. The CPU twin is carveHull() in hull.hpp;
 // both give the same list on the same masks.
@@ -28,9 +28,9 @@ class GpuCarveStage {
   // the carve passes read as uniform buffers (see shaders/carve.comp). Call before each
   // replay of the recorded work.
   void setMasks(const std::vector<cv::Mat>& masks);
-  // Records the carve passes, scan and compact, with barriers, into `seq`; with
-  // `timestamps`, a GPU timestamp after each ("carve" per carve dispatch, "scan",
-  // "compact"), so that Sequence::timings() times the passes (bench_sensor).
+  // Records the carve dispatches (one per four pieces of masks, the last listing the
+  // occupied voxels), with barriers, into `seq`; with `timestamps`, a GPU timestamp
+  // "carve" after each, so that Sequence::timings() times them (bench_sensor).
   void record(gpu::Sequence& seq, bool timestamps = false) const;
   // After the recorded work has run: the occupied voxels.
   std::size_t occupiedCount() const;
@@ -59,12 +59,13 @@ class GpuCarveStage {
   // Host-visible; each piece a whole uniform-buffer range: the masks' bits, and the
   // masks dilated over the cull window.
   gpu::Buffer mask_bits_, window_bits_;
-  gpu::Buffer occupancy_, counts_, offsets_, total_, out_voxels_;
+  // The occupancy between dispatches; the list's length and each invocation's run in
+  // it; the list.
+  gpu::Buffer occupancy_, placement_, out_voxels_;
   // setMasks()'s per-camera bits and dilated bits, kept so that a frame allocates nothing.
   std::vector<uint32_t> scratch_bits_, scratch_window_;
-  gpu::Kernel carve_, scan_, compact_;
-  std::vector<std::unique_ptr<gpu::Bindings>> carve_bindings_;  // per piece
-  gpu::Bindings scan_bindings_, compact_bindings_;
+  gpu::Kernel carve_;
+  std::vector<std::unique_ptr<gpu::Bindings>> carve_bindings_;  // per dispatch
   std::unique_ptr<gpu::Sequence> own_sequence_;  // for carve(), recorded on first use
 };
 
