@@ -53,8 +53,9 @@ layout(push_constant) uniform Params {
 int lowHalf(uint w) { return int(w << 16) >> 16; }  // sign-extended int16
 int highHalf(uint w) { return int(w) >> 16; }
 
-// The colour difference of a pixel to its mean, d = 256 colour - mean, and its quarter
-// levels q = (d + 32) >> 6 (arithmetic shift), from the mean's words.
+// A pixel's mean (8.8 fixed point, B G R) from its two words; its difference to a colour,
+// d = 256 colour - mean, in quarter levels q = (d + 32) >> 6 (arithmetic shift); and
+// q . q.
 ivec3 meanOf(uint m_lo, uint m_hi) {
   return ivec3(int(m_lo & 0xFFFFu), int(m_lo >> 16), int(m_hi & 0xFFFFu));
 }
