@@ -250,19 +250,6 @@ TEST(Background, UpdateArithmeticIsTheDocumentedFixedPoint) {
   EXPECT_EQ(l, (cv::Vec<int16_t, 6>(2731, 0, 0, 2731, 0, 2731)));
 }
 
-// Every colour in the cube of +-13 levels around a noiseless grey, one per pixel of a
-// 27 x 27 x 27-pixel image (the deviation (b, g, r) at pixel b + 27 (g + 27 r)), and the
-// constant empty scene it deviates from.
-cv::Mat deviationCube(int grey) {
-  cv::Mat f(27 * 27, 27, CV_8UC3);
-  for (int r = 0; r < 27; ++r)
-    for (int g = 0; g < 27; ++g)
-      for (int b = 0; b < 27; ++b)
-        f.at<cv::Vec3b>(g + 27 * r, b) = cv::Vec3b(uint8_t(grey + b - 13), uint8_t(grey + g - 13),
-                                                   uint8_t(grey + r - 13));
-  return f;
-}
-
 TEST(Background, CertainRadiusHoldsNoCandidate) {
   // The shortcut the GPU stage takes (BackgroundFixedPoint::certain_q2): a pixel whose
   // quarter-level difference q has q . q <= certain_q2 is background without its
@@ -281,7 +268,7 @@ TEST(Background, CertainRadiusHoldsNoCandidate) {
     BackgroundModel model(o);
     model.learn(empty);
     cv::Mat mask;
-    model.classify(deviationCube(grey), mask);
+    model.classify(test::deviationCube(grey), mask);
     int inside = 0, outside_foreground = 0;
     for (int r = 0; r < 27; ++r)
       for (int g = 0; g < 27; ++g)

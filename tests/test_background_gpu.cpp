@@ -107,12 +107,7 @@ TEST(BackgroundGpu, CertainRadiusShortcutKeepsTheCpuTwinsMasks) {
     gpu.learn(c, empty);
     cpu[c].learn(empty);
   }
-  cv::Mat cube(size, CV_8UC3);
-  for (int r = 0; r < 27; ++r)
-    for (int g = 0; g < 27; ++g)
-      for (int b = 0; b < 27; ++b)
-        cube.at<cv::Vec3b>(g + 27 * r, b) =
-            cv::Vec3b(uint8_t(115 + b), uint8_t(115 + g), uint8_t(115 + r));
+  const cv::Mat cube = test::deviationCube(128);
   for (int frame = 0; frame < 3; ++frame) {
     const std::vector<cv::Mat> masks = gpu.classify({cube, cube});
     for (std::size_t c = 0; c < 2; ++c) {

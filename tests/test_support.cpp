@@ -81,4 +81,14 @@ std::vector<cv::Point2d> projectWithOpenCv(const Camera& cam,
   return image;
 }
 
+cv::Mat deviationCube(int grey) {
+  cv::Mat f(27 * 27, 27, CV_8UC3);
+  for (int r = 0; r < 27; ++r)
+    for (int g = 0; g < 27; ++g)
+      for (int b = 0; b < 27; ++b)
+        f.at<cv::Vec3b>(g + 27 * r, b) = cv::Vec3b(uint8_t(grey + b - 13), uint8_t(grey + g - 13),
+                                                   uint8_t(grey + r - 13));
+  return f;
+}
+
 }  // namespace hulltrack::test

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
-#include <opencv2/core/types.hpp>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
 
@@ -31,6 +31,12 @@ int runCli(const std::string& args, std::string* output);
 // OpenCV's projection of world points through `cam` (cv::projectPoints with the camera's
 // K, distortion and Rodrigues of R): the reference hulltrack's camera model must match.
 std::vector<cv::Point2d> projectWithOpenCv(const Camera& cam, const std::vector<cv::Point3d>& world);
+
+// Every colour in the cube of +-13 levels around the grey (grey, grey, grey), one per
+// pixel of a 27 x 729 CV_8UC3 image: pixel (b, g + 27 r) holds grey + (b, g, r) - 13.
+// The background tests classify it against a model of that grey, across the floor's
+// certain radius (BackgroundFixedPoint::certain_q2).
+cv::Mat deviationCube(int grey);
 
 }  // namespace hulltrack::test
 
