@@ -57,8 +57,10 @@ void Sequence::copy(const Buffer& src, const Buffer& dst, std::size_t bytes,
   vkCmdCopyBuffer(commands_, src.handle(), dst.handle(), 1, &region);
 }
 
-void Sequence::fill(const Buffer& dst, uint32_t value) {
-  vkCmdFillBuffer(commands_, dst.handle(), 0, VK_WHOLE_SIZE, value);
+void Sequence::fill(const Buffer& dst, uint32_t value, std::size_t bytes, std::size_t offset) {
+  if (offset % 4 != 0 || bytes % 4 != 0 || offset + bytes > dst.size() || offset >= dst.size())
+    throw Error("gpu::Sequence::fill: range outside the buffer or not whole words");
+  vkCmdFillBuffer(commands_, dst.handle(), offset, bytes == 0 ? VK_WHOLE_SIZE : bytes, value);
 }
 
 void Sequence::dispatch(const Kernel& kernel, const Bindings& bindings, const void* push,

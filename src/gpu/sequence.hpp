@@ -22,7 +22,8 @@ class Sequence {
   void begin();  // starts (re-)recording; previous recording is discarded
   void copy(const Buffer& src, const Buffer& dst, std::size_t bytes, std::size_t src_offset = 0,
             std::size_t dst_offset = 0);
-  void fill(const Buffer& dst, uint32_t value);  // whole buffer
+  // `value` into `bytes` bytes of `dst` from `offset` (multiples of 4; 0 bytes: to the end).
+  void fill(const Buffer& dst, uint32_t value, std::size_t bytes = 0, std::size_t offset = 0);
   void dispatch(const Kernel& kernel, const Bindings& bindings, const void* push,
                 std::size_t push_bytes, uint32_t groups_x, uint32_t groups_y = 1,
                 uint32_t groups_z = 1);

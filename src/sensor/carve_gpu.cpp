@@ -241,8 +241,9 @@ void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
 
 void GpuCarveStage::record(gpu::Sequence& seq, bool timestamps) const {
   const uint32_t invocations = padded_words_ / kWordsPerInvocation;
-  // The list starts empty: its length is the last dispatch's atomic counter.
-  seq.fill(placement_, 0);
+  // The list starts empty: its length is the last dispatch's atomic counter. (Every
+  // invocation writes its run, so only the counter needs clearing.)
+  seq.fill(placement_, 0, kPlacementHeaderWords * 4);
   seq.barrier();
   for (std::size_t d = 0; d < carve_bindings_.size(); ++d) {
     const std::size_t first = d * kPiecesPerDispatch;

@@ -240,6 +240,10 @@ struct GpuSensor final : Sensor::Impl {
     std::memset(masks.mapped(), 0, masks.size());
     masks.flushHostWrites();
     for (std::size_t c = 0; c < regions.size(); ++c) background.setRegion(c, regions[c]);
+    // The masks the frames return view the mapped memory the stage writes.
+    for (std::size_t c = 0; c < rig.size(); ++c)
+      frame.masks.emplace_back(rig.cameras[c].height, rig.cameras[c].width, CV_8U,
+                               masks.as<uint8_t>() + background.maskOffset(c));
   }
 
   // Recorded once, on the first frame: the background stage records only once every
@@ -253,8 +257,7 @@ struct GpuSensor final : Sensor::Impl {
         seq.copy(upload, *device_frames, upload.size());
         seq.barrier();
       }
-      background.record(seq, frames, masks, update);
-      seq.barrier();
+      background.record(seq, frames, masks, update);  // ends with a barrier
       seq.end();
     }
     second.begin();
@@ -288,10 +291,6 @@ struct GpuSensor final : Sensor::Impl {
     if (!recorded) recordSequences();
     (updatesModels() ? first : first_classify_only).run();
     masks.invalidateForHostReads();
-    frame.masks.resize(rig.size());
-    for (std::size_t c = 0; c < rig.size(); ++c)
-      frame.masks[c] = cv::Mat(rig.cameras[c].height, rig.cameras[c].width, CV_8U,
-                               masks.as<uint8_t>() + background.maskOffset(c));
     times.background_ms = msSince(t);
     if (options.cleanup_enabled) {
       forEachCamera(rig.size(), [&](std::size_t c) {
