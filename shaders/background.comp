@@ -20,23 +20,27 @@ layout(local_size_x = 256) in;
 // run them masked on lavapipe).
 layout(constant_id = 0) const bool kUpdateModel = true;
 
-// All cameras' frames, BGR8 packed, rows contiguous: group g is words 3g..3g+2.
-layout(std430, binding = 0) readonly buffer Frames { uint frame_words[]; };
-// All cameras' masks, 1 byte per pixel (0 or 255): group g is word g.
-layout(std430, binding = 1) writeonly buffer Masks { uint mask_words[]; };
+// Every buffer is a storage texel buffer (an imageBuffer through a view of 32-bit words
+// or 16-byte texels), not a storage buffer: on lavapipe (llvmpipe) a storage-buffer load
+// or store is a scalar loop over the SIMD lanes with a branch per lane, while an image
+// load is one vector gather (a probe of five 16-byte loads per invocation: 3.5 ms as
+// storage buffers, 0.4 ms as images). On other GPUs both are plain memory accesses.
+// All cameras' frames, BGR8 packed, rows contiguous, as 32-bit texels: group g is texels
+// 3g..3g+2.
+layout(binding = 0, r32ui) uniform readonly uimageBuffer frame_words;
+// All cameras' masks, 1 byte per pixel (0 or 255), as 32-bit texels: group g is texel g.
+layout(binding = 1, r32ui) uniform writeonly uimageBuffer mask_words;
 // Per pixel 2 words: M_B | M_G << 16, M_R | N << 16 (8.8 fixed point means, the noise N
-// of the shadow test, which the update leaves alone), so group g is uvec4s 2g and 2g + 1.
-// Read, and written on update frames (the adaptive update).
-layout(std430, binding = 2) buffer Means { uvec4 means[]; };
+// of the shadow test, which the update leaves alone), so group g is 16-byte texels 2g
+// and 2g + 1. Read, and written on update frames (the adaptive update).
+layout(binding = 2, rgba32ui) uniform uimageBuffer means;
 // Per pixel 3 words of Q15 int16 pairs: L00 | L10 << 16, L20 | L11 << 16, L21 | L22 << 16,
-// so group g is uvec4s 3g..3g+2: each invocation reads and writes its model with 16-byte
-// loads and stores (on lavapipe every load is a loop over the SIMD lanes; fewer, wider
-// ones are faster).
-layout(std430, binding = 3) readonly buffer Whitening { uvec4 whitening[]; };
+// so group g is 16-byte texels 3g..3g+2.
+layout(binding = 3, rgba32ui) uniform readonly uimageBuffer whitening;
 // The groups of 4 pixels to classify, all cameras', increasing: g | (n - 1) << 30, where
 // n (1 to 4) is how many of the group's pixels are the camera's (the last group of a
 // camera whose pixel count is no multiple of 4 has fewer).
-layout(std430, binding = 4) readonly buffer Groups { uint groups[]; };
+layout(binding = 4, r32ui) uniform readonly uimageBuffer groups;
 
 layout(push_constant) uniform Params {
   uint detect_shadows;
@@ -97,13 +101,14 @@ void update(ivec3 mean, ivec3 d, inout uint m_lo, inout uint m_hi) {
 
 void main() {
   if (gl_GlobalInvocationID.x >= group_count) return;
-  const uint entry = groups[gl_GlobalInvocationID.x];
+  const uint entry = imageLoad(groups, int(gl_GlobalInvocationID.x)).x;
   const uint group = entry & 0x3FFFFFFFu;
   const uint n = (entry >> 30u) + 1u;
   // The 3n bytes of these pixels are bytes 0 .. 3n - 1 of words 3 group .. 3 group + 2
   // (the words past them are the camera's padding).
-  const uint w0 = frame_words[group * 3u], w1 = frame_words[group * 3u + 1u],
-             w2 = frame_words[group * 3u + 2u];
+  const int word = int(group * 3u);
+  const uint w0 = imageLoad(frame_words, word).x, w1 = imageLoad(frame_words, word + 1).x,
+             w2 = imageLoad(frame_words, word + 2).x;
   // Pixel i is bytes 3i, 3i + 1, 3i + 2 of w0 w1 w2 (little-endian).
   const ivec3 p0 = ivec3(w0 & 0xFFu, (w0 >> 8) & 0xFFu, (w0 >> 16) & 0xFFu);
   // Pixels past the camera's end (n < 4) are black and classified against the model's
@@ -112,7 +117,8 @@ void main() {
   const ivec3 p1 = n >= 2u ? ivec3(w0 >> 24, w1 & 0xFFu, (w1 >> 8) & 0xFFu) : ivec3(0);
   const ivec3 p2 = n >= 3u ? ivec3((w1 >> 16) & 0xFFu, w1 >> 24, w2 & 0xFFu) : ivec3(0);
   const ivec3 p3 = n >= 4u ? ivec3((w2 >> 8) & 0xFFu, (w2 >> 16) & 0xFFu, w2 >> 24) : ivec3(0);
-  uvec4 ma = means[group * 2u], mb = means[group * 2u + 1u];
+  const int mean_texel = int(group * 2u);
+  uvec4 ma = imageLoad(means, mean_texel), mb = imageLoad(means, mean_texel + 1);
   const ivec3 mean0 = meanOf(ma.x, ma.y), mean1 = meanOf(ma.z, ma.w), mean2 = meanOf(mb.x, mb.y),
               mean3 = meanOf(mb.z, mb.w);
   const ivec3 d0 = p0 * 256 - mean0, d1 = p1 * 256 - mean1, d2 = p2 * 256 - mean2,
@@ -127,8 +133,9 @@ void main() {
       uvec4(squaredLength(q0), squaredLength(q1), squaredLength(q2), squaredLength(q3));
   bvec4 cand = bvec4(false);
   if (any(greaterThan(near, uvec4(certain_q2)))) {
-    const uvec4 wa = whitening[group * 3u], wb = whitening[group * 3u + 1u],
-                wc = whitening[group * 3u + 2u];
+    const int w = int(group * 3u);
+    const uvec4 wa = imageLoad(whitening, w), wb = imageLoad(whitening, w + 1),
+                wc = imageLoad(whitening, w + 2);
     cand = bvec4(candidate(q0, wa.x, wa.y, wa.z), candidate(q1, wa.w, wb.x, wb.y),
                  candidate(q2, wb.z, wb.w, wc.x), candidate(q3, wc.y, wc.z, wc.w));
   }
@@ -143,8 +150,8 @@ void main() {
     if (!cand.y) update(mean1, d1, ma.z, ma.w);
     if (!cand.z) update(mean2, d2, mb.x, mb.y);
     if (!cand.w) update(mean3, d3, mb.z, mb.w);
-    means[group * 2u] = ma;
-    means[group * 2u + 1u] = mb;
+    imageStore(means, mean_texel, ma);
+    imageStore(means, mean_texel + 1, mb);
   }
-  mask_words[group] = mask;
+  imageStore(mask_words, int(group), uvec4(mask));
 }

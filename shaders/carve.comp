@@ -21,46 +21,42 @@
 // without reading their pixels (at half-inch the first camera's pixel reads were most of
 // the stage's time).
 //
-// Why this shape, on lavapipe (llvmpipe): every storage-buffer load or store is a scalar
-// loop over the 8 SIMD lanes with a bounds test and a branch per component, costing
-// about the same whether it moves 4 bytes or 16, while a uniform-buffer load at a
-// per-lane offset is one vector gather. So the masks are uniform buffers of one bit per
-// pixel (a 640x480 mask is 38,400 bytes; a uniform buffer holds 64 KiB), the pixels of 4
-// voxels come in one 16-byte storage load, and the occupancy of 128 voxels in another.
-// `if` blocks run masked on every lane, both sides; only a loop stops early, when its
-// last lane does: each piece's loop visits just the groups of 4 voxels still alive, so
-// the later pieces, where almost everything is carved away, cost little. Each piece has
-// its own uniform block and its own copy of the loop (a block chosen by index would
-// gather from all four), and the occupancy stays in registers between them (a dispatch
-// per camera loaded and stored it for every invocation four times).
+// Why this shape, on lavapipe (llvmpipe): a storage-buffer load or store is a scalar
+// loop over the 8 SIMD lanes with a bounds test and a branch per component, while an
+// image load is one vector gather, and so is a uniform-buffer load at a per-lane
+// offset. So every table is a storage texel buffer (an imageBuffer through a view of
+// 32-bit words or 16-byte texels; on other GPUs a plain memory access too), and the
+// masks are uniform buffers of one bit per pixel (a 640x480 mask is 38,400 bytes; a
+// uniform buffer holds 64 KiB). `if` blocks run masked on every lane, both sides; only
+// a loop stops early, when its last lane does: each piece's loop visits just the groups
+// of 4 voxels still alive, so the later pieces, where almost everything is carved away,
+// cost little. Each piece has its own uniform block and its own copy of the loop (a
+// block chosen by index would gather from all four), and the occupancy stays in
+// registers between them (a dispatch per camera loaded and stored it for every
+// invocation four times).
 layout(local_size_x = 64) in;
 
 // A word per block of voxels (VoxelLut::blockStarts), 32 slots; 4 words per invocation.
-// [camera][slot], each camera's entries padded to whole invocations (128 slots).
-layout(std430, binding = 0) readonly buffer Lut { uvec4 pixels[]; };
+// [camera][slot], each camera's entries padded to whole invocations (128 slots); a
+// 16-byte texel holds 4 slots' pixels.
+layout(binding = 0, rgba32ui) uniform readonly uimageBuffer pixels;
 // Between dispatches (a rig of more than four pieces), each invocation's 128 slots.
-layout(std430, binding = 1) buffer Occupancy { uvec4 occupancy[]; };
-// The list's length so far (zeroed before the first dispatch; the atomic counter), then
-// per invocation the first entry and the length of its run (written by the last
-// dispatch; the length 0 for an invocation without voxels).
-layout(std430, binding = 2) buffer Placement {
-  uint listed;
-  uint unused;
-  uvec2 runs[];
-};
+layout(binding = 1, rgba32ui) uniform uimageBuffer occupancy;
+// 32-bit words: the list's length so far (zeroed before the first dispatch; the atomic
+// counter) and a spare word, then per invocation the first entry and the length of its
+// run (written by the last dispatch; the length 0 for an invocation without voxels).
+layout(binding = 2, r32ui) uniform uimageBuffer placement;
 // Per invocation, its 4 words' slots that hold a candidate (where the first dispatch
 // starts).
-layout(std430, binding = 3) readonly buffer Valid { uvec4 valid[]; };
+layout(binding = 3, rgba32ui) uniform readonly uimageBuffer valid;
 // [camera][invocation]: per word, the pixel at the corner of the window holding all its
 // voxels' pixels in that camera, or 0xFFFFFFFF (no cull: not all seen, or too spread).
-layout(std430, binding = 4) readonly buffer Corners { uvec4 corners[]; };
+layout(binding = 4, rgba32ui) uniform readonly uimageBuffer corners;
 // Per slot the candidate's grid index (VoxelLut::candidates, padded like the slots).
-layout(std430, binding = 5) readonly buffer Candidates { uint candidates[]; };
-// Per voxel of the list: its grid index and the bits of its centre's x, y, z. One 16-byte
-// store per voxel: on lavapipe every storage-buffer store is a loop over the SIMD lanes,
-// whatever its width, and an index and three floats stored apiece took four (the host
-// splits the list into indices and positions as it reads it back).
-layout(std430, binding = 6) writeonly buffer Voxels { uvec4 voxels[]; };
+layout(binding = 5, r32ui) uniform readonly uimageBuffer candidates;
+// Per voxel of the list: its grid index and the bits of its centre's x, y, z, one
+// 16-byte texel (the host splits the list into indices and positions as it reads it).
+layout(binding = 6, rgba32ui) uniform writeonly uimageBuffer voxels;
 // Piece k's mask: bit i of word j is pixel piece_first[k] + 32 j + i (1 = foreground);
 // then the same piece of the mask dilated over the window (bit p = any foreground in
 // the window whose corner is p; sensor/carve_gpu.cpp).
@@ -108,7 +104,7 @@ layout(push_constant) uniform Params {
       const uint q = uint(findLSB(todo)) >> 2u;                                                 \
       todo &= ~(0xFu << (4u * q));                                                              \
       /* Pixels outside the piece, and not-seen (0xFFFFFFFF), wrap to >= its pixel count. */   \
-      const uvec4 rel = pixels[lut_first[K] + w * 8u + q] - piece_first[K];                     \
+      const uvec4 rel = imageLoad(pixels, int(lut_first[K] + w * 8u + q)) - piece_first[K];                     \
       const uvec4 j = min(rel, uvec4(piece_pixels[K] - 1u)) >> 5u;                              \
       const uvec4 carved = uvec4(lessThan(rel, uvec4(piece_pixels[K]))) &                      \
                            (PIECE_BITS(MASK, j, rel) ^ 1u);                                     \
@@ -117,7 +113,7 @@ layout(push_constant) uniform Params {
     return bits;                                                                                \
   }                                                                                             \
   uvec4 cull##K(uint i, uvec4 bits) {                                                           \
-    const uvec4 rel = corners[corner_first[K] + i] - piece_first[K];                            \
+    const uvec4 rel = imageLoad(corners, int(corner_first[K] + i)) - piece_first[K];                            \
     const uvec4 j = min(rel, uvec4(piece_pixels[K] - 1u)) >> 5u;                                \
     const uvec4 culled = uvec4(lessThan(rel, uvec4(piece_pixels[K]))) &                        \
                          (PIECE_BITS(WINDOW, j, rel) ^ 1u);                                     \
@@ -139,7 +135,7 @@ uint listWord(uint w, uint bits, uint at) {
   while (bits != 0u) {
     const uint b = uint(findLSB(bits));
     bits &= bits - 1u;
-    const uint index = candidates[w * 32u + b];
+    const uint index = imageLoad(candidates, int(w * 32u + b)).x;
     const uint x = index % nx;
     const uint y = (index / nx) % ny;
     const uint z = index / (nx * ny);
@@ -148,7 +144,8 @@ uint listWord(uint w, uint bits, uint at) {
     precise float px = origin_x + (float(x) + 0.5) * voxel_size;
     precise float py = origin_y + (float(y) + 0.5) * voxel_size;
     precise float pz = origin_z + (float(z) + 0.5) * voxel_size;
-    voxels[at] = uvec4(index, floatBitsToUint(px), floatBitsToUint(py), floatBitsToUint(pz));
+    imageStore(voxels, int(at),
+               uvec4(index, floatBitsToUint(px), floatBitsToUint(py), floatBitsToUint(pz)));
     ++at;
   }
   return at;
@@ -159,9 +156,9 @@ void main() {
   if (i >= invocation_count) return;
   uvec4 bits;
   if (first_dispatch != 0u)
-    bits = valid[i];
+    bits = imageLoad(valid, int(i));
   else
-    bits = occupancy[i];
+    bits = imageLoad(occupancy, int(i));
   // All the pieces' culls first (a few loads and gathers each): the voxel loops then
   // visit only the words that no camera rules out, about the dilated hull.
   bits = cull0(i, bits);
@@ -173,13 +170,14 @@ void main() {
   if (piece_count > 2u) bits = carve2(i, bits);
   if (piece_count > 3u) bits = carve3(i, bits);
   if (last_dispatch == 0u) {
-    occupancy[i] = bits;
+    imageStore(occupancy, int(i), bits);
     return;
   }
   const uint n = bitCount(bits.x) + bitCount(bits.y) + bitCount(bits.z) + bitCount(bits.w);
   uint at = 0u;
-  if (n != 0u) at = atomicAdd(listed, n);
-  runs[i] = uvec2(at, n);
+  if (n != 0u) at = imageAtomicAdd(placement, 0, n);
+  imageStore(placement, int(2u + 2u * i), uvec4(at));
+  imageStore(placement, int(3u + 2u * i), uvec4(n));
   at = listWord(4u * i, bits.x, at);
   at = listWord(4u * i + 1u, bits.y, at);
   at = listWord(4u * i + 2u, bits.z, at);

@@ -1,20 +1,95 @@
 #include "gpu/kernel.hpp"
 
+#include <algorithm>
+
 #include "gpu/context_impl.hpp"
 #include "gpu/vk_check.hpp"
 
 namespace hulltrack::gpu {
 
+namespace {
+
+VkDescriptorType descriptorType(Binding::Kind kind) {
+  switch (kind) {
+    case Binding::StorageBuffer:
+      return VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    case Binding::UniformBuffer:
+      return VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+    case Binding::StorageTexels:
+      return VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER;
+  }
+  throw Error("gpu::Kernel: unknown binding kind");
+}
+
+std::string kindName(Binding::Kind kind) {
+  switch (kind) {
+    case Binding::StorageBuffer:
+      return "storage buffers";
+    case Binding::UniformBuffer:
+      return "uniform buffers";
+    case Binding::StorageTexels:
+      return "storage texel buffers";
+  }
+  return "bindings";
+}
+
+std::vector<Binding> buffers(uint32_t storage, uint32_t uniform) {
+  std::vector<Binding> b(storage, Binding{Binding::StorageBuffer});
+  b.resize(storage + uniform, Binding{Binding::UniformBuffer});
+  return b;
+}
+
+// Bytes per texel of the formats a texel binding may take.
+std::size_t texelBytes(VkFormat format) {
+  switch (format) {
+    case VK_FORMAT_R32_UINT:
+      return 4;
+    case VK_FORMAT_R32G32B32A32_UINT:
+      return 16;
+    default:
+      throw Error("gpu::Kernel: texel format " + std::to_string(int(format)) +
+                  " is not one of R32_UINT, R32G32B32A32_UINT");
+  }
+}
+
+}  // namespace
+
 Kernel::Kernel(GpuContext& context, std::span<const uint32_t> spirv, uint32_t storage_buffer_count,
                uint32_t push_constant_bytes, uint32_t uniform_buffer_count,
                std::span<const uint32_t> specialization)
-    : ctx_(context.impl()),
-      storage_count_(storage_buffer_count),
-      push_bytes_(push_constant_bytes),
-      uniform_count_(uniform_buffer_count) {
+    : Kernel(context, spirv, buffers(storage_buffer_count, uniform_buffer_count),
+             push_constant_bytes, specialization) {}
+
+Kernel::Kernel(GpuContext& context, std::span<const uint32_t> spirv, std::vector<Binding> bindings,
+               uint32_t push_constant_bytes, std::span<const uint32_t> specialization)
+    : ctx_(context.impl()), bindings_(std::move(bindings)), push_bytes_(push_constant_bytes) {
   if (push_constant_bytes > ctx_.properties.limits.maxPushConstantsSize)
     throw Error("gpu::Kernel: push constants of " + std::to_string(push_constant_bytes) +
                 " bytes exceed the device limit");
+  // The device's per-stage limits on each kind (storage texel buffers count as storage
+  // images); Vulkan guarantees only 4 storage images, 4 storage and 12 uniform buffers.
+  const VkPhysicalDeviceLimits& limits = ctx_.properties.limits;
+  const std::pair<Binding::Kind, uint32_t> allowed[] = {
+      {Binding::StorageBuffer, limits.maxPerStageDescriptorStorageBuffers},
+      {Binding::UniformBuffer, limits.maxPerStageDescriptorUniformBuffers},
+      {Binding::StorageTexels, limits.maxPerStageDescriptorStorageImages}};
+  for (const auto& [kind, limit] : allowed) {
+    const auto n = std::count_if(bindings_.begin(), bindings_.end(),
+                                 [kind = kind](const Binding& b) { return b.kind == kind; });
+    if (uint32_t(n) > limit)
+      throw Error("gpu::Kernel: the shader binds " + std::to_string(n) + " " +
+                  kindName(kind) + ", the device allows " + std::to_string(limit) +
+                  " per shader stage");
+  }
+  for (const Binding& b : bindings_) {
+    if (b.kind != Binding::StorageTexels) continue;
+    texelBytes(b.format);  // one of the formats Bindings knows
+    VkFormatProperties props;
+    vkGetPhysicalDeviceFormatProperties(ctx_.physical, b.format, &props);
+    if (!(props.bufferFeatures & VK_FORMAT_FEATURE_STORAGE_TEXEL_BUFFER_BIT))
+      throw Error("gpu::Kernel: the device does not support format " +
+                  std::to_string(int(b.format)) + " for storage texel buffers");
+  }
   // Built step by step; on a throw the destructor is not run, so clean up here.
   try {
     VkShaderModuleCreateInfo module{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
@@ -22,15 +97,13 @@ Kernel::Kernel(GpuContext& context, std::span<const uint32_t> spirv, uint32_t st
     module.pCode = spirv.data();
     HT_VK(vkCreateShaderModule(ctx_.device, &module, nullptr, &module_));
 
-    std::vector<VkDescriptorSetLayoutBinding> bindings(storage_buffer_count + uniform_buffer_count);
-    for (uint32_t i = 0; i < bindings.size(); ++i)
-      bindings[i] = {i,
-                     i < storage_buffer_count ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER
-                                              : VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER,
-                     1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    std::vector<VkDescriptorSetLayoutBinding> layout_bindings(bindings_.size());
+    for (uint32_t i = 0; i < layout_bindings.size(); ++i)
+      layout_bindings[i] = {i, descriptorType(bindings_[i].kind), 1, VK_SHADER_STAGE_COMPUTE_BIT,
+                            nullptr};
     VkDescriptorSetLayoutCreateInfo set{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-    set.bindingCount = uint32_t(bindings.size());
-    set.pBindings = bindings.data();
+    set.bindingCount = uint32_t(layout_bindings.size());
+    set.pBindings = layout_bindings.data();
     HT_VK(vkCreateDescriptorSetLayout(ctx_.device, &set, nullptr, &set_layout_));
 
     VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_constant_bytes};
@@ -96,16 +169,36 @@ Bindings::Bindings(const Kernel& kernel, const std::vector<BufferRange>& ranges)
         ranges[i].offset >= ranges[i].buffer->size())
       throw Error("gpu::Bindings: range of binding " + std::to_string(i) + " outside its buffer");
   }
-  const uint32_t storage = kernel.storageBufferCount();
-  const uint32_t uniform = uint32_t(ranges.size()) - storage;
-  VkDescriptorPoolSize sizes[2];
-  uint32_t size_count = 0;
-  if (storage) sizes[size_count++] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, storage};
-  if (uniform) sizes[size_count++] = {VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, uniform};
+  const std::vector<Binding>& kinds = kernel.bindings();
+  const VkPhysicalDeviceLimits& limits = ctx_.properties.limits;
+  for (std::size_t i = 0; i < ranges.size(); ++i) {
+    if (kinds[i].kind != Binding::StorageTexels) continue;
+    const std::size_t bytes =
+        ranges[i].bytes ? ranges[i].bytes : ranges[i].buffer->size() - ranges[i].offset;
+    const std::size_t texel = texelBytes(kinds[i].format);
+    if ((ranges[i].bytes && bytes % texel != 0) ||
+        ranges[i].offset % limits.minTexelBufferOffsetAlignment != 0)
+      throw Error("gpu::Bindings: texel binding " + std::to_string(i) + "'s range (offset " +
+                  std::to_string(ranges[i].offset) + ", " + std::to_string(bytes) +
+                  " bytes) is not whole texels from an aligned offset");
+    if (bytes / texel > limits.maxTexelBufferElements)
+      throw Error("gpu::Bindings: texel binding " + std::to_string(i) + " needs " +
+                  std::to_string(bytes / texel) + " texels, the device's limit is " +
+                  std::to_string(limits.maxTexelBufferElements));
+  }
+  std::vector<VkDescriptorPoolSize> sizes;
+  for (const Binding& b : kinds) {
+    const VkDescriptorType type = descriptorType(b.kind);
+    auto same = [&](const VkDescriptorPoolSize& s) { return s.type == type; };
+    if (auto it = std::find_if(sizes.begin(), sizes.end(), same); it != sizes.end())
+      ++it->descriptorCount;
+    else
+      sizes.push_back({type, 1});
+  }
   VkDescriptorPoolCreateInfo pool{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
   pool.maxSets = 1;
-  pool.poolSizeCount = size_count;
-  pool.pPoolSizes = sizes;
+  pool.poolSizeCount = uint32_t(sizes.size());
+  pool.pPoolSizes = sizes.data();
   HT_VK(vkCreateDescriptorPool(ctx_.device, &pool, nullptr, &pool_));
   try {
     VkDescriptorSetLayout layout = kernel.setLayout();
@@ -114,26 +207,46 @@ Bindings::Bindings(const Kernel& kernel, const std::vector<BufferRange>& ranges)
     alloc.descriptorSetCount = 1;
     alloc.pSetLayouts = &layout;
     HT_VK(vkAllocateDescriptorSets(ctx_.device, &alloc, &set_));
+    std::vector<VkDescriptorBufferInfo> infos(ranges.size());
+    std::vector<VkBufferView> views(ranges.size(), VK_NULL_HANDLE);
+    std::vector<VkWriteDescriptorSet> writes(ranges.size());
+    for (std::size_t i = 0; i < ranges.size(); ++i) {
+      const VkDeviceSize bytes = ranges[i].bytes ? VkDeviceSize(ranges[i].bytes) : VK_WHOLE_SIZE;
+      writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+      writes[i].dstSet = set_;
+      writes[i].dstBinding = uint32_t(i);
+      writes[i].descriptorCount = 1;
+      writes[i].descriptorType = descriptorType(kinds[i].kind);
+      if (kinds[i].kind == Binding::StorageTexels) {
+        VkBufferViewCreateInfo view{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+        view.buffer = ranges[i].buffer->handle();
+        view.format = kinds[i].format;
+        view.offset = ranges[i].offset;
+        // A whole buffer: the whole texels up to its end (VK_WHOLE_SIZE would need its
+        // size to be whole texels).
+        view.range = ranges[i].bytes ? bytes
+                                     : (ranges[i].buffer->size() - ranges[i].offset) /
+                                           texelBytes(kinds[i].format) *
+                                           texelBytes(kinds[i].format);
+        HT_VK(vkCreateBufferView(ctx_.device, &view, nullptr, &views[i]));
+        views_.push_back(views[i]);
+        writes[i].pTexelBufferView = &views[i];
+      } else {
+        infos[i] = {ranges[i].buffer->handle(), ranges[i].offset, bytes};
+        writes[i].pBufferInfo = &infos[i];
+      }
+    }
+    vkUpdateDescriptorSets(ctx_.device, uint32_t(writes.size()), writes.data(), 0, nullptr);
   } catch (...) {
+    for (VkBufferView v : views_) vkDestroyBufferView(ctx_.device, v, nullptr);
     vkDestroyDescriptorPool(ctx_.device, pool_, nullptr);
     throw;
   }
-  std::vector<VkDescriptorBufferInfo> infos(ranges.size());
-  std::vector<VkWriteDescriptorSet> writes(ranges.size());
-  for (std::size_t i = 0; i < ranges.size(); ++i) {
-    infos[i] = {ranges[i].buffer->handle(), ranges[i].offset,
-                ranges[i].bytes ? VkDeviceSize(ranges[i].bytes) : VK_WHOLE_SIZE};
-    writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-    writes[i].dstSet = set_;
-    writes[i].dstBinding = uint32_t(i);
-    writes[i].descriptorCount = 1;
-    writes[i].descriptorType =
-        i < storage ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
-    writes[i].pBufferInfo = &infos[i];
-  }
-  vkUpdateDescriptorSets(ctx_.device, uint32_t(writes.size()), writes.data(), 0, nullptr);
 }
 
-Bindings::~Bindings() { vkDestroyDescriptorPool(ctx_.device, pool_, nullptr); }
+Bindings::~Bindings() {
+  for (VkBufferView v : views_) vkDestroyBufferView(ctx_.device, v, nullptr);
+  vkDestroyDescriptorPool(ctx_.device, pool_, nullptr);
+}
 
 }  // namespace hulltrack::gpu

@@ -1,8 +1,9 @@
 #pragma once
 // A compute pipeline built from embedded SPIR-V, and the descriptor sets that bind
-// buffers to it. All bindings are in set 0: storage buffers first (bindings 0..s-1), then
-// uniform buffers (s..s+u-1); the entry point is "main"; parameters travel as push
-// constants, and variants of one shader as specialization constants.
+// buffers to it. All bindings are in set 0, numbered in the order given: storage buffers,
+// uniform buffers, or storage texel buffers (a buffer seen through a view of one format,
+// GLSL's imageBuffer); the entry point is "main"; parameters travel as push constants,
+// and variants of one shader as specialization constants.
 #include <vulkan/vulkan.h>
 
 #include <cstdint>
@@ -13,10 +14,26 @@
 
 namespace hulltrack::gpu {
 
+// What a kernel binds at one binding number.
+struct Binding {
+  enum Kind { StorageBuffer, UniformBuffer, StorageTexels };
+  Kind kind = StorageBuffer;
+  // StorageTexels: the view's format, which the shader's format qualifier names
+  // (r32ui = VK_FORMAT_R32_UINT, rgba32ui = VK_FORMAT_R32G32B32A32_UINT: both formats
+  // every Vulkan device supports for storage texel buffers).
+  VkFormat format = VK_FORMAT_UNDEFINED;
+};
+inline Binding storageTexels(VkFormat format) { return {Binding::StorageTexels, format}; }
+
 class Kernel {
  public:
   // `specialization[i]` is the value of the shader's specialization constant with
   // constant_id i (32 bits each; a bool is 0 or 1); without it the shader's defaults.
+  // `bindings[i]` is what binding i takes. Throws hulltrack::Error when the device does
+  // not support a texel binding's format for storage texel buffers.
+  Kernel(GpuContext& context, std::span<const uint32_t> spirv, std::vector<Binding> bindings,
+         uint32_t push_constant_bytes, std::span<const uint32_t> specialization = {});
+  // Storage buffers at bindings 0..s-1, then uniform buffers.
   Kernel(GpuContext& context, std::span<const uint32_t> spirv, uint32_t storage_buffer_count,
          uint32_t push_constant_bytes, uint32_t uniform_buffer_count = 0,
          std::span<const uint32_t> specialization = {});
@@ -27,17 +44,16 @@ class Kernel {
   VkPipeline pipeline() const { return pipeline_; }
   VkPipelineLayout layout() const { return layout_; }
   VkDescriptorSetLayout setLayout() const { return set_layout_; }
-  uint32_t bindingCount() const { return storage_count_ + uniform_count_; }
-  uint32_t storageBufferCount() const { return storage_count_; }
+  uint32_t bindingCount() const { return uint32_t(bindings_.size()); }
+  const std::vector<Binding>& bindings() const { return bindings_; }
   uint32_t pushConstantBytes() const { return push_bytes_; }
   GpuContext::Impl& context() const { return ctx_; }
 
  private:
   void release();  // destroys what was created so far (also on a failed construction)
   GpuContext::Impl& ctx_;
-  uint32_t storage_count_;
+  std::vector<Binding> bindings_;
   uint32_t push_bytes_;
-  uint32_t uniform_count_;
   VkShaderModule module_ = VK_NULL_HANDLE;
   VkDescriptorSetLayout set_layout_ = VK_NULL_HANDLE;
   VkPipelineLayout layout_ = VK_NULL_HANDLE;
@@ -51,7 +67,9 @@ struct BufferRange {
 };
 
 // One descriptor set binding `buffers[i]` to binding i of `kernel` (whole buffers, or
-// ranges: a uniform buffer's range may be at most the device's maxUniformBufferRange).
+// ranges: a uniform buffer's range may be at most the device's maxUniformBufferRange; a
+// texel binding's, at most maxTexelBufferElements texels, from an offset that is a
+// multiple of minTexelBufferOffsetAlignment). Owns the views of its texel bindings.
 class Bindings {
  public:
   Bindings(const Kernel& kernel, const std::vector<const Buffer*>& buffers);
@@ -66,6 +84,7 @@ class Bindings {
   GpuContext::Impl& ctx_;
   VkDescriptorPool pool_ = VK_NULL_HANDLE;
   VkDescriptorSet set_ = VK_NULL_HANDLE;
+  std::vector<VkBufferView> views_;
 };
 
 }  // namespace hulltrack::gpu

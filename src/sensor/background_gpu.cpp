@@ -21,6 +21,14 @@ constexpr std::size_t kMeanWords = 2, kWhiteningWords = 3;
 // The shader's specialization constant kUpdateModel (constant_id 0).
 constexpr uint32_t kUpdateModel[] = {1}, kClassifyOnly[] = {0};
 
+// The shader's bindings: frames, masks, means, whitening, groups, all storage texel
+// buffers of 32-bit words or 16-byte texels.
+std::vector<gpu::Binding> backgroundBindings() {
+  const gpu::Binding words = gpu::storageTexels(VK_FORMAT_R32_UINT),
+                     quads = gpu::storageTexels(VK_FORMAT_R32G32B32A32_UINT);
+  return {words, words, quads, quads, words};
+}
+
 std::size_t roundUp4(std::size_t n) { return (n + 3) & ~std::size_t(3); }
 
 std::string cameraText(std::size_t camera) { return "camera " + std::to_string(camera); }
@@ -91,8 +99,9 @@ GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size
       means_(context, total_pixels_ * kMeanWords * 4, gpu::MemoryUse::DeviceOnly),
       whitening_(context, total_pixels_ * kWhiteningWords * 4, gpu::MemoryUse::DeviceOnly),
       groups_(context, total_pixels_ / 4 * sizeof(uint32_t), gpu::MemoryUse::DeviceOnly),
-      update_kernel_(context, background_spv, 5, sizeof(Params), 0, kUpdateModel),
-      classify_kernel_(context, background_spv, 5, sizeof(Params), 0, kClassifyOnly) {
+      update_kernel_(context, background_spv, backgroundBindings(), sizeof(Params), kUpdateModel),
+      classify_kernel_(context, background_spv, backgroundBindings(), sizeof(Params),
+                       kClassifyOnly) {
   // Every camera padded to whole groups of 4 pixels in frames, masks and models alike, so
   // that the shader finds all of a group's data from its index alone.
   std::size_t pixels = 0;

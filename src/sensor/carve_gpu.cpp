@@ -35,12 +35,22 @@ struct CarveParams {
 };
 static_assert(sizeof(CarveParams) == 104);  // within the 128 bytes every device allows
 constexpr uint32_t kWordsPerInvocation = 4;  // of 32 candidates each
-constexpr uint32_t kStorageBuffers = 7;      // bindings 0-6 of shaders/carve.comp
-// shaders/carve.comp's Placement: the list's length and a spare word, then per
+// shaders/carve.comp's placement: the list's length and a spare word, then per
 // invocation (first entry, length) of its run.
 constexpr std::size_t kPlacementHeaderWords = 2;
 
 constexpr uint32_t kCarveGroup = 64;
+
+// shaders/carve.comp's bindings: 7 storage texel buffers of 16-byte texels or 32-bit
+// words (pixels, occupancy, placement, valid, corners, candidates, voxels), then the
+// pieces' mask and window bits as uniform buffers.
+std::vector<gpu::Binding> carveBindings() {
+  const gpu::Binding words = gpu::storageTexels(VK_FORMAT_R32_UINT),
+                     quads = gpu::storageTexels(VK_FORMAT_R32G32B32A32_UINT);
+  std::vector<gpu::Binding> b{quads, quads, words, quads, quads, words, quads};
+  b.resize(b.size() + 2 * kPiecesPerDispatch, gpu::Binding{gpu::Binding::UniformBuffer});
+  return b;
+}
 
 // A piece of a mask is one uniform buffer of shaders/carve.comp (uvec4 mask_bits[4096]):
 // 64 KiB, one bit per pixel. A 640x480 mask is one piece; larger ones take several.
@@ -168,22 +178,12 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
       // host-visible memory so that reading it back costs only the voxels there are.
       out_voxels_(context, std::max<std::size_t>(candidate_count_, 1) * 16,
                   gpu::MemoryUse::Readback),
-      carve_(context, carve_spv, kStorageBuffers, sizeof(CarveParams), 2 * kPiecesPerDispatch) {
+      carve_(context, carve_spv, carveBindings(), sizeof(CarveParams)) {
   const VkPhysicalDeviceLimits& limits = context_.impl().properties.limits;
-  if (limits.maxPerStageDescriptorStorageBuffers < kStorageBuffers)
-    throw Error("GpuCarveStage: the device allows " +
-                std::to_string(limits.maxPerStageDescriptorStorageBuffers) +
-                " storage buffers per shader stage, carving needs " +
-                std::to_string(kStorageBuffers));
   if (limits.maxUniformBufferRange < kPieceBytes)
     throw Error("GpuCarveStage: the device's uniform buffers hold " +
                 std::to_string(limits.maxUniformBufferRange) + " bytes, carving needs " +
                 std::to_string(kPieceBytes));
-  if (limits.maxPerStageDescriptorUniformBuffers < 2 * kPiecesPerDispatch)
-    throw Error("GpuCarveStage: the device allows " +
-                std::to_string(limits.maxPerStageDescriptorUniformBuffers) +
-                " uniform buffers per shader stage, carving needs " +
-                std::to_string(2 * kPiecesPerDispatch));
   const std::vector<std::size_t> counts = pieceCounts(sizes_);
   std::size_t offset = 0;
   for (std::size_t c = 0; c < sizes_.size(); ++c)
