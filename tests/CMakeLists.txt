@@ -25,3 +25,7 @@ add_test(NAME Package.ConsumerBuildsAgainstInstalledLibrary
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
                  -P ${PROJECT_SOURCE_DIR}/cmake/TestConsumer.cmake)
 set_tests_properties(Package.ConsumerBuildsAgainstInstalledLibrary PROPERTIES TIMEOUT 300)
+
+# Shaders that only the tests run (gpu::Kernel's bindings).
+hulltrack_embed_shaders(TARGET hulltrack_tests SOURCES
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/texel_widen.comp)
