@@ -54,9 +54,10 @@ layout(binding = 3, rgba32ui) uniform readonly uimageBuffer valid;
 layout(binding = 4, rgba32ui) uniform readonly uimageBuffer corners;
 // Per slot the candidate's grid index (VoxelLut::candidates, padded like the slots).
 layout(binding = 5, r32ui) uniform readonly uimageBuffer candidates;
-// Per voxel of the list: its grid index and the bits of its centre's x, y, z, one
-// 16-byte texel (the host splits the list into indices and positions as it reads it).
-layout(binding = 6, rgba32ui) uniform writeonly uimageBuffer voxels;
+// Per voxel of the list: its grid index. (Its centre is the host's, from the index, as
+// the CPU twin computes it: here it would take three integer divisions per voxel, which
+// lavapipe runs lane by lane; listing the centres was a third of the half-inch carve.)
+layout(binding = 6, r32ui) uniform writeonly uimageBuffer voxels;
 // Piece k's mask: bit i of word j is pixel piece_first[k] + 32 j + i (1 = foreground);
 // then the same piece of the mask dilated over the window (bit p = any foreground in
 // the window whose corner is p; sensor/carve_gpu.cpp).
@@ -78,13 +79,6 @@ layout(push_constant) uniform Params {
   uvec4 corner_first;     // per piece: its camera's first uvec4 in corners
   uvec4 piece_first;      // per piece: its first pixel
   uvec4 piece_pixels;     // per piece: its pixel count (at most 4096 * 128)
-  // The grid, for the listed voxels' centres (VoxelGrid::centreFloat).
-  uint nx;
-  uint ny;
-  float voxel_size;
-  float origin_x;
-  float origin_y;
-  float origin_z;
 };
 
 // The bits of 4 pixels in a piece's bit block BITS: j their words (clamped into the
@@ -135,17 +129,7 @@ uint listWord(uint w, uint bits, uint at) {
   while (bits != 0u) {
     const uint b = uint(findLSB(bits));
     bits &= bits - 1u;
-    const uint index = imageLoad(candidates, int(w * 32u + b)).x;
-    const uint x = index % nx;
-    const uint y = (index / nx) % ny;
-    const uint z = index / (nx * ny);
-    // `precise`: no fused multiply-add, so the CPU twin (VoxelGrid::centreFloat) rounds
-    // each step as here and lists the same positions bit for bit.
-    precise float px = origin_x + (float(x) + 0.5) * voxel_size;
-    precise float py = origin_y + (float(y) + 0.5) * voxel_size;
-    precise float pz = origin_z + (float(z) + 0.5) * voxel_size;
-    imageStore(voxels, int(at),
-               uvec4(index, floatBitsToUint(px), floatBitsToUint(py), floatBitsToUint(pz)));
+    imageStore(voxels, int(at), imageLoad(candidates, int(w * 32u + b)));
     ++at;
   }
   return at;

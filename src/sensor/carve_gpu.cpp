@@ -30,10 +30,8 @@ struct CarveParams {
   uint32_t invocation_count, piece_count, first_dispatch, last_dispatch;
   uint32_t lut_first[kPiecesPerDispatch], corner_first[kPiecesPerDispatch],
       piece_first[kPiecesPerDispatch], piece_pixels[kPiecesPerDispatch];
-  uint32_t nx, ny;
-  float voxel_size, origin_x, origin_y, origin_z;
 };
-static_assert(sizeof(CarveParams) == 104);  // within the 128 bytes every device allows
+static_assert(sizeof(CarveParams) == 80);  // within the 128 bytes every device allows
 constexpr uint32_t kWordsPerInvocation = 4;  // of 32 candidates each
 // shaders/carve.comp's placement: the list's length and a spare word, then per
 // invocation (first entry, length) of its run.
@@ -47,7 +45,7 @@ constexpr uint32_t kCarveGroup = 64;
 std::vector<gpu::Binding> carveBindings() {
   const gpu::Binding words = gpu::storageTexels(VK_FORMAT_R32_UINT),
                      quads = gpu::storageTexels(VK_FORMAT_R32G32B32A32_UINT);
-  std::vector<gpu::Binding> b{quads, quads, words, quads, quads, words, quads};
+  std::vector<gpu::Binding> b{quads, quads, words, quads, quads, words, words};
   b.resize(b.size() + 2 * kPiecesPerDispatch, gpu::Binding{gpu::Binding::UniformBuffer});
   return b;
 }
@@ -176,7 +174,7 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
                  gpu::MemoryUse::Readback),
       // Worst case every candidate is occupied. The list is written straight into
       // host-visible memory so that reading it back costs only the voxels there are.
-      out_voxels_(context, std::max<std::size_t>(candidate_count_, 1) * 16,
+      out_voxels_(context, std::max<std::size_t>(candidate_count_, 1) * 4,
                   gpu::MemoryUse::Readback),
       carve_(context, carve_spv, carveBindings(), sizeof(CarveParams)) {
   const VkPhysicalDeviceLimits& limits = context_.impl().properties.limits;
@@ -260,12 +258,6 @@ void GpuCarveStage::record(gpu::Sequence& seq, bool timestamps) const {
       carve.piece_first[k] = p.first;
       carve.piece_pixels[k] = p.pixels;
     }
-    carve.nx = uint32_t(grid_.nx);
-    carve.ny = uint32_t(grid_.ny);
-    carve.voxel_size = float(grid_.voxel_size);
-    carve.origin_x = float(grid_.origin.x());
-    carve.origin_y = float(grid_.origin.y());
-    carve.origin_z = float(grid_.origin.z());
     seq.dispatch(carve_, *carve_bindings_[d], &carve, sizeof carve,
                  groups(invocations, kCarveGroup));
     seq.barrier();
@@ -284,8 +276,8 @@ void GpuCarveStage::read(VoxelList& out) const {
   out.indices.resize(n);
   out.positions.resize(n);
   // The invocations' runs in invocation order: the LUT's candidate order, whatever order
-  // the atomic counter handed them out in. Each voxel is 4 words: its index, then its
-  // centre's x, y, z as float bits.
+  // the atomic counter handed them out in. Each voxel is its grid index; its centre is
+  // computed here as the CPU twin computes it.
   const uint32_t* runs = placement_.as<uint32_t>() + kPlacementHeaderWords;
   const uint32_t* words = out_voxels_.as<uint32_t>();
   std::size_t listed = 0;
@@ -295,9 +287,11 @@ void GpuCarveStage::read(VoxelList& out) const {
     if (at + length > n || listed + length > n)
       throw Error("GpuCarveStage: the device's list is inconsistent (a run past its end)");
     for (std::size_t k = 0; k < length; ++k, ++listed) {
-      const uint32_t* voxel = words + 4 * (at + k);
-      out.indices[listed] = voxel[0];
-      std::memcpy(out.positions[listed].data(), voxel + 1, 12);
+      const uint32_t index = words[at + k];
+      if (index >= grid_.count())
+        throw Error("GpuCarveStage: the device's list is inconsistent (a voxel outside the grid)");
+      out.indices[listed] = index;
+      out.positions[listed] = grid_.centreFloat(index);
     }
   }
   if (listed != n) throw Error("GpuCarveStage: the device's list is inconsistent (runs short)");
