@@ -20,20 +20,23 @@ layout(local_size_x = 256) in;
 // run them masked on lavapipe).
 layout(constant_id = 0) const bool kUpdateModel = true;
 
-// Every buffer is a storage texel buffer (an imageBuffer through a view of 32-bit words
-// or 16-byte texels), not a storage buffer: on lavapipe (llvmpipe) a storage-buffer load
-// or store is a scalar loop over the SIMD lanes with a branch per lane, while an image
-// load is one vector gather (a probe of five 16-byte loads per invocation: 3.5 ms as
-// storage buffers, 0.4 ms as images). On other GPUs both are plain memory accesses.
+// The buffers are read through storage texel buffers (imageBuffers through views of
+// 32-bit words or 16-byte texels) and written as storage buffers: on lavapipe (llvmpipe)
+// a storage-buffer load is a scalar loop over the SIMD lanes with a branch per lane,
+// while an image load is one vector gather, and for stores it is the other way round (a
+// probe per invocation: five 16-byte loads, 3.5 ms as storage buffers against 0.4 ms as
+// images; two 16-byte stores, 0.23 ms more as storage buffers against 0.43 ms as
+// images). On other GPUs both are plain memory accesses.
 // All cameras' frames, BGR8 packed, rows contiguous, as 32-bit texels: group g is texels
 // 3g..3g+2.
 layout(binding = 0, r32ui) uniform readonly uimageBuffer frame_words;
-// All cameras' masks, 1 byte per pixel (0 or 255), as 32-bit texels: group g is texel g.
-layout(binding = 1, r32ui) uniform writeonly uimageBuffer mask_words;
+// All cameras' masks, 1 byte per pixel (0 or 255): group g is word g.
+layout(std430, binding = 1) writeonly buffer Masks { uint mask_words[]; };
 // Per pixel 2 words: M_B | M_G << 16, M_R | N << 16 (8.8 fixed point means, the noise N
 // of the shadow test, which the update leaves alone), so group g is 16-byte texels 2g
-// and 2g + 1. Read, and written on update frames (the adaptive update).
-layout(binding = 2, rgba32ui) uniform uimageBuffer means;
+// and 2g + 1. Read here, and on update frames written through means_out, the same
+// buffer (the adaptive update; each invocation writes only what it read).
+layout(binding = 2, rgba32ui) uniform readonly uimageBuffer means;
 // Per pixel 3 words of Q15 int16 pairs: L00 | L10 << 16, L20 | L11 << 16, L21 | L22 << 16,
 // so group g is 16-byte texels 3g..3g+2.
 layout(binding = 3, rgba32ui) uniform readonly uimageBuffer whitening;
@@ -41,6 +44,8 @@ layout(binding = 3, rgba32ui) uniform readonly uimageBuffer whitening;
 // n (1 to 4) is how many of the group's pixels are the camera's (the last group of a
 // camera whose pixel count is no multiple of 4 has fewer).
 layout(binding = 4, r32ui) uniform readonly uimageBuffer groups;
+// The means' buffer again, for the update's stores.
+layout(std430, binding = 5) writeonly buffer MeansOut { uvec4 means_out[]; };
 
 layout(push_constant) uniform Params {
   uint detect_shadows;
@@ -150,8 +155,8 @@ void main() {
     if (!cand.y) update(mean1, d1, ma.z, ma.w);
     if (!cand.z) update(mean2, d2, mb.x, mb.y);
     if (!cand.w) update(mean3, d3, mb.z, mb.w);
-    imageStore(means, mean_texel, ma);
-    imageStore(means, mean_texel + 1, mb);
+    means_out[group * 2u] = ma;
+    means_out[group * 2u + 1u] = mb;
   }
-  imageStore(mask_words, int(group), uvec4(mask));
+  mask_words[group] = mask;
 }

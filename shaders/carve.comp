@@ -21,18 +21,19 @@
 // without reading their pixels (at half-inch the first camera's pixel reads were most of
 // the stage's time).
 //
-// Why this shape, on lavapipe (llvmpipe): a storage-buffer load or store is a scalar
-// loop over the 8 SIMD lanes with a bounds test and a branch per component, while an
-// image load is one vector gather, and so is a uniform-buffer load at a per-lane
-// offset. So every table is a storage texel buffer (an imageBuffer through a view of
-// 32-bit words or 16-byte texels; on other GPUs a plain memory access too), and the
-// masks are uniform buffers of one bit per pixel (a 640x480 mask is 38,400 bytes; a
-// uniform buffer holds 64 KiB). `if` blocks run masked on every lane, both sides; only
-// a loop stops early, when its last lane does: each piece's loop visits just the groups
-// of 4 voxels still alive, so the later pieces, where almost everything is carved away,
-// cost little. Each piece has its own uniform block and its own copy of the loop (a
-// block chosen by index would gather from all four), and the occupancy stays in
-// registers between them (a dispatch per camera loaded and stored it for every
+// Why this shape, on lavapipe (llvmpipe): a storage-buffer load is a scalar loop over
+// the 8 SIMD lanes with a bounds test and a branch per component, while an image load is
+// one vector gather, and so is a uniform-buffer load at a per-lane offset (for stores it
+// is the other way round: a storage-buffer store is the cheaper). So every table is read
+// through a storage texel buffer (an imageBuffer through a view of 32-bit words or
+// 16-byte texels; on other GPUs a plain memory access too), what is written is a storage
+// buffer, and the masks are uniform buffers of one bit per pixel (a 640x480 mask is
+// 38,400 bytes; a uniform buffer holds 64 KiB). `if` blocks run masked on every lane,
+// both sides; only a loop stops early, when its last lane does: each piece's loop visits
+// just the groups of 4 voxels still alive, so the later pieces, where almost everything
+// is carved away, cost little. Each piece has its own uniform block and its own copy of
+// the loop (a block chosen by index would gather from all four), and the occupancy stays
+// in registers between them (a dispatch per camera loaded and stored it for every
 // invocation four times).
 layout(local_size_x = 64) in;
 
@@ -40,12 +41,17 @@ layout(local_size_x = 64) in;
 // [camera][slot], each camera's entries padded to whole invocations (128 slots); a
 // 16-byte texel holds 4 slots' pixels.
 layout(binding = 0, rgba32ui) uniform readonly uimageBuffer pixels;
-// Between dispatches (a rig of more than four pieces), each invocation's 128 slots.
-layout(binding = 1, rgba32ui) uniform uimageBuffer occupancy;
-// 32-bit words: the list's length so far (zeroed before the first dispatch; the atomic
-// counter) and a spare word, then per invocation the first entry and the length of its
-// run (written by the last dispatch; the length 0 for an invocation without voxels).
-layout(binding = 2, r32ui) uniform uimageBuffer placement;
+// Between dispatches (a rig of more than four pieces), each invocation's 128 slots: read
+// here, written through occupancy_out (the same buffer; binding 7).
+layout(binding = 1, rgba32ui) uniform readonly uimageBuffer occupancy;
+// The list's length so far (zeroed before the first dispatch; the atomic counter), then
+// per invocation the first entry and the length of its run (written by the last
+// dispatch; the length 0 for an invocation without voxels).
+layout(std430, binding = 2) buffer Placement {
+  uint listed;
+  uint unused;
+  uvec2 runs[];
+};
 // Per invocation, its 4 words' slots that hold a candidate (where the first dispatch
 // starts).
 layout(binding = 3, rgba32ui) uniform readonly uimageBuffer valid;
@@ -57,18 +63,19 @@ layout(binding = 5, r32ui) uniform readonly uimageBuffer candidates;
 // Per voxel of the list: its grid index. (Its centre is the host's, from the index, as
 // the CPU twin computes it: here it would take three integer divisions per voxel, which
 // lavapipe runs lane by lane; listing the centres was a third of the half-inch carve.)
-layout(binding = 6, r32ui) uniform writeonly uimageBuffer voxels;
+layout(std430, binding = 6) writeonly buffer Voxels { uint voxels[]; };
+layout(std430, binding = 7) writeonly buffer OccupancyOut { uvec4 occupancy_out[]; };
 // Piece k's mask: bit i of word j is pixel piece_first[k] + 32 j + i (1 = foreground);
 // then the same piece of the mask dilated over the window (bit p = any foreground in
 // the window whose corner is p; sensor/carve_gpu.cpp).
-layout(std140, binding = 7) uniform MaskBits0 { uvec4 mask_bits0[4096]; };
-layout(std140, binding = 8) uniform MaskBits1 { uvec4 mask_bits1[4096]; };
-layout(std140, binding = 9) uniform MaskBits2 { uvec4 mask_bits2[4096]; };
-layout(std140, binding = 10) uniform MaskBits3 { uvec4 mask_bits3[4096]; };
-layout(std140, binding = 11) uniform WindowBits0 { uvec4 window_bits0[4096]; };
-layout(std140, binding = 12) uniform WindowBits1 { uvec4 window_bits1[4096]; };
-layout(std140, binding = 13) uniform WindowBits2 { uvec4 window_bits2[4096]; };
-layout(std140, binding = 14) uniform WindowBits3 { uvec4 window_bits3[4096]; };
+layout(std140, binding = 8) uniform MaskBits0 { uvec4 mask_bits0[4096]; };
+layout(std140, binding = 9) uniform MaskBits1 { uvec4 mask_bits1[4096]; };
+layout(std140, binding = 10) uniform MaskBits2 { uvec4 mask_bits2[4096]; };
+layout(std140, binding = 11) uniform MaskBits3 { uvec4 mask_bits3[4096]; };
+layout(std140, binding = 12) uniform WindowBits0 { uvec4 window_bits0[4096]; };
+layout(std140, binding = 13) uniform WindowBits1 { uvec4 window_bits1[4096]; };
+layout(std140, binding = 14) uniform WindowBits2 { uvec4 window_bits2[4096]; };
+layout(std140, binding = 15) uniform WindowBits3 { uvec4 window_bits3[4096]; };
 
 layout(push_constant) uniform Params {
   uint invocation_count;  // words / 4
@@ -129,7 +136,7 @@ uint listWord(uint w, uint bits, uint at) {
   while (bits != 0u) {
     const uint b = uint(findLSB(bits));
     bits &= bits - 1u;
-    imageStore(voxels, int(at), imageLoad(candidates, int(w * 32u + b)));
+    voxels[at] = imageLoad(candidates, int(w * 32u + b)).x;
     ++at;
   }
   return at;
@@ -154,14 +161,13 @@ void main() {
   if (piece_count > 2u) bits = carve2(i, bits);
   if (piece_count > 3u) bits = carve3(i, bits);
   if (last_dispatch == 0u) {
-    imageStore(occupancy, int(i), bits);
+    occupancy_out[i] = bits;
     return;
   }
   const uint n = bitCount(bits.x) + bitCount(bits.y) + bitCount(bits.z) + bitCount(bits.w);
   uint at = 0u;
-  if (n != 0u) at = imageAtomicAdd(placement, 0, n);
-  imageStore(placement, int(2u + 2u * i), uvec4(at));
-  imageStore(placement, int(3u + 2u * i), uvec4(n));
+  if (n != 0u) at = atomicAdd(listed, n);
+  runs[i] = uvec2(at, n);
   at = listWord(4u * i, bits.x, at);
   at = listWord(4u * i + 1u, bits.y, at);
   at = listWord(4u * i + 2u, bits.z, at);

@@ -21,12 +21,14 @@ constexpr std::size_t kMeanWords = 2, kWhiteningWords = 3;
 // The shader's specialization constant kUpdateModel (constant_id 0).
 constexpr uint32_t kUpdateModel[] = {1}, kClassifyOnly[] = {0};
 
-// The shader's bindings: frames, masks, means, whitening, groups, all storage texel
-// buffers of 32-bit words or 16-byte texels.
+// The shader's bindings: frames, masks, means, whitening, groups, means again; what it
+// reads through views of 32-bit words or 16-byte texels, what it writes as storage
+// buffers (shaders/background.comp says why).
 std::vector<gpu::Binding> backgroundBindings() {
   const gpu::Binding words = gpu::storageTexels(VK_FORMAT_R32_UINT),
-                     quads = gpu::storageTexels(VK_FORMAT_R32G32B32A32_UINT);
-  return {words, words, quads, quads, words};
+                     quads = gpu::storageTexels(VK_FORMAT_R32G32B32A32_UINT),
+                     stores{gpu::Binding::StorageBuffer};
+  return {words, stores, quads, quads, words, stores};
 }
 
 std::size_t roundUp4(std::size_t n) { return (n + 3) & ~std::size_t(3); }
@@ -182,7 +184,8 @@ const gpu::Bindings& GpuBackgroundStage::bindingsFor(const gpu::Kernel& kernel,
   auto& slot = bindings_[{&kernel, frames.handle(), masks.handle()}];
   if (!slot)
     slot = std::make_unique<gpu::Bindings>(
-        kernel, std::vector<const gpu::Buffer*>{&frames, &masks, &means_, &whitening_, &groups_});
+        kernel,
+        std::vector<const gpu::Buffer*>{&frames, &masks, &means_, &whitening_, &groups_, &means_});
   return *slot;
 }
 

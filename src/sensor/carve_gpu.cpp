@@ -39,13 +39,15 @@ constexpr std::size_t kPlacementHeaderWords = 2;
 
 constexpr uint32_t kCarveGroup = 64;
 
-// shaders/carve.comp's bindings: 7 storage texel buffers of 16-byte texels or 32-bit
-// words (pixels, occupancy, placement, valid, corners, candidates, voxels), then the
-// pieces' mask and window bits as uniform buffers.
+// shaders/carve.comp's bindings: the tables it reads through views of 16-byte texels or
+// 32-bit words (pixels, occupancy, valid, corners, candidates), what it writes as storage
+// buffers (placement, voxels, occupancy again), then the pieces' mask and window bits as
+// uniform buffers.
 std::vector<gpu::Binding> carveBindings() {
   const gpu::Binding words = gpu::storageTexels(VK_FORMAT_R32_UINT),
-                     quads = gpu::storageTexels(VK_FORMAT_R32G32B32A32_UINT);
-  std::vector<gpu::Binding> b{quads, quads, words, quads, quads, words, words};
+                     quads = gpu::storageTexels(VK_FORMAT_R32G32B32A32_UINT),
+                     stores{gpu::Binding::StorageBuffer};
+  std::vector<gpu::Binding> b{quads, quads, stores, quads, quads, words, stores, stores};
   b.resize(b.size() + 2 * kPiecesPerDispatch, gpu::Binding{gpu::Binding::UniformBuffer});
   return b;
 }
@@ -196,7 +198,7 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
   for (std::size_t first = 0; first < pieces_.size(); first += kPiecesPerDispatch) {
     std::vector<gpu::BufferRange> ranges{{lut_.get()},    {&occupancy_},        {&placement_},
                                          {valid_.get()},  {corners_.get()},     {candidates_.get()},
-                                         {&out_voxels_}};
+                                         {&out_voxels_},  {&occupancy_}};
     for (const gpu::Buffer* bits : {&mask_bits_, &window_bits_})
       for (std::size_t k = 0; k < kPiecesPerDispatch; ++k) {
         const Piece& p = pieces_[first + k < pieces_.size() ? first + k : first];
