@@ -1,6 +1,7 @@
 // What the device allows the background stage: the real shader (shaders/background.comp,
 // 4 pixels per invocation) against the least a shader must do per frame, reading the
-// BGR8 frames and writing the masks and nothing else (4 or 16 pixels per invocation),
+// BGR8 frames and writing the masks and nothing else (4 or 16 pixels per invocation; read
+// through texel views and written as storage buffers, as the real shader does),
 // and against the real shader's memory traffic without its arithmetic, over the same
 // pixels in one dispatch; and the real shader's classify-only pipeline, which the frames
 // between model updates run (BackgroundOptions::update_interval). `pixels` is 4 x 640 x 480 (whole images) or 552,960 (45 %, what the sensor
@@ -19,6 +20,7 @@
 #include "gpu/kernel.hpp"
 #include "gpu/sequence.hpp"
 #include "hulltrack/background.hpp"
+#include "sensor/background_gpu.hpp"
 
 namespace hulltrack {
 namespace {
@@ -80,12 +82,20 @@ void BM_Background(benchmark::State& state, Shader shader) {
   const void* push = floor ? static_cast<const void*>(&group_count) : static_cast<const void*>(&params);
   const std::size_t push_bytes = floor ? 4 : sizeof params;
   const uint32_t classify_only[] = {0};  // kUpdateModel = false
-  gpu::Kernel kernel(ctx, spirv, floor ? 2 : 5, uint32_t(push_bytes), 0,
+  // The floors read the frames as the real shader does, through a texel view, and
+  // write the masks as a storage buffer; the model shaders bind what it binds.
+  const std::vector<gpu::Binding> kinds =
+      floor ? std::vector<gpu::Binding>{gpu::storageTexels(per == 16 ? VK_FORMAT_R32G32B32A32_UINT
+                                                                     : VK_FORMAT_R32_UINT),
+                                        {gpu::Binding::StorageBuffer}}
+            : detail::backgroundShaderBindings();
+  gpu::Kernel kernel(ctx, spirv, kinds, uint32_t(push_bytes),
                      shader == Shader::Background4ClassifyOnly ? std::span<const uint32_t>(classify_only)
                                                                : std::span<const uint32_t>());
   const std::vector<const gpu::Buffer*> buffers =
       floor ? std::vector<const gpu::Buffer*>{&b.frames, &b.masks}
-            : std::vector<const gpu::Buffer*>{&b.frames, &b.masks, &b.means, &b.whitening, &b.groups};
+            : std::vector<const gpu::Buffer*>{&b.frames, &b.masks,  &b.means,
+                                              &b.whitening, &b.groups, &b.means};
   gpu::Bindings bindings(kernel, buffers);
   gpu::Sequence seq(ctx);
   seq.begin();

@@ -21,16 +21,6 @@ constexpr std::size_t kMeanWords = 2, kWhiteningWords = 3;
 // The shader's specialization constant kUpdateModel (constant_id 0).
 constexpr uint32_t kUpdateModel[] = {1}, kClassifyOnly[] = {0};
 
-// The shader's bindings: frames, masks, means, whitening, groups, means again; what it
-// reads through views of 32-bit words or 16-byte texels, what it writes as storage
-// buffers (shaders/background.comp says why).
-std::vector<gpu::Binding> backgroundBindings() {
-  const gpu::Binding words = gpu::storageTexels(VK_FORMAT_R32_UINT),
-                     quads = gpu::storageTexels(VK_FORMAT_R32G32B32A32_UINT),
-                     stores{gpu::Binding::StorageBuffer};
-  return {words, stores, quads, quads, words, stores};
-}
-
 std::size_t roundUp4(std::size_t n) { return (n + 3) & ~std::size_t(3); }
 
 std::string cameraText(std::size_t camera) { return "camera " + std::to_string(camera); }
@@ -82,6 +72,13 @@ bool groupHasPixel(const uint8_t* mask, std::size_t area, std::size_t g) {
 
 }  // namespace
 
+std::vector<gpu::Binding> backgroundShaderBindings() {
+  const gpu::Binding words = gpu::storageTexels(VK_FORMAT_R32_UINT),
+                     quads = gpu::storageTexels(VK_FORMAT_R32G32B32A32_UINT),
+                     stores{gpu::Binding::StorageBuffer};
+  return {words, stores, quads, quads, words, stores};
+}
+
 void widenToPixelGroups(cv::Mat& region) {
   if (region.type() != CV_8UC1 || !region.isContinuous())
     throw Error("widenToPixelGroups: the region is not a continuous 8-bit mask");
@@ -101,8 +98,8 @@ GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size
       means_(context, total_pixels_ * kMeanWords * 4, gpu::MemoryUse::DeviceOnly),
       whitening_(context, total_pixels_ * kWhiteningWords * 4, gpu::MemoryUse::DeviceOnly),
       groups_(context, total_pixels_ / 4 * sizeof(uint32_t), gpu::MemoryUse::DeviceOnly),
-      update_kernel_(context, background_spv, backgroundBindings(), sizeof(Params), kUpdateModel),
-      classify_kernel_(context, background_spv, backgroundBindings(), sizeof(Params),
+      update_kernel_(context, background_spv, backgroundShaderBindings(), sizeof(Params), kUpdateModel),
+      classify_kernel_(context, background_spv, backgroundShaderBindings(), sizeof(Params),
                        kClassifyOnly) {
   // Every camera padded to whole groups of 4 pixels in frames, masks and models alike, so
   // that the shader finds all of a group's data from its index alone.

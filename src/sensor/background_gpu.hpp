@@ -24,6 +24,11 @@ namespace hulltrack::detail {
 // that GpuBackgroundStage::setRegion makes the shader classify.
 void widenToPixelGroups(cv::Mat& region);
 
+// shaders/background.comp's bindings, in order: frames, masks, means, whitening, groups,
+// means again; what it reads through views of 32-bit words or 16-byte texels, what it
+// writes as storage buffers (the shader says why).
+std::vector<gpu::Binding> backgroundShaderBindings();
+
 class GpuBackgroundStage {
  public:
   // One model per camera; sizes[i] = image size of camera i. Throws hulltrack::Error for
