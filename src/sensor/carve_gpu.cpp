@@ -89,7 +89,17 @@ void packBits(const uint8_t* src, std::size_t n, uint32_t* dst) {
 // p / 32; past the end reads 0), ascending, so each read is of a bit not yet changed.
 void orAhead(std::vector<uint32_t>& bits, std::size_t d) {
   const std::size_t words = d / 32, shift = d % 32, n = bits.size();
-  for (std::size_t k = 0; k < n; ++k) {
+  std::size_t k = 0;
+#if defined(__SSE2__)
+  // Whole words 4 at a time, where the words read (k + words on) are past those written.
+  if (shift == 0 && words >= 4)
+    for (; k + words + 4 <= n; k += 4) {
+      __m128i* at = reinterpret_cast<__m128i*>(bits.data() + k);
+      const __m128i ahead = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bits.data() + k + words));
+      _mm_storeu_si128(at, _mm_or_si128(_mm_loadu_si128(at), ahead));
+    }
+#endif
+  for (; k < n; ++k) {
     const uint32_t lo = k + words < n ? bits[k + words] : 0;
     const uint32_t hi = k + words + 1 < n ? bits[k + words + 1] : 0;
     bits[k] |= shift == 0 ? lo : (lo >> shift | hi << (32 - shift));
@@ -100,7 +110,15 @@ void orAhead(std::vector<uint32_t>& bits, std::size_t d) {
 // p + i + width * j, 0 <= i, j < kWindow (a window that runs past the row's end takes
 // the next row's first pixels too, which only keeps more blocks).
 void dilateBits(std::vector<uint32_t>& bits, std::size_t width) {
-  for (std::size_t d = 1; d < kWindow; d *= 2) orAhead(bits, d);
+  static_assert(kWindow <= 32, "a row's window spans a word and the next");
+  // Along the rows in one pass: bits p .. p + kWindow - 1 are in word k and the next,
+  // which is read before it changes.
+  const std::size_t n = bits.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    uint64_t v = bits[k] | (k + 1 < n ? uint64_t(bits[k + 1]) << 32 : 0);
+    for (std::size_t d = 1; d < kWindow; d *= 2) v |= v >> d;
+    bits[k] = uint32_t(v);
+  }
   for (std::size_t d = 1; d < kWindow; d *= 2) orAhead(bits, d * width);
 }
 
