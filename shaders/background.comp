@@ -132,8 +132,10 @@ void main() {
               q3 = quarterLevels(d3);
   // Pixels within certain_q2 of their mean are background whatever their whitening (the
   // floor bounds every whitening matrix; BackgroundFixedPoint::certain_q2), so a group of
-  // such pixels, most of the image, skips the whitening's three 16-byte loads (on
-  // lavapipe the loads of the lanes that skip them are not made).
+  // such pixels, most of the image, skips the whitening's three 16-byte loads. (This
+  // paid on lavapipe while they were storage-buffer loads, a loop over the lanes that
+  // need them; an `if` there runs masked, and whether the skipped image loads still cost
+  // was not measured.)
   const uvec4 near =
       uvec4(squaredLength(q0), squaredLength(q1), squaredLength(q2), squaredLength(q3));
   bvec4 cand = bvec4(false);
