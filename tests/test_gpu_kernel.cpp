@@ -69,6 +69,10 @@ TEST(GpuKernel, TexelRangesAndLimitsTheDeviceCannotTakeAreClearErrors) {
   std::string msg = messageOf([&] { gpu::Bindings(kernel, {{&a}, {&b, 0, 24}}); });
   EXPECT_NE(msg.find("texel binding 1"), std::string::npos) << msg;
   EXPECT_NE(msg.find("whole texels"), std::string::npos) << msg;
+  // A whole buffer smaller than one 16-byte texel.
+  gpu::Buffer tiny(*ctx, 8, gpu::MemoryUse::Readback);
+  msg = messageOf([&] { gpu::Bindings(kernel, std::vector<gpu::BufferRange>{{&a}, {&tiny}}); });
+  EXPECT_NE(msg.find("holds no whole texel"), std::string::npos) << msg;
   // An offset the device does not align views to.
   if (align > 4) {
     msg = messageOf([&] { gpu::Bindings(kernel, {{&a, 4, 64}, {&b}}); });

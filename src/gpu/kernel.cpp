@@ -181,6 +181,10 @@ Bindings::Bindings(const Kernel& kernel, const std::vector<BufferRange>& ranges)
       throw Error("gpu::Bindings: texel binding " + std::to_string(i) + "'s range (offset " +
                   std::to_string(ranges[i].offset) + ", " + std::to_string(bytes) +
                   " bytes) is not whole texels from an aligned offset");
+    if (bytes < texel)
+      throw Error("gpu::Bindings: texel binding " + std::to_string(i) + "'s range of " +
+                  std::to_string(bytes) + " bytes holds no whole texel of " +
+                  std::to_string(texel) + " bytes");
     if (bytes / texel > limits.maxTexelBufferElements)
       throw Error("gpu::Bindings: texel binding " + std::to_string(i) + " needs " +
                   std::to_string(bytes / texel) + " texels, the device's limit is " +
