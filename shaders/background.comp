@@ -134,8 +134,8 @@ void main() {
   // floor bounds every whitening matrix; BackgroundFixedPoint::certain_q2), so a group of
   // such pixels, most of the image, skips the whitening's three 16-byte loads. (This
   // paid on lavapipe while they were storage-buffer loads, a loop over the lanes that
-  // need them; an `if` there runs masked, and whether the skipped image loads still cost
-  // was not measured.)
+  // need them; as texel gathers, a scratch A/B measured the shader 5 % faster without
+  // the `if` there. It stays for GPUs, where a wave with no pixel outside skips them.)
   const uvec4 near =
       uvec4(squaredLength(q0), squaredLength(q1), squaredLength(q2), squaredLength(q3));
   bvec4 cand = bvec4(false);
