@@ -85,9 +85,8 @@ void BM_Background(benchmark::State& state, Shader shader) {
   // The floors read the frames as the real shader does, through a texel view, and
   // write the masks as a storage buffer; the model shaders bind what it binds.
   const std::vector<gpu::Binding> kinds =
-      floor ? std::vector<gpu::Binding>{gpu::storageTexels(per == 16 ? VK_FORMAT_R32G32B32A32_UINT
-                                                                     : VK_FORMAT_R32_UINT),
-                                        {gpu::Binding::StorageBuffer}}
+      floor ? std::vector<gpu::Binding>{per == 16 ? gpu::kTexelQuads : gpu::kTexelWords,
+                                        gpu::kStorageBuffer}
             : detail::backgroundShaderBindings();
   gpu::Kernel kernel(ctx, spirv, kinds, uint32_t(push_bytes),
                      shader == Shader::Background4ClassifyOnly ? std::span<const uint32_t>(classify_only)

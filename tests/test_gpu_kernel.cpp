@@ -16,9 +16,7 @@
 namespace hulltrack {
 namespace {
 
-std::vector<gpu::Binding> widenBindings() {
-  return {gpu::storageTexels(VK_FORMAT_R32_UINT), gpu::storageTexels(VK_FORMAT_R32G32B32A32_UINT)};
-}
+std::vector<gpu::Binding> widenBindings() { return {gpu::kTexelWords, gpu::kTexelQuads}; }
 
 std::string messageOf(const std::function<void()>& f) {
   try {
@@ -79,17 +77,15 @@ TEST(GpuKernel, TexelRangesAndLimitsTheDeviceCannotTakeAreClearErrors) {
     EXPECT_NE(msg.find("texel binding 0"), std::string::npos) << msg;
   }
   // A format no texel binding knows.
-  msg = messageOf([&] {
-    gpu::Kernel(*ctx, texel_widen_spv, {gpu::storageTexels(VK_FORMAT_R8_UINT)}, 4);
-  });
+  msg = messageOf(
+      [&] { gpu::Kernel(*ctx, texel_widen_spv, {gpu::storageTexels(VK_FORMAT_R8_UINT)}, 4); });
   EXPECT_NE(msg.find("is not one of"), std::string::npos) << msg;
   // More storage texel buffers than the device allows one shader stage (checked before
   // the shader is looked at).
   const uint32_t limit = ctx->impl().properties.limits.maxPerStageDescriptorStorageImages;
   if (limit < 4096) {
     msg = messageOf([&] {
-      gpu::Kernel(*ctx, texel_widen_spv,
-                  std::vector<gpu::Binding>(limit + 1, gpu::storageTexels(VK_FORMAT_R32_UINT)), 4);
+      gpu::Kernel(*ctx, texel_widen_spv, std::vector<gpu::Binding>(limit + 1, gpu::kTexelWords), 4);
     });
     EXPECT_NE(msg.find("storage texel buffers, the device allows " + std::to_string(limit)),
               std::string::npos)

@@ -244,5 +244,33 @@ TEST(HullProjection, IoUOfAFullHullWithItsOwnSilhouetteIsHigh) {
   }
 }
 
+// The cull's dilation is exact: every bit is the OR of its window, as read pixel by pixel,
+// on rows that are whole words (the columns' passes 4 words at a time) and rows that are
+// not (a shift per pass), sparse and dense masks, and a stream that ends mid-word.
+TEST(Carve, MaskDilationIsTheOrOfEachWindow) {
+  std::mt19937 rng(7);
+  for (const std::size_t width :
+       {std::size_t(320), std::size_t(128), std::size_t(64), std::size_t(100), std::size_t(37)})
+    for (const double density : {0.002, 0.05, 0.5}) {
+      const std::size_t height = 53, n = width * height;
+      std::vector<uint8_t> pixel(n);
+      std::bernoulli_distribution on(density);
+      for (uint8_t& p : pixel) p = on(rng);
+      std::vector<uint32_t> bits((n + 31) / 32, 0);
+      for (std::size_t p = 0; p < n; ++p) bits[p / 32] |= uint32_t(pixel[p]) << (p % 32);
+      detail::dilateMaskBits(bits, width);
+      for (std::size_t p = 0; p < bits.size() * 32; ++p) {
+        bool any = false;
+        for (std::size_t j = 0; j < detail::kCullWindow && !any; ++j)
+          for (std::size_t i = 0; i < detail::kCullWindow && !any; ++i) {
+            const std::size_t q = p + i + width * j;
+            any = q < n && pixel[q];
+          }
+        ASSERT_EQ((bits[p / 32] >> (p % 32)) & 1u, uint32_t(any))
+            << "width " << width << ", density " << density << ", bit " << p;
+      }
+    }
+}
+
 }  // namespace
 }  // namespace hulltrack

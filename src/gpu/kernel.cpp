@@ -33,12 +33,6 @@ std::string kindName(Binding::Kind kind) {
   return "bindings";
 }
 
-std::vector<Binding> buffers(uint32_t storage, uint32_t uniform) {
-  std::vector<Binding> b(storage, Binding{Binding::StorageBuffer});
-  b.resize(storage + uniform, Binding{Binding::UniformBuffer});
-  return b;
-}
-
 // Bytes per texel of the formats a texel binding may take.
 std::size_t texelBytes(VkFormat format) {
   switch (format) {
@@ -53,12 +47,6 @@ std::size_t texelBytes(VkFormat format) {
 }
 
 }  // namespace
-
-Kernel::Kernel(GpuContext& context, std::span<const uint32_t> spirv, uint32_t storage_buffer_count,
-               uint32_t push_constant_bytes, uint32_t uniform_buffer_count,
-               std::span<const uint32_t> specialization)
-    : Kernel(context, spirv, buffers(storage_buffer_count, uniform_buffer_count),
-             push_constant_bytes, specialization) {}
 
 Kernel::Kernel(GpuContext& context, std::span<const uint32_t> spirv, std::vector<Binding> bindings,
                uint32_t push_constant_bytes, std::span<const uint32_t> specialization)
@@ -77,9 +65,8 @@ Kernel::Kernel(GpuContext& context, std::span<const uint32_t> spirv, std::vector
     const auto n = std::count_if(bindings_.begin(), bindings_.end(),
                                  [kind = kind](const Binding& b) { return b.kind == kind; });
     if (uint32_t(n) > limit)
-      throw Error("gpu::Kernel: the shader binds " + std::to_string(n) + " " +
-                  kindName(kind) + ", the device allows " + std::to_string(limit) +
-                  " per shader stage");
+      throw Error("gpu::Kernel: the shader binds " + std::to_string(n) + " " + kindName(kind) +
+                  ", the device allows " + std::to_string(limit) + " per shader stage");
   }
   for (const Binding& b : bindings_) {
     if (b.kind != Binding::StorageTexels) continue;
@@ -126,8 +113,7 @@ Kernel::Kernel(GpuContext& context, std::span<const uint32_t> spirv, std::vector
                                          specialization.size_bytes(), specialization.data()};
     if (!specialization.empty()) pipeline.stage.pSpecializationInfo = &constants;
     pipeline.layout = layout_;
-    HT_VK(vkCreateComputePipelines(ctx_.device, VK_NULL_HANDLE, 1, &pipeline, nullptr,
-                                   &pipeline_));
+    HT_VK(vkCreateComputePipelines(ctx_.device, VK_NULL_HANDLE, 1, &pipeline, nullptr, &pipeline_));
   } catch (...) {
     release();
     throw;
@@ -171,6 +157,9 @@ Bindings::Bindings(const Kernel& kernel, const std::vector<BufferRange>& ranges)
   }
   const std::vector<Binding>& kinds = kernel.bindings();
   const VkPhysicalDeviceLimits& limits = ctx_.properties.limits;
+  // Per texel binding its view's bytes: the range, or a whole buffer's whole texels up to
+  // its end (VK_WHOLE_SIZE would need the buffer's size to be whole texels).
+  std::vector<VkDeviceSize> view_bytes(ranges.size(), 0);
   for (std::size_t i = 0; i < ranges.size(); ++i) {
     if (kinds[i].kind != Binding::StorageTexels) continue;
     const std::size_t bytes =
@@ -189,6 +178,7 @@ Bindings::Bindings(const Kernel& kernel, const std::vector<BufferRange>& ranges)
       throw Error("gpu::Bindings: texel binding " + std::to_string(i) + " needs " +
                   std::to_string(bytes / texel) + " texels, the device's limit is " +
                   std::to_string(limits.maxTexelBufferElements));
+    view_bytes[i] = bytes / texel * texel;
   }
   std::vector<VkDescriptorPoolSize> sizes;
   for (const Binding& b : kinds) {
@@ -215,7 +205,6 @@ Bindings::Bindings(const Kernel& kernel, const std::vector<BufferRange>& ranges)
     std::vector<VkBufferView> views(ranges.size(), VK_NULL_HANDLE);
     std::vector<VkWriteDescriptorSet> writes(ranges.size());
     for (std::size_t i = 0; i < ranges.size(); ++i) {
-      const VkDeviceSize bytes = ranges[i].bytes ? VkDeviceSize(ranges[i].bytes) : VK_WHOLE_SIZE;
       writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
       writes[i].dstSet = set_;
       writes[i].dstBinding = uint32_t(i);
@@ -226,17 +215,13 @@ Bindings::Bindings(const Kernel& kernel, const std::vector<BufferRange>& ranges)
         view.buffer = ranges[i].buffer->handle();
         view.format = kinds[i].format;
         view.offset = ranges[i].offset;
-        // A whole buffer: the whole texels up to its end (VK_WHOLE_SIZE would need its
-        // size to be whole texels).
-        view.range = ranges[i].bytes ? bytes
-                                     : (ranges[i].buffer->size() - ranges[i].offset) /
-                                           texelBytes(kinds[i].format) *
-                                           texelBytes(kinds[i].format);
+        view.range = view_bytes[i];
         HT_VK(vkCreateBufferView(ctx_.device, &view, nullptr, &views[i]));
         views_.push_back(views[i]);
         writes[i].pTexelBufferView = &views[i];
       } else {
-        infos[i] = {ranges[i].buffer->handle(), ranges[i].offset, bytes};
+        infos[i] = {ranges[i].buffer->handle(), ranges[i].offset,
+                    ranges[i].bytes ? VkDeviceSize(ranges[i].bytes) : VK_WHOLE_SIZE};
         writes[i].pBufferInfo = &infos[i];
       }
     }

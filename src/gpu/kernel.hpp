@@ -24,19 +24,22 @@ struct Binding {
   VkFormat format = VK_FORMAT_UNDEFINED;
 };
 inline Binding storageTexels(VkFormat format) { return {Binding::StorageTexels, format}; }
+// The bindings the shaders use: tables read through views of 32-bit words (GLSL r32ui) or
+// 16-byte texels (rgba32ui), and what they write as storage buffers.
+inline const Binding kTexelWords = storageTexels(VK_FORMAT_R32_UINT);
+inline const Binding kTexelQuads = storageTexels(VK_FORMAT_R32G32B32A32_UINT);
+inline const Binding kStorageBuffer{Binding::StorageBuffer};
+inline const Binding kUniformBuffer{Binding::UniformBuffer};
 
 class Kernel {
  public:
   // `specialization[i]` is the value of the shader's specialization constant with
   // constant_id i (32 bits each; a bool is 0 or 1); without it the shader's defaults.
-  // `bindings[i]` is what binding i takes. Throws hulltrack::Error when the device does
-  // not support a texel binding's format for storage texel buffers.
+  // `bindings[i]` is what binding i takes. Throws hulltrack::Error when the shader binds
+  // more of a kind than the device allows one stage, or a texel binding's format is not
+  // one the device (or Bindings) supports for storage texel buffers.
   Kernel(GpuContext& context, std::span<const uint32_t> spirv, std::vector<Binding> bindings,
          uint32_t push_constant_bytes, std::span<const uint32_t> specialization = {});
-  // Storage buffers at bindings 0..s-1, then uniform buffers.
-  Kernel(GpuContext& context, std::span<const uint32_t> spirv, uint32_t storage_buffer_count,
-         uint32_t push_constant_bytes, uint32_t uniform_buffer_count = 0,
-         std::span<const uint32_t> specialization = {});
   ~Kernel();
   Kernel(const Kernel&) = delete;
   Kernel& operator=(const Kernel&) = delete;

@@ -73,10 +73,14 @@ bool groupHasPixel(const uint8_t* mask, std::size_t area, std::size_t g) {
 }  // namespace
 
 std::vector<gpu::Binding> backgroundShaderBindings() {
-  const gpu::Binding words = gpu::storageTexels(VK_FORMAT_R32_UINT),
-                     quads = gpu::storageTexels(VK_FORMAT_R32G32B32A32_UINT),
-                     stores{gpu::Binding::StorageBuffer};
-  return {words, stores, quads, quads, words, stores};
+  return {
+      gpu::kTexelWords,     // frames
+      gpu::kStorageBuffer,  // masks
+      gpu::kTexelQuads,     // means
+      gpu::kTexelQuads,     // whitening
+      gpu::kTexelWords,     // groups
+      gpu::kStorageBuffer,  // means_out
+  };
 }
 
 void widenToPixelGroups(cv::Mat& region) {
@@ -98,7 +102,8 @@ GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size
       means_(context, total_pixels_ * kMeanWords * 4, gpu::MemoryUse::DeviceOnly),
       whitening_(context, total_pixels_ * kWhiteningWords * 4, gpu::MemoryUse::DeviceOnly),
       groups_(context, total_pixels_ / 4 * sizeof(uint32_t), gpu::MemoryUse::DeviceOnly),
-      update_kernel_(context, background_spv, backgroundShaderBindings(), sizeof(Params), kUpdateModel),
+      update_kernel_(context, background_spv, backgroundShaderBindings(), sizeof(Params),
+                     kUpdateModel),
       classify_kernel_(context, background_spv, backgroundShaderBindings(), sizeof(Params),
                        kClassifyOnly) {
   // Every camera padded to whole groups of 4 pixels in frames, masks and models alike, so
@@ -210,7 +215,8 @@ void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, g
   if (count > 0 && !recorded_) {
     std::vector<uint32_t> all;
     all.reserve(count);
-    for (const std::vector<uint32_t>& list : lists_) all.insert(all.end(), list.begin(), list.end());
+    for (const std::vector<uint32_t>& list : lists_)
+      all.insert(all.end(), list.begin(), list.end());
     upload(context_, all.data(), all.size() * sizeof(uint32_t), groups_, 0);
   }
   if (count > 0) {
@@ -265,8 +271,7 @@ std::vector<cv::Mat> GpuBackgroundStage::classify(const std::vector<cv::Mat>& fr
   own_masks_->invalidateForHostReads();
   std::vector<cv::Mat> masks;
   for (std::size_t c = 0; c < frames.size(); ++c)
-    masks.push_back(
-        cv::Mat(sizes_[c], CV_8U, own_masks_->as<uint8_t>() + maskOffset(c)).clone());
+    masks.push_back(cv::Mat(sizes_[c], CV_8U, own_masks_->as<uint8_t>() + maskOffset(c)).clone());
   return masks;
 }
 

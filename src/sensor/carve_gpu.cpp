@@ -31,7 +31,7 @@ struct CarveParams {
   uint32_t lut_first[kPiecesPerDispatch], corner_first[kPiecesPerDispatch],
       piece_first[kPiecesPerDispatch], piece_pixels[kPiecesPerDispatch];
 };
-static_assert(sizeof(CarveParams) == 80);  // within the 128 bytes every device allows
+static_assert(sizeof(CarveParams) == 80);    // within the 128 bytes every device allows
 constexpr uint32_t kWordsPerInvocation = 4;  // of 32 candidates each
 // shaders/carve.comp's placement: the list's length and a spare word, then per
 // invocation (first entry, length) of its run.
@@ -44,11 +44,17 @@ constexpr uint32_t kCarveGroup = 64;
 // buffers (placement, voxels, occupancy again), then the pieces' mask and window bits as
 // uniform buffers.
 std::vector<gpu::Binding> carveBindings() {
-  const gpu::Binding words = gpu::storageTexels(VK_FORMAT_R32_UINT),
-                     quads = gpu::storageTexels(VK_FORMAT_R32G32B32A32_UINT),
-                     stores{gpu::Binding::StorageBuffer};
-  std::vector<gpu::Binding> b{quads, quads, stores, quads, quads, words, stores, stores};
-  b.resize(b.size() + 2 * kPiecesPerDispatch, gpu::Binding{gpu::Binding::UniformBuffer});
+  std::vector<gpu::Binding> b{
+      gpu::kTexelQuads,     // pixels
+      gpu::kTexelQuads,     // occupancy
+      gpu::kStorageBuffer,  // placement
+      gpu::kTexelQuads,     // valid
+      gpu::kTexelQuads,     // corners
+      gpu::kTexelWords,     // candidates
+      gpu::kStorageBuffer,  // voxels
+      gpu::kStorageBuffer,  // occupancy_out
+  };
+  b.resize(b.size() + 2 * kPiecesPerDispatch, gpu::kUniformBuffer);
   return b;
 }
 
@@ -57,11 +63,6 @@ std::vector<gpu::Binding> carveBindings() {
 constexpr std::size_t kPieceBytes = 65536, kPiecePixels = kPieceBytes * 8;
 uint32_t groups(uint32_t n, uint32_t size) { return (n + size - 1) / size; }
 
-// The side of the square window the silhouettes are dilated over (a power of two). A
-// block whose pixels in a camera lie within such a window is culled by one bit when the
-// window is all background; larger images of a block (near a camera) are carved voxel
-// by voxel. Half-inch blocks (5 x 5 x 2.5 cm) span about 4-12 px on the bench rig.
-constexpr uint32_t kWindow = 16;
 constexpr uint32_t kNoCull = 0xFFFFFFFFu;
 
 // Bit i of word k of `dst` = (src[32 k + i] != 0), for n bytes of src; the last word's
@@ -91,11 +92,13 @@ void orAhead(std::vector<uint32_t>& bits, std::size_t d) {
   const std::size_t words = d / 32, shift = d % 32, n = bits.size();
   std::size_t k = 0;
 #if defined(__SSE2__)
-  // Whole words 4 at a time, where the words read (k + words on) are past those written.
-  if (shift == 0 && words >= 4)
+  // Whole words 4 at a time: each step loads the words ahead (k + words on, none of them
+  // written yet) before it stores its own.
+  if (shift == 0)
     for (; k + words + 4 <= n; k += 4) {
       __m128i* at = reinterpret_cast<__m128i*>(bits.data() + k);
-      const __m128i ahead = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bits.data() + k + words));
+      const __m128i ahead =
+          _mm_loadu_si128(reinterpret_cast<const __m128i*>(bits.data() + k + words));
       _mm_storeu_si128(at, _mm_or_si128(_mm_loadu_si128(at), ahead));
     }
 #endif
@@ -104,22 +107,6 @@ void orAhead(std::vector<uint32_t>& bits, std::size_t d) {
     const uint32_t hi = k + words + 1 < n ? bits[k + words + 1] : 0;
     bits[k] |= shift == 0 ? lo : (lo >> shift | hi << (32 - shift));
   }
-}
-
-// The mask's bits dilated over the window: bit p = any foreground among the pixels
-// p + i + width * j, 0 <= i, j < kWindow (a window that runs past the row's end takes
-// the next row's first pixels too, which only keeps more blocks).
-void dilateBits(std::vector<uint32_t>& bits, std::size_t width) {
-  static_assert(kWindow <= 32, "a row's window spans a word and the next");
-  // Along the rows in one pass: bits p .. p + kWindow - 1 are in word k and the next,
-  // which is read before it changes.
-  const std::size_t n = bits.size();
-  for (std::size_t k = 0; k < n; ++k) {
-    uint64_t v = bits[k] | (k + 1 < n ? uint64_t(bits[k + 1]) << 32 : 0);
-    for (std::size_t d = 1; d < kWindow; d *= 2) v |= v >> d;
-    bits[k] = uint32_t(v);
-  }
-  for (std::size_t d = 1; d < kWindow; d *= 2) orAhead(bits, d * width);
 }
 
 std::vector<std::size_t> pieceCounts(const std::vector<cv::Size>& sizes) {
@@ -162,7 +149,7 @@ CarveSlots carveSlots(const VoxelLut& lut) {
         const uint32_t x = px[j] % width, y = px[j] / width;
         x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
       }
-      if (x1 - x0 < kWindow && y1 - y0 < kWindow)
+      if (x1 - x0 < kCullWindow && y1 - y0 < kCullWindow)
         l.corners[c * l.padded_words + w] = y0 * width + x0;
     }
   }
@@ -170,6 +157,19 @@ CarveSlots carveSlots(const VoxelLut& lut) {
 }
 
 }  // namespace
+
+void dilateMaskBits(std::vector<uint32_t>& bits, std::size_t width) {
+  static_assert(kCullWindow <= 32, "a row's window spans a word and the next");
+  // Along the rows in one pass: bits p .. p + kCullWindow - 1 are in word k and the next,
+  // which is read before it changes.
+  const std::size_t n = bits.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    uint64_t v = bits[k] | (k + 1 < n ? uint64_t(bits[k + 1]) << 32 : 0);
+    for (std::size_t d = 1; d < kCullWindow; d *= 2) v |= v >> d;
+    bits[k] = uint32_t(v);
+  }
+  for (std::size_t d = 1; d < kCullWindow; d *= 2) orAhead(bits, d * width);
+}
 
 GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
     : GpuCarveStage(context, lut, carveSlots(lut)) {}
@@ -214,9 +214,9 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
   // Pieces in dispatches of kPiecesPerDispatch; a dispatch with fewer binds its first
   // piece to the unused blocks (never read: piece_count says how many there are).
   for (std::size_t first = 0; first < pieces_.size(); first += kPiecesPerDispatch) {
-    std::vector<gpu::BufferRange> ranges{{lut_.get()},    {&occupancy_},        {&placement_},
-                                         {valid_.get()},  {corners_.get()},     {candidates_.get()},
-                                         {&out_voxels_},  {&occupancy_}};
+    std::vector<gpu::BufferRange> ranges{{lut_.get()},   {&occupancy_},    {&placement_},
+                                         {valid_.get()}, {corners_.get()}, {candidates_.get()},
+                                         {&out_voxels_}, {&occupancy_}};
     for (const gpu::Buffer* bits : {&mask_bits_, &window_bits_})
       for (std::size_t k = 0; k < kPiecesPerDispatch; ++k) {
         const Piece& p = pieces_[first + k < pieces_.size() ? first + k : first];
@@ -245,7 +245,7 @@ void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
     bits.assign((n + 31) / 32, 0);
     packBits(masks[c].data, n, bits.data());
     window = bits;
-    dilateBits(window, std::size_t(sizes_[c].width));
+    dilateMaskBits(window, std::size_t(sizes_[c].width));
     for (const Piece& p : pieces_) {
       if (p.camera != c) continue;
       const std::size_t words = (std::size_t(p.pixels) + 31) / 32;

@@ -19,6 +19,20 @@ namespace hulltrack::detail {
 
 struct CarveSlots;  // the LUT laid out a word of 32 slots per block (carve_gpu.cpp)
 
+// The side of the square window the silhouettes are dilated over for carving's cull (a
+// power of two). A block whose pixels in a camera lie within such a window is culled by
+// one bit when the window is all background; larger images of a block (near a camera)
+// are carved voxel by voxel. Half-inch blocks (5 x 5 x 2.5 cm) span about 4-12 px on the
+// bench rig.
+constexpr uint32_t kCullWindow = 16;
+
+// A mask's bits (bit p is pixel p, bit p % 32 of word p / 32, rows of `width` pixels)
+// dilated over the window, in place: bit p = any foreground among the pixels
+// p + i + width * j, 0 <= i, j < kCullWindow, past the end reading background (a window
+// that runs past the row's end takes the next row's first pixels too, which only keeps
+// more blocks).
+void dilateMaskBits(std::vector<uint32_t>& bits, std::size_t width);
+
 class GpuCarveStage {
  public:
   GpuCarveStage(GpuContext& context, const VoxelLut& lut);
