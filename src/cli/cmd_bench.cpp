@@ -20,7 +20,9 @@ namespace {
 
 struct BenchArgs {
   std::string json, device, voxels = "two-inch,one-inch,half-inch", image_scale = "auto";
-  bool quick = false, no_cpu = false, quiet = false, no_overlap = false, no_coverage = false;
+  bool quick = false, no_cpu = false, quiet = false, no_overlap = false, no_coverage = false,
+       no_full_resolution = false;
+  int passes = 0;  // 0: 1 with --quick, else 4
 };
 
 struct BenchRow {
@@ -66,7 +68,7 @@ void runBench(const BenchArgs& a) {
   // full 4 s walk starts with an arm outside it, where nothing is acquired); the full
   // bench replays it several times.
   const std::unique_ptr<SyntheticScene> scene = makeStandardScene(/*quick=*/true);
-  const int passes = a.quick ? 1 : 4;
+  const int passes = a.passes > 0 ? a.passes : a.quick ? 1 : 4;
   const Rig& rig = scene->rig();
   std::vector<std::vector<cv::Mat>> frames(scene->frameCount()), empty(rig.size());
   {
@@ -112,7 +114,7 @@ void runBench(const BenchArgs& a) {
     const int scale = addRow(size, true, asked_scale, false);
     if (!a.no_cpu) addRow(size, false, asked_scale, false);
     // The full resolution beside a reduced one, so that the gain shows.
-    if (scale != 1) {
+    if (scale != 1 && !a.no_full_resolution) {
       addRow(size, true, 1, true);
       if (!a.no_cpu) addRow(size, false, 1, true);
     }
@@ -160,6 +162,7 @@ void runBench(const BenchArgs& a) {
   report["image_size"] = {rig.cameras[0].width, rig.cameras[0].height};
   report["frames"] = passes * scene->frameCount();
   report["quick"] = a.quick;
+  report["passes"] = passes;
   report["image_scale_option"] = a.image_scale;
   for (const BenchRow& row : rows) {
     const PipelineResult& r = row.result;
@@ -228,6 +231,11 @@ void addBenchCommand(CLI::App& app) {
       "at two-inch, one-inch and half-inch voxels: GPU pipeline and CPU twins, per stage");
   auto a = std::make_shared<BenchArgs>();
   cmd->add_flag("--quick", a->quick, "One pass over the short standard scene instead of four (CI)");
+  cmd->add_option("--passes", a->passes,
+                  "Passes over the short standard scene (default 4, 1 with --quick): more "
+                  "passes give steadier figures on a busy machine, and a longer steady state "
+                  "to profile")
+      ->check(CLI::Range(1, 1000));
   cmd->add_option("--json", a->json, "Also write the results as JSON to this file");
   cmd->add_option("--voxels", a->voxels, "Comma-separated voxel sizes to time")
       ->capture_default_str();
@@ -237,6 +245,8 @@ void addBenchCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--device", a->device, "Vulkan device: name substring or index");
   cmd->add_flag("--no-cpu", a->no_cpu, "Leave out the CPU-twin pipeline");
+  cmd->add_flag("--no-full-resolution", a->no_full_resolution,
+                "Leave out the full-resolution rows beside a reduced image scale");
   cmd->add_flag("--no-overlap", a->no_overlap, kNoOverlapHelp);
   cmd->add_flag("--no-coverage", a->no_coverage, kNoCoverageHelp);
   cmd->add_flag("--quiet", a->quiet, "No progress bars");
