@@ -4,11 +4,18 @@
 // bit-identical.
 #include <gtest/gtest.h>
 
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <opencv2/imgproc.hpp>
 #include <random>
+#include <stdexcept>
 
 #include "hulltrack/error.hpp"
 #include "hulltrack/image_scale.hpp"
 #include "hulltrack/sensor.hpp"
+#include "sensor/reduce_blocks.hpp"
 
 namespace hulltrack {
 namespace {
@@ -69,6 +76,81 @@ TEST(ImageScale, ReductionIsTheRoundedBlockMeanAndDropsPartialBlocks) {
   cv::Mat same;
   reduceImage(image, 1, same);
   EXPECT_EQ(same.data, image.data);
+}
+
+// `bytes` bytes copied to just before a page the process may not touch (two pages
+// mapped, the second made inaccessible).
+struct GuardedRow {
+  GuardedRow(const uint8_t* from, std::size_t bytes) {
+    page = std::size_t(sysconf(_SC_PAGESIZE));
+    if (bytes > page) throw std::runtime_error("GuardedRow: more than a page");
+    void* m = mmap(nullptr, 2 * page, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (m == MAP_FAILED) throw std::runtime_error("GuardedRow: mmap failed");
+    base = static_cast<uint8_t*>(m);
+    if (mprotect(base + page, page, PROT_NONE) != 0) throw std::runtime_error("mprotect failed");
+    data = base + page - bytes;
+    std::memcpy(data, from, bytes);
+  }
+  ~GuardedRow() { munmap(base, 2 * page); }
+  GuardedRow(const GuardedRow&) = delete;
+  GuardedRow& operator=(const GuardedRow&) = delete;
+  std::size_t page = 0;
+  uint8_t* base = nullptr;
+  uint8_t* data = nullptr;
+};
+
+cv::Mat randomBgr(int rows, int cols, std::mt19937& rng) {
+  cv::Mat image(rows, cols, CV_8UC3);
+  for (int y = 0; y < rows; ++y)
+    for (int x = 0; x < cols * 3; ++x) {
+      // Runs of 255 and 0 too, where a sum could overflow or a rounding go wrong.
+      const unsigned r = rng() % 8;
+      image.ptr<uint8_t>(y)[x] = r == 0 ? 255 : r == 1 ? 0 : uint8_t(rng() % 256);
+    }
+  return image;
+}
+
+TEST(ImageScale, HalvingEqualsOpenCvsAreaResizeAtEveryOffsetAndLength) {
+  std::mt19937 rng(11);
+  // Whole images, ROIs of bigger ones among them (rows with padding): reduceImage's own
+  // path at s = 2 against cv::resize's INTER_AREA, pixel for pixel.
+  for (const cv::Size size : {cv::Size(9, 7), cv::Size(640, 480), cv::Size(101, 33),
+                              cv::Size(2, 2), cv::Size(37, 4)}) {
+    const cv::Mat big = randomBgr(size.height + 3, size.width + 5, rng);
+    for (const cv::Mat& image : {randomBgr(size.height, size.width, rng),
+                                 big(cv::Rect(2, 1, size.width, size.height))}) {
+      cv::Mat ours, theirs;
+      reduceImage(image, 2, ours);
+      const cv::Size half(size.width / 2, size.height / 2);
+      cv::resize(image(cv::Rect(0, 0, 2 * half.width, 2 * half.height)), theirs, half, 0, 0,
+                 cv::INTER_AREA);
+      ASSERT_EQ(ours.size(), half);
+      EXPECT_EQ(cv::norm(ours, theirs, cv::NORM_INF), 0) << size;
+    }
+  }
+  // The sensor's spans: any first pixel and length, up to the row's end (the vector path
+  // must stop short of reading past it), and nothing written outside the span.
+  const int width = 48;  // reduced pixels
+  const cv::Mat image = randomBgr(2, 2 * width, rng);
+  cv::Mat expected;
+  cv::resize(image, expected, cv::Size(width, 1), 0, 0, cv::INTER_AREA);
+  const std::size_t row_bytes = std::size_t(image.cols) * 3;
+  // Each row copied to end where a page with no access starts: a read past the row's end
+  // crashes the test.
+  GuardedRow top(image.ptr<uint8_t>(0), row_bytes), bottom(image.ptr<uint8_t>(1), row_bytes);
+  for (int x0 = 0; x0 < width; ++x0)
+    for (int count = 0; x0 + count <= width; ++count) {
+      std::vector<uint8_t> out(std::size_t(width) * 3 + 6, 0xA5);
+      detail::reduceBgrBlocks2(top.data + 6 * x0, bottom.data + 6 * x0, row_bytes - 6 * x0,
+                               count, out.data() + 3 + 3 * x0);
+      for (int b = 0; b < int(out.size()); ++b) {
+        const int x = (b - 3) / 3;
+        if (b >= 3 && x >= x0 && x < x0 + count)
+          ASSERT_EQ(out[b], expected.ptr<uint8_t>(0)[b - 3]) << x0 << " " << count << " " << b;
+        else
+          ASSERT_EQ(out[b], 0xA5) << "written outside the span: " << x0 << " " << count << " " << b;
+      }
+    }
 }
 
 TEST(ImageScale, AutoPicksHalfResolutionAtTwoAndOneInchAndFullAtHalfInchOnTheBenchRig) {

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "hulltrack/error.hpp"
+#include "sensor/reduce_blocks.hpp"
 
 namespace hulltrack {
 
@@ -45,6 +46,15 @@ void reduceImage(const cv::Mat& image, int scale, cv::Mat& out) {
   if (!isImageScale(scale))
     throw Error("image scale " + std::to_string(scale) + " is not 1, 2 or 4");
   const cv::Size size(image.cols / scale, image.rows / scale);
+  if (scale == 2 && image.type() == CV_8UC3) {
+    // The sensor's case, about twice as fast as cv::resize, with the same pixels.
+    out.create(size, CV_8UC3);  // in place when `out` has the size already (an ROI)
+    const std::size_t row_bytes = std::size_t(image.cols) * 3;
+    for (int y = 0; y < size.height; ++y)
+      detail::reduceBgrBlocks2(image.ptr<uint8_t>(2 * y), image.ptr<uint8_t>(2 * y + 1), row_bytes,
+                               size.width, out.ptr<uint8_t>(y));
+    return;
+  }
   const cv::Mat whole_blocks = image(cv::Rect(0, 0, size.width * scale, size.height * scale));
   cv::resize(whole_blocks, out, size, 0, 0, cv::INTER_AREA);
 }

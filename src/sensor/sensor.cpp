@@ -3,13 +3,13 @@
 #include <chrono>
 #include <cstring>
 #include <opencv2/core/utility.hpp>
-#include <opencv2/imgproc.hpp>  // cv::boundingRect
 
 #include "gpu/buffer.hpp"
 #include "gpu/sequence.hpp"
 #include "hulltrack/error.hpp"
 #include "sensor/background_gpu.hpp"
 #include "sensor/carve_gpu.hpp"
+#include "sensor/reduce_blocks.hpp"
 
 namespace hulltrack {
 namespace {
@@ -39,13 +39,30 @@ cv::Mat sensorRegion(const VoxelLut& lut, const VoxelList& surface, const Camera
   return region;
 }
 
-// The rectangle of the input image whose reduction by `scale` covers `region` (a mask at
-// the reduced size; empty: the whole image), in reduced pixels. The frames are reduced and
-// uploaded only there: no stage reads a pixel outside the region (on the bench rig the
-// rectangle is 58 % of the image).
-cv::Rect uploadRect(const cv::Mat& region, cv::Size reduced) {
-  if (region.empty()) return cv::Rect(cv::Point(0, 0), reduced);
-  return cv::boundingRect(region);
+// One row of a camera's reduced image that the frames are reduced and uploaded on:
+// pixels [x0, x1) of row y, in reduced pixels.
+struct RowSpan {
+  int y, x0, x1;
+};
+
+// The spans covering `region` (a mask at the reduced size; empty: the whole image), one
+// per row that has a pixel of it, from its first pixel to its last. No stage reads a
+// pixel outside the region, so the frames are reduced and uploaded there only (on the
+// bench rig the spans are 46 % of the image).
+std::vector<RowSpan> uploadSpans(const cv::Mat& region, cv::Size reduced) {
+  std::vector<RowSpan> spans;
+  for (int y = 0; y < reduced.height; ++y) {
+    if (region.empty()) {
+      spans.push_back({y, 0, reduced.width});
+      continue;
+    }
+    const uint8_t* row = region.ptr<uint8_t>(y);
+    int x0 = 0, x1 = reduced.width;
+    while (x0 < x1 && !row[x0]) ++x0;
+    while (x1 > x0 && !row[x1 - 1]) --x1;
+    if (x0 < x1) spans.push_back({y, x0, x1});
+  }
+  return spans;
 }
 
 }  // namespace
@@ -107,8 +124,8 @@ struct Sensor::Impl {
         regions.push_back(sensorRegion(lut, surface, rig.cameras[c], c));
     }
     for (std::size_t c = 0; c < rig.size(); ++c)
-      upload_rects.push_back(
-          uploadRect(region(c), cv::Size(rig.cameras[c].width, rig.cameras[c].height)));
+      upload_spans.push_back(
+          uploadSpans(region(c), cv::Size(rig.cameras[c].width, rig.cameras[c].height)));
   }
   // Camera c's region, or an empty Mat (every pixel) when the option is off.
   cv::Mat region(std::size_t c) const { return regions.empty() ? cv::Mat() : regions[c]; }
@@ -134,18 +151,28 @@ struct Sensor::Impl {
   }
 
   // Camera c's frame reduced by the image scale into `out` (CV_8UC3 of the reduced
-  // size), within its upload rectangle only: the pixels outside are left as they are.
-  // Reducing a rectangle at whole blocks of the scale gives the same pixels as reducing
-  // the whole image (each reduced pixel is the mean of its own block).
+  // size), on its upload spans only: the pixels outside are left as they are. Reducing
+  // a span of whole blocks gives the same pixels as reducing the whole image (each
+  // reduced pixel is the mean of its own block, reduceImage's arithmetic).
   void reduceInto(std::size_t c, const cv::Mat& frame, cv::Mat& out) const {
-    const cv::Rect r = upload_rects[c];
-    cv::Mat into = out(r);
-    const cv::Mat blocks =
-        frame(cv::Rect(r.x * scale, r.y * scale, r.width * scale, r.height * scale));
-    if (scale == 1)
-      blocks.copyTo(into);  // reduceImage would only share `blocks`
-    else
-      reduceImage(blocks, scale, into);  // into `into`'s memory: the sizes match
+    for (const RowSpan& span : upload_spans[c]) {
+      const int width = span.x1 - span.x0;
+      uint8_t* into = out.ptr<uint8_t>(span.y) + 3 * span.x0;
+      if (scale == 1) {
+        std::memcpy(into, frame.ptr<uint8_t>(span.y) + 3 * span.x0, std::size_t(width) * 3);
+      } else if (scale == 2) {
+        // Bounded by the input row's end, not the span's: the vector path reads a few
+        // bytes past a block.
+        const std::size_t first = std::size_t(span.x0) * 6;
+        detail::reduceBgrBlocks2(frame.ptr<uint8_t>(2 * span.y) + first,
+                                 frame.ptr<uint8_t>(2 * span.y + 1) + first,
+                                 std::size_t(frame.cols) * 3 - first, width, into);
+      } else {
+        cv::Mat row(1, width, CV_8UC3, into);
+        reduceImage(frame(cv::Rect(span.x0 * scale, span.y * scale, width * scale, scale)), scale,
+                    row);
+      }
+    }
   }
   // The frames reduced by the image scale (sharing the caller's images at scale 1): both
   // twins read these, so they see the same pixels.
@@ -178,7 +205,7 @@ struct Sensor::Impl {
   std::vector<bool> learnt;
   std::size_t frames_since_learn = 0;  // frames processed since a camera last learnt
   std::vector<cv::Mat> regions;        // per camera; empty when restrict_to_volume is off
-  std::vector<cv::Rect> upload_rects;  // per camera, in reduced pixels (uploadRect)
+  std::vector<std::vector<RowSpan>> upload_spans;  // per camera (uploadSpans)
   std::vector<cv::Mat> reduced;        // per camera, the last frame reduced
   SensorFrame frame;
 };
