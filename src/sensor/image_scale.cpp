@@ -47,7 +47,7 @@ void reduceImage(const cv::Mat& image, int scale, cv::Mat& out) {
     throw Error("image scale " + std::to_string(scale) + " is not 1, 2 or 4");
   const cv::Size size(image.cols / scale, image.rows / scale);
   if (scale == 2 && image.type() == CV_8UC3) {
-    // The sensor's case, about twice as fast as cv::resize, with the same pixels.
+    // The sensor's case, by the loop its upload uses (cv::resize's pixels).
     out.create(size, CV_8UC3);  // in place when `out` has the size already (an ROI)
     const std::size_t row_bytes = std::size_t(image.cols) * 3;
     for (int y = 0; y < size.height; ++y)
