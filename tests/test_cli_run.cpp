@@ -4,9 +4,11 @@
 #include <fmt/core.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <thread>
 
 #include "hulltrack/evaluation.hpp"
 #include "hulltrack/pipeline.hpp"
@@ -288,11 +290,48 @@ TEST(CliBench, QuickTwoInchTablesGpuAndCpuAndWritesJson) {
     EXPECT_GT(row["fps"].get<double>(), 0);
     EXPECT_GT(row["stage_ms_per_frame"]["tracking"].get<double>(), 0);
     EXPECT_FALSE(row["largest_stage"].get<std::string>().empty());
+    // The process's CPU time over the steady state: some, and no more than the cores
+    // could give (a little over for the two clocks' reading moments).
+    const double cores = std::max(1u, std::thread::hardware_concurrency());
+    EXPECT_GT(row["cores_busy"].get<double>(), 0.1);
+    EXPECT_LE(row["cores_busy"].get<double>(), cores + 0.25);
+    EXPECT_NEAR(row["cpu_ms_per_frame"].get<double>(),
+                row["cores_busy"].get<double>() * 1000 / row["fps"].get<double>(),
+                0.5 * row["cpu_ms_per_frame"].get<double>());
+    if (!row["steal_percent"].is_null()) {
+      EXPECT_GE(row["steal_percent"].get<double>(), 0);
+      EXPECT_LE(row["steal_percent"].get<double>(), 100);
+    }
   }
+  EXPECT_NE(log.find("steal: "), std::string::npos) << log;
   EXPECT_EQ(report["results"][0]["target_fps"].get<double>(), 500);
-  // A GPU row below its target says which stage takes the frame.
-  if (report["results"][0]["fps"].get<double>() < 500)
+  // A GPU row below its target says which stage takes the frame, and how busy the cores
+  // were.
+  if (report["results"][0]["fps"].get<double>() < 500) {
     EXPECT_NE(log.find("below the target of 500"), std::string::npos) << log;
+    EXPECT_NE(log.find("the cores were busy"), std::string::npos) << log;
+  }
+}
+
+TEST(CliBench, PassesAndRowsAsAsked) {
+  const fs::path dir = test::tempDir();
+  std::string log;
+  const int rc = test::runCli("bench --quick --quiet --voxels two-inch --no-cpu "
+                              "--no-full-resolution --passes 2 --json " +
+                                  (dir / "bench.json").string(),
+                              &log);
+  ASSERT_EQ(rc, 0) << log;
+  const auto report = nlohmann::json::parse(std::ifstream(dir / "bench.json"));
+  EXPECT_EQ(report["passes"], 2);
+  ASSERT_EQ(report["results"].size(), 1u);  // the GPU row at the auto scale alone
+  const auto& row = report["results"][0];
+  EXPECT_EQ(row["pipeline"], "gpu");
+  EXPECT_EQ(row["image_scale"], 2);
+  // Two passes over the scene, each with its own acquisition frame.
+  EXPECT_EQ(row["frames"], report["frames"]);
+  EXPECT_EQ(row["steady_frames"].get<int>(), row["frames"].get<int>() - 2);
+  EXPECT_NE(test::runCli("bench --quick --passes 0", &log), 0);  // CLI11 refuses it
+  EXPECT_NE(log.find("--passes"), std::string::npos) << log;
 }
 
 }  // namespace

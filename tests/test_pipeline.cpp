@@ -121,6 +121,11 @@ TEST_F(PipelineQuickScene, OverlappedTrackingGivesTheSequentialResultAndCallback
   EXPECT_EQ(a.steadyFrameCount(), 19);
   EXPECT_GT(a.acquisitionMs(), a.meanTimes().total_ms);  // a second carve and a measurement
   EXPECT_GT(a.pipelineFps(), 0);
+  // The process's CPU time over the same steady state.
+  EXPECT_GT(a.steady_wall_seconds, 0);
+  EXPECT_LE(a.steady_wall_seconds, a.wall_seconds);
+  EXPECT_GT(a.coresBusy(), 0);
+  EXPECT_NEAR(a.cpuMsPerFrame(), 1000 * a.steady_cpu_seconds / 19, 1e-9);
 }
 
 TEST_F(PipelineQuickScene, AcquiresOnTheTPoseAndTracksEveryFrameWithinTheErrorBounds) {

@@ -159,6 +159,12 @@ struct PipelineResult {
   // dropping out, an unreadable frame. Frames before it are kept.
   std::string error;
   double wall_seconds = 0;        // the processing loop, reading included
+  // The process's CPU time (every thread: the Vulkan driver's, OpenCV's, the tracker's)
+  // and the wall time over the steady state, from the end of the acquisition frame (the
+  // start, when none) to the end of the run, reading included. Their ratio is how many
+  // cores were busy: a frame rate bound by the cores' total work shows it near the
+  // machine's core count, whatever stage is largest.
+  double steady_cpu_seconds = 0, steady_wall_seconds = 0;
   bool overlap_tracking = false;  // PipelineOptions::overlap_tracking of the run
   // Whether the tracker ran the silhouette coverage (TrackerOptions::usesSilhouetteCoverage;
   // the pipeline gives the tracker the sensor's cameras).
@@ -175,6 +181,10 @@ struct PipelineResult {
   // Throughput, frames in memory to pose out, over the steady state: frames per second
   // of wall time (1000 / mean interval_ms).
   double pipelineFps() const;
+  // Cores busy over the steady state (steady_cpu_seconds / steady_wall_seconds), and the
+  // CPU milliseconds per steady frame; 0 without a steady state.
+  double coresBusy() const;
+  double cpuMsPerFrame() const;
   // Milliseconds per frame per stage, averaged over the steady state (zero when there are
   // no frames). Its total_ms is the latency of a frame, sensor and tracking one after
   // another.

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <thread>
 
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
@@ -25,6 +26,47 @@ struct BenchArgs {
   int passes = 0;  // 0: 1 with --quick, else 4
 };
 
+// The machine's CPU time in clock ticks since boot, all CPUs (Linux's /proc/stat): in
+// all, and the part the hypervisor ran other machines on ("steal"). On a shared virtual
+// machine a run with much steal reads low whatever the code does. `valid` is false where
+// there is no /proc/stat.
+struct MachineTicks {
+  uint64_t total = 0, steal = 0;
+  bool valid = false;
+  MachineTicks& operator+=(const MachineTicks& o) {
+    total += o.total;
+    steal += o.steal;
+    valid = valid || o.valid;
+    return *this;
+  }
+  double stealPercent() const { return total > 0 ? 100.0 * double(steal) / double(total) : 0; }
+};
+
+MachineTicks readMachineTicks() {
+  std::ifstream in("/proc/stat");
+  std::string cpu;
+  // user nice system idle iowait irq softirq steal (then guest time, already in user)
+  uint64_t v[8] = {};
+  MachineTicks t;
+  if (!(in >> cpu) || cpu != "cpu") return t;
+  for (uint64_t& x : v)
+    if (!(in >> x)) return t;
+  for (uint64_t x : v) t.total += x;
+  t.steal = v[7];
+  t.valid = true;
+  return t;
+}
+
+MachineTicks ticksSince(const MachineTicks& start) {
+  const MachineTicks now = readMachineTicks();
+  MachineTicks d;
+  if (!start.valid || !now.valid) return d;
+  d.total = now.total - start.total;
+  d.steal = now.steal - start.steal;
+  d.valid = true;
+  return d;
+}
+
 struct BenchRow {
   std::string pipeline;  // "gpu" or "cpu"
   double voxel_size = 0;
@@ -32,6 +74,7 @@ struct BenchRow {
   int image_scale = 1;      // what the row's sensor runs at
   bool comparison = false;  // a full-resolution row beside a reduced one
   PipelineResult result;
+  MachineTicks ticks;  // over the row's runs
 };
 
 // The paper's figures with 4 cameras (Luck et al. 2002): 20 fps at two-inch, 9 Hz at
@@ -128,7 +171,9 @@ void runBench(const BenchArgs& a) {
     callbacks.progress = [&](int done, int) { progress(done_before + done, total); };
     for (int pass = 0; pass < passes; ++pass) {
       for (BenchRow& row : rows) {
+        const MachineTicks before = readMachineTicks();
         PipelineResult r = row.runner->run(*source, callbacks);
+        row.ticks += ticksSince(before);
         done_before += frames_per_pass;
         if (!r.error.empty()) throw Error("bench: " + r.error);
         // Timed as tracking only when there is a body to track.
@@ -137,6 +182,8 @@ void runBench(const BenchArgs& a) {
           row.result = std::move(r);
         } else {
           row.result.frames.insert(row.result.frames.end(), r.frames.begin(), r.frames.end());
+          row.result.steady_cpu_seconds += r.steady_cpu_seconds;
+          row.result.steady_wall_seconds += r.steady_wall_seconds;
         }
       }
     }
@@ -150,10 +197,11 @@ void runBench(const BenchArgs& a) {
       rig.size(), rig.cameras[0].width, rig.cameras[0].height, passes, scene->frameCount(),
       gpu->device().name, a.image_scale, a.no_coverage ? "off (--no-coverage)" : "on");
   fmt::print(
-      "{:<10} {:<5} {:>5} {:>7} {:>8} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} {:>6} "
-      "{:>6}\n",
-      "voxels", "path", "scale", "overlap", "fps", "upload", "bgnd", "clean", "carve", "rdback",
-      "track", "latency", "voxels", "target", "paper");
+      "{:<10} {:<5} {:>5} {:>7} {:>8} {:>5} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} "
+      "{:>6} {:>6}\n",
+      "voxels", "path", "scale", "overlap", "fps", "cores", "upload", "bgnd", "clean", "carve",
+      "rdback", "track", "latency", "voxels", "target", "paper");
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   std::vector<std::string> shortfalls;
   nlohmann::json report;
   report["hulltrack_bench"] = 1;
@@ -175,19 +223,23 @@ void runBench(const BenchArgs& a) {
     const double target = gpu_row ? targetFps(row.voxel_size) : 0;
     const auto [stage, stage_ms] = largestStage(s);
     fmt::print(
-        "{:<10} {:<5} {:>5} {:>7} {:>8.1f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} "
-        "{:>7.2f} {:>8.0f} {:>6} {:>6}\n",
+        "{:<10} {:<5} {:>5} {:>7} {:>8.1f} {:>5.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} {:>7.2f} "
+        "{:>7.2f} {:>7.2f} {:>8.0f} {:>6} {:>6}\n",
         voxelSizeName(row.voxel_size), row.pipeline, row.image_scale,
-        r.overlap_tracking ? "on" : "off", r.pipelineFps(), s.upload_ms, s.background_ms,
+        r.overlap_tracking ? "on" : "off", r.pipelineFps(), r.coresBusy(), s.upload_ms,
+        s.background_ms,
         s.cleanup_ms, s.carve_ms, s.readback_ms, s.tracking_ms, s.total_ms, voxels,
         target > 0 ? fmt::format("{:.0f}", target) : "", gpu_row ? paperFps(row.voxel_size) : "");
     if (target > 0 && r.pipelineFps() < target)
       shortfalls.push_back(
           fmt::format("{} on the GPU at image scale {}: {:.0f} fps, below the target of {:.0f}; {} "
-                      "takes {:.2f} of {:.2f} ms "
-                      "per frame ({:.0f}%)",
+                      "takes {:.2f} of {:.2f} ms per frame ({:.0f}%); the cores were busy {:.2f} of "
+                      "{} ({:.1f} CPU ms a frame){}",
                       voxelSizeName(row.voxel_size), row.image_scale, r.pipelineFps(), target,
-                      stage, stage_ms, s.total_ms, 100 * stage_ms / std::max(s.total_ms, 1e-9)));
+                      stage, stage_ms, s.total_ms, 100 * stage_ms / std::max(s.total_ms, 1e-9),
+                      r.coresBusy(), cores, r.cpuMsPerFrame(),
+                      row.ticks.valid ? fmt::format("; steal {:.0f} %", row.ticks.stealPercent())
+                                      : std::string()));
     report["results"].push_back(
         {{"voxel_size", voxelSizeName(row.voxel_size)},
          {"voxel_size_m", row.voxel_size},
@@ -198,6 +250,10 @@ void runBench(const BenchArgs& a) {
          {"frames", r.frames.size()},
          {"acquired", r.acquired()},
          {"fps", r.pipelineFps()},
+         {"cores_busy", r.coresBusy()},
+         {"cpu_ms_per_frame", r.cpuMsPerFrame()},
+         {"steal_percent", row.ticks.valid ? nlohmann::json(row.ticks.stealPercent())
+                                           : nlohmann::json()},
          {"steady_frames", r.steadyFrameCount()},
          {"acquisition_frame_ms", r.acquisitionMs()},
          {"overlap_tracking", r.overlap_tracking},
@@ -209,11 +265,23 @@ void runBench(const BenchArgs& a) {
   }
   fmt::print(
       "(milliseconds per frame per stage, over the frames tracked after each pass's acquisition "
-      "frame; fps = those frames per second of wall time; overlap on = each frame tracked "
+      "frame; fps = those frames per second of wall time; cores = the process's CPU time over "
+      "their wall time, every thread's (near the core count: the frame rate is bound by the "
+      "cores' total work, not by one stage); overlap on = each frame tracked "
       "beside the next frame's sensor, off with --no-overlap; latency = a frame's stages one after "
       "another; paper: Luck et al. 2002, 4 cameras; target: this project's, on lavapipe on 2 "
       "cores)\n");
   for (const std::string& line : shortfalls) fmt::print("{}\n", line);
+  MachineTicks all;
+  for (const BenchRow& row : rows) all += row.ticks;
+  if (all.valid) {
+    report["steal_percent"] = all.stealPercent();
+    fmt::print(
+        "steal: the hypervisor ran other machines on {:.1f} % of this machine's CPU time over "
+        "the timed rows{}\n",
+        all.stealPercent(),
+        all.stealPercent() >= 5 ? " (the figures read low: the machine was starved)" : "");
+  }
   if (!a.json.empty()) {
     std::ofstream out(a.json);
     if (!out) throw Error(a.json + ": cannot be written");

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <optional>
 
 #include "hulltrack/dataset_reader.hpp"
@@ -170,6 +171,15 @@ double PipelineResult::acquisitionMs() const {
   for (const PipelineFrame& f : frames)
     if (f.acquisition) return f.times.total_ms;
   return 0;
+}
+
+double PipelineResult::coresBusy() const {
+  return steady_wall_seconds > 0 ? steady_cpu_seconds / steady_wall_seconds : 0.0;
+}
+
+double PipelineResult::cpuMsPerFrame() const {
+  const int n = steadyFrameCount();
+  return n > 0 ? 1000.0 * steady_cpu_seconds / n : 0.0;
 }
 
 double PipelineResult::pipelineFps() const {
@@ -347,6 +357,10 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
   };
 
   const auto loop_start = Clock::now();
+  // Where the steady state starts: the loop's start, then the end of the acquisition frame.
+  // std::clock() is the process's CPU time, every thread's.
+  auto steady_wall = loop_start;
+  std::clock_t steady_cpu = std::clock();
   for (int index = o.first_frame; result.end_frame < 0 || index < result.end_frame; ++index) {
     PipelineFrame frame;
     frame.index = index;
@@ -428,12 +442,19 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
     }
     frame.times.interval_ms = msSince(sensor_start);
     finish(frame, *sensed);
+    if (frame.acquisition) {
+      steady_wall = Clock::now();
+      steady_cpu = std::clock();
+    }
   }
   if (pending.waiting) {
     completePending();
     finishPending();
   }
-  result.wall_seconds = std::chrono::duration<double>(Clock::now() - loop_start).count();
+  const auto end = Clock::now();
+  result.wall_seconds = std::chrono::duration<double>(end - loop_start).count();
+  result.steady_wall_seconds = std::chrono::duration<double>(end - steady_wall).count();
+  result.steady_cpu_seconds = double(std::clock() - steady_cpu) / CLOCKS_PER_SEC;
   return result;
 }
 
