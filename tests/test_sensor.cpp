@@ -165,8 +165,17 @@ TEST(Sensor, VolumeRegionsKeepTheHullAndSkipTheRest) {
     for (std::size_t c = 0; c < rig.size(); ++c) {
       const cv::Mat& region = restricted.regions()[c];
       const double share = double(cv::countNonZero(region)) / double(region.total());
-      EXPECT_GT(share, 0.2);
-      EXPECT_LT(share, 0.6) << "camera " << c;
+      EXPECT_GT(share, 0.4);
+      EXPECT_LT(share, 0.5) << "camera " << c;
+      // Each row's region pixels are one run, so the frames' upload (each row from its
+      // first region pixel to its last) takes no pixel outside the region: 40-50 % of the
+      // image on the bench rig.
+      for (int y = 0; y < region.rows; ++y) {
+        const uint8_t* row = region.ptr<uint8_t>(y);
+        int runs = 0;
+        for (int x = 0; x < region.cols; ++x) runs += row[x] && (x == 0 || !row[x - 1]);
+        ASSERT_LE(runs, 1) << "camera " << c << " row " << y;
+      }
       const std::size_t k = lut.candidates().size();
       for (std::size_t j = 0; j < k; ++j) {
         const uint32_t p = lut.pixels()[c * k + j];

@@ -202,7 +202,9 @@ Bindings::Bindings(const Kernel& kernel, const std::vector<BufferRange>& ranges)
     alloc.pSetLayouts = &layout;
     HT_VK(vkAllocateDescriptorSets(ctx_.device, &alloc, &set_));
     std::vector<VkDescriptorBufferInfo> infos(ranges.size());
-    std::vector<VkBufferView> views(ranges.size(), VK_NULL_HANDLE);
+    // One slot per binding, so the writes can point at them; VK_NULL_HANDLE where the
+    // binding is a buffer (destroying a null view is a no-op).
+    views_.assign(ranges.size(), VK_NULL_HANDLE);
     std::vector<VkWriteDescriptorSet> writes(ranges.size());
     for (std::size_t i = 0; i < ranges.size(); ++i) {
       writes[i] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
@@ -216,9 +218,8 @@ Bindings::Bindings(const Kernel& kernel, const std::vector<BufferRange>& ranges)
         view.format = kinds[i].format;
         view.offset = ranges[i].offset;
         view.range = view_bytes[i];
-        HT_VK(vkCreateBufferView(ctx_.device, &view, nullptr, &views[i]));
-        views_.push_back(views[i]);
-        writes[i].pTexelBufferView = &views[i];
+        HT_VK(vkCreateBufferView(ctx_.device, &view, nullptr, &views_[i]));
+        writes[i].pTexelBufferView = &views_[i];
       } else {
         infos[i] = {ranges[i].buffer->handle(), ranges[i].offset,
                     ranges[i].bytes ? VkDeviceSize(ranges[i].bytes) : VK_WHOLE_SIZE};

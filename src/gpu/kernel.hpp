@@ -87,7 +87,7 @@ class Bindings {
   GpuContext::Impl& ctx_;
   VkDescriptorPool pool_ = VK_NULL_HANDLE;
   VkDescriptorSet set_ = VK_NULL_HANDLE;
-  std::vector<VkBufferView> views_;
+  std::vector<VkBufferView> views_;  // per binding; VK_NULL_HANDLE for a buffer binding
 };
 
 }  // namespace hulltrack::gpu

@@ -3,10 +3,11 @@
 // of voxels (VoxelLut::blockStarts); each frame the host packs the masks into bits and
 // dilates them over a window (setMasks), and the recorded carving turns them into the
 // compacted list of grid indices in host-visible memory, which read() puts in the LUT's
-// candidate order, adding each voxel's world centre (VoxelGrid::centreFloat, as the twin). Carving first tests each block against the dilated
-// silhouette at the corner of the block's pixels, one bit for 32 voxels, and reads the
-// voxels' own pixels only where that bit is foreground. The CPU twin is carveHull() in hull.hpp;
-// both give the same list on the same masks.
+// candidate order, adding each voxel's world centre (VoxelGrid::centreFloat, as the
+// twin). Carving first tests each block against the dilated silhouette at the corner of
+// the block's pixels, one bit for 32 voxels, and reads the voxels' own pixels only where
+// that bit is foreground. The CPU twin is carveHull() in hull.hpp; both give the same
+// list on the same masks.
 #include <memory>
 #include <vector>
 

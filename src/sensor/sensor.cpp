@@ -47,8 +47,9 @@ struct RowSpan {
 
 // The spans covering `region` (a mask at the reduced size; empty: the whole image), one
 // per row that has a pixel of it, from its first pixel to its last. No stage reads a
-// pixel outside the region, so the frames are reduced and uploaded there only (on the
-// bench rig the spans are 46 % of the image).
+// pixel outside the region, so the frames are reduced and uploaded there only. (On the
+// bench rig each row's region is one run, so the spans are the region, 46 % of the
+// image: Sensor.VolumeRegionsKeepTheHullAndSkipTheRest.)
 std::vector<RowSpan> uploadSpans(const cv::Mat& region, cv::Size reduced) {
   std::vector<RowSpan> spans;
   for (int y = 0; y < reduced.height; ++y) {
