@@ -1,11 +1,13 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/imgproc.hpp>
+#include <limits>
 #include <random>
 
 #include "hulltrack/dataset.hpp"
 #include "hulltrack/dataset_reader.hpp"
 #include "hulltrack/error.hpp"
+#include "hulltrack/pipeline.hpp"
 #include "hulltrack/sensor.hpp"
 #include "test_support.hpp"
 
@@ -227,6 +229,126 @@ TEST(Sensor, BadFramesAreClearErrors) {
   SensorOptions bad;
   bad.min_cameras = -1;
   EXPECT_THROW(Sensor(rig, VoxelGrid::benchVolume(kTwoInch), bad, nullptr), Error);
+  for (double margin : {-0.1, std::numeric_limits<double>::quiet_NaN(),
+                        std::numeric_limits<double>::infinity()}) {
+    SensorOptions o;
+    o.follow_margin = margin;
+    std::string why;
+    EXPECT_FALSE(o.isValid(&why));
+    EXPECT_NE(why.find("follow_margin"), std::string::npos);
+    EXPECT_THROW(Sensor(rig, VoxelGrid::benchVolume(kTwoInch), o, nullptr), Error);
+  }
+}
+
+// Following the last frame's silhouettes (SensorOptions::follow_margin) leaves the hull
+// of the standard scene as it was on every frame, with sensor noise and floor shadows,
+// in both twins alike, while the frames between the update frames classify about a
+// third of the region.
+TEST(Sensor, FollowingTheSilhouettesKeepsTheStandardScenesHull) {
+  RenderOptions render;
+  render.noise_sigma = 4;
+  render.shadows = true;
+  const auto scene = makeStandardScene(false, render);
+  const Rig rig = scene->rig();
+  const VoxelGrid grid = VoxelGrid::benchVolume(kTwoInch);
+  SensorOptions following, whole;
+  following.image_scale = whole.image_scale = kAutoImageScale;
+  whole.follow_margin = 0;
+  auto ctx = GpuContext::create({"", true});
+  Sensor gpu(rig, grid, following, ctx);
+  Sensor cpu(rig, grid, following, nullptr);
+  Sensor reference(rig, grid, whole, nullptr);
+  std::vector<std::vector<cv::Mat>> empty(rig.size());
+  std::vector<cv::Mat> images;
+  for (int i = 0; i < 20; ++i) {
+    scene->renderEmptyScene(i, images);
+    for (std::size_t c = 0; c < rig.size(); ++c) empty[c].push_back(images[c].clone());
+  }
+  for (std::size_t c = 0; c < rig.size(); ++c) {
+    gpu.learnBackground(c, empty[c]);
+    cpu.learnBackground(c, empty[c]);
+    reference.learnBackground(c, empty[c]);
+  }
+  std::size_t region = 0;
+  for (const cv::Mat& r : reference.regions()) region += std::size_t(cv::countNonZero(r));
+  int followed = 0;
+  double share = 0;
+  for (int f = 0; f < scene->frameCount(); ++f) {
+    scene->render(f, images);
+    const SensorFrame& g = gpu.process(images);
+    const SensorFrame& c = cpu.process(images);
+    const SensorFrame& w = reference.process(images);
+    ASSERT_GT(w.voxels.size(), 200u) << "frame " << f;
+    ASSERT_EQ(c.voxels.indices, w.voxels.indices) << "frame " << f;
+    ASSERT_EQ(g.voxels.indices, c.voxels.indices) << "frame " << f;
+    for (std::size_t k = 0; k < rig.size(); ++k)
+      ASSERT_EQ(cv::countNonZero(g.masks[k] != c.masks[k]), 0) << "camera " << k << " frame " << f;
+    ASSERT_EQ(w.classified_pixels, region);
+    ASSERT_EQ(g.classified_pixels, c.classified_pixels);
+    if (f % 4 == 0) ASSERT_EQ(c.classified_pixels, region) << "update frame " << f;
+    if (c.classified_pixels < region) {
+      ++followed;
+      share += double(c.classified_pixels) / double(region);
+    }
+  }
+  EXPECT_GT(followed, scene->frameCount() * 7 / 10);
+  EXPECT_LT(share / followed, 0.4);
+  EXPECT_GT(share / followed, 0.15);
+  EXPECT_EQ(ctx->validationMessages(), 0u);
+}
+
+// What moves further than the margin in one frame is lost from the hull until the next
+// update frame classifies the whole region again; a silhouette gone from a camera (an
+// empty mask) makes the next frame look everywhere. Both twins alike.
+TEST(Sensor, WhatMovesPastTheMarginIsFoundOnTheNextUpdateFrame) {
+  const Rig rig = makeBenchRig(4);
+  std::mt19937 rng(5);
+  std::vector<std::vector<cv::Mat>> learning(rig.size());
+  for (int k = 0; k < 4; ++k) {
+    const auto e = emptyScene(rig, rng);
+    for (std::size_t c = 0; c < rig.size(); ++c) learning[c].push_back(e[c]);
+  }
+  const VoxelGrid grid = VoxelGrid::benchVolume(kTwoInch);
+  SensorOptions following, whole;
+  whole.follow_margin = 0;
+  auto ctx = GpuContext::create({"", true});
+  Sensor gpu(rig, grid, following, ctx);
+  Sensor cpu(rig, grid, following, nullptr);
+  Sensor reference(rig, grid, whole, nullptr);
+  for (std::size_t c = 0; c < rig.size(); ++c) {
+    gpu.learnBackground(c, learning[c]);
+    cpu.learnBackground(c, learning[c]);
+    reference.learnBackground(c, learning[c]);
+  }
+  const Eigen::Vector4d staying(0, 0, 1.0, 0.2), before(-0.5, -0.5, 1.4, 0.12),
+      after(0.5, 0.5, 1.4, 0.12);  // 1.4 m in one frame
+  for (int frame = 0; frame < 7; ++frame) {
+    std::vector<Eigen::Vector4d> balls{staying, frame == 0 ? before : after};
+    if (frame == 5) balls.clear();  // everything leaves
+    if (frame == 6) balls = {before};
+    const auto frames = sceneWithBalls(rig, emptyScene(rig, rng), balls);
+    const SensorFrame& g = gpu.process(frames);
+    const SensorFrame& c = cpu.process(frames);
+    const SensorFrame& w = reference.process(frames);
+    SCOPED_TRACE("frame " + std::to_string(frame));
+    ASSERT_EQ(g.voxels.indices, c.voxels.indices);
+    for (std::size_t k = 0; k < rig.size(); ++k)
+      ASSERT_EQ(cv::countNonZero(g.masks[k] != c.masks[k]), 0) << "camera " << k;
+    if (frame >= 1 && frame <= 3) {  // followed: the ball that jumped is not there
+      EXPECT_LT(c.classified_pixels, w.classified_pixels);
+      EXPECT_GT(c.voxels.size(), 100u);
+      EXPECT_GT(w.voxels.size(), c.voxels.size() + 50);
+    } else if (frame == 5) {  // followed, and nothing there
+      EXPECT_LT(c.classified_pixels, w.classified_pixels);
+      EXPECT_EQ(w.voxels.size(), 0u);
+      EXPECT_EQ(c.voxels.size(), 0u);
+    } else {  // frames 0 and 4 update; 6 comes after empty silhouettes
+      EXPECT_EQ(c.classified_pixels, w.classified_pixels);
+      EXPECT_GT(c.voxels.size(), 50u);
+      EXPECT_EQ(c.voxels.indices, w.voxels.indices);
+    }
+  }
+  EXPECT_EQ(ctx->validationMessages(), 0u);
 }
 
 // The quality bar on real footage: one-inch voxels, mean IoU between silhouette

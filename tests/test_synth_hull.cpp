@@ -19,7 +19,11 @@ TEST(SynthHull, HullOfRenderedFramesContainsEveryTrueJoint) {
   options.render.noise_sigma = 2;
   const Rig rig = makeBenchRig(4);
   SyntheticScene scene(std::move(bvh), std::move(roles), rig, options);
-  Sensor sensor(rig, VoxelGrid::benchVolume(kOneInch), {}, GpuContext::create({"", true}));
+  // Frames far apart: the sensor must not look for each near the last one's silhouettes.
+  SensorOptions sensor_options;
+  sensor_options.follow_margin = 0;
+  Sensor sensor(rig, VoxelGrid::benchVolume(kOneInch), sensor_options,
+                GpuContext::create({"", true}));
   std::vector<std::vector<cv::Mat>> empty(rig.size());
   std::vector<cv::Mat> images;
   for (int i = 0; i < 10; ++i) {

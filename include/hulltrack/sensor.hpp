@@ -36,6 +36,17 @@ struct SensorOptions {
   // the background and cleanup stages without changing the hull. false: whole images
   // (hulltrack silhouettes and hull, which show and score the whole masks).
   bool restrict_to_volume = true;
+  // Between the background model's update frames, classify only the pixels near the
+  // last frame's silhouettes: in each camera, each row from the first to the last
+  // foreground pixel of the rows around it, widened by how far in that image a point of
+  // the volume moves when it moves follow_margin metres (from the volume's nearest point
+  // to the camera, distortion included). An update frame, and one after a frame with an
+  // empty silhouette, classifies the whole region, so a person entering the volume, or
+  // a limb that moved further, is seen again within update_interval frames. On the
+  // standard scene those frames classify about a third of the region, and the hull is
+  // the same (tests/test_sensor.cpp). 0.15 m a frame is 4.5 m/s at 30 fps, a walking
+  // foot's swing. 0: every frame classifies the whole region.
+  double follow_margin = 0.15;  // metres per frame
   // Voxels seen by fewer cameras are left out of the hull; 0 = every camera of the rig.
   int min_cameras = 0;
   // Classify at 1/image_scale of the cameras' resolution (1, 2 or 4), or kAutoImageScale:
@@ -64,6 +75,9 @@ struct SensorFrame {
   std::vector<cv::Mat> masks;
   VoxelList voxels;
   SensorTimings timings;
+  // Pixels the background stage classified, over all cameras (SensorOptions::
+  // follow_margin: fewer between the update frames).
+  std::size_t classified_pixels = 0;
 };
 
 class Sensor {

@@ -182,31 +182,46 @@ void GpuBackgroundStage::learn(std::size_t camera, const std::vector<cv::Mat>& f
 
 const gpu::Bindings& GpuBackgroundStage::bindingsFor(const gpu::Kernel& kernel,
                                                      const gpu::Buffer& frames,
-                                                     const gpu::Buffer& masks) {
-  auto& slot = bindings_[{&kernel, frames.handle(), masks.handle()}];
+                                                     const gpu::Buffer& masks,
+                                                     const gpu::Buffer& groups) {
+  auto& slot = bindings_[{&kernel, frames.handle(), masks.handle(), groups.handle()}];
   if (!slot)
     slot = std::make_unique<gpu::Bindings>(
         kernel,
-        std::vector<const gpu::Buffer*>{&frames, &masks, &means_, &whitening_, &groups_, &means_});
+        std::vector<const gpu::Buffer*>{&frames, &masks, &means_, &whitening_, &groups, &means_});
   return *slot;
+}
+
+void GpuBackgroundStage::checkRecordable(const char* what, const gpu::Buffer& frames,
+                                         const gpu::Buffer& masks) const {
+  const std::string where = std::string("GpuBackgroundStage::") + what + ": ";
+  for (std::size_t c = 0; c < sizes_.size(); ++c)
+    if (!learned_[c]) throw Error(where + cameraText(c) + " has not learnt a background");
+  if (frames.size() < frameBytes())
+    throw Error(where + "the frame buffer holds " + std::to_string(frames.size()) +
+                " bytes, the cameras need " + std::to_string(frameBytes()));
+  if (masks.size() < maskBytes())
+    throw Error(where + "the mask buffer holds " + std::to_string(masks.size()) +
+                " bytes, the cameras need " + std::to_string(maskBytes()));
+}
+
+void GpuBackgroundStage::recordDispatch(gpu::Sequence& seq, const gpu::Kernel& kernel,
+                                        const gpu::Buffer& frames, gpu::Buffer& masks,
+                                        const gpu::Buffer& groups, std::size_t count) {
+  if (count > 0) {
+    const BackgroundFixedPoint fp = toFixedPoint(options_);
+    const Params params{fp.detect_shadows,    fp.shadow_lo_q10, fp.shadow_hi_q10,
+                        fp.shadow_chroma_q10, fp.rate_q12,      uint32_t(count),
+                        fp.shadow_noise_q6,   fp.certain_q2};
+    seq.dispatch(kernel, bindingsFor(kernel, frames, masks, groups), &params, sizeof params,
+                 uint32_t((count + kGroupSize - 1) / kGroupSize));
+  }
+  seq.barrier();
 }
 
 void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, gpu::Buffer& masks,
                                 bool update) {
-  for (std::size_t c = 0; c < sizes_.size(); ++c)
-    if (!learned_[c])
-      throw Error("GpuBackgroundStage::record: " + cameraText(c) + " has not learnt a background");
-  if (frames.size() < frameBytes())
-    throw Error("GpuBackgroundStage::record: the frame buffer holds " +
-                std::to_string(frames.size()) + " bytes, the cameras need " +
-                std::to_string(frameBytes()));
-  if (masks.size() < maskBytes())
-    throw Error("GpuBackgroundStage::record: the mask buffer holds " +
-                std::to_string(masks.size()) + " bytes, the cameras need " +
-                std::to_string(maskBytes()));
-  const gpu::Kernel& kernel = update ? update_kernel_ : classify_kernel_;
-  const gpu::Bindings& bindings = bindingsFor(kernel, frames, masks);
-  const BackgroundFixedPoint fp = toFixedPoint(options_);
+  checkRecordable("record", frames, masks);
   // One dispatch for all cameras (each dispatch costs lavapipe a round of its thread
   // pool): their lists, one after the other, uploaded by the first recording (the regions
   // are fixed from then on; the owner records one sequence with the update, one without).
@@ -219,15 +234,36 @@ void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, g
       all.insert(all.end(), list.begin(), list.end());
     upload(context_, all.data(), all.size() * sizeof(uint32_t), groups_, 0);
   }
-  if (count > 0) {
-    const Params params{fp.detect_shadows,    fp.shadow_lo_q10, fp.shadow_hi_q10,
-                        fp.shadow_chroma_q10, fp.rate_q12,      uint32_t(count),
-                        fp.shadow_noise_q6,   fp.certain_q2};
-    seq.dispatch(kernel, bindings, &params, sizeof params,
-                 uint32_t((count + kGroupSize - 1) / kGroupSize));
-  }
-  seq.barrier();
+  recordDispatch(seq, update ? update_kernel_ : classify_kernel_, frames, masks, groups_, count);
   recorded_ = true;
+}
+
+void GpuBackgroundStage::recordSelected(gpu::Sequence& seq, const gpu::Buffer& frames,
+                                        gpu::Buffer& masks,
+                                        const std::vector<std::vector<GroupRun>>& runs) {
+  checkRecordable("recordSelected", frames, masks);
+  if (runs.size() != sizes_.size())
+    throw Error("GpuBackgroundStage::recordSelected: runs for " + std::to_string(runs.size()) +
+                " cameras, the stage has " + std::to_string(sizes_.size()));
+  if (!selected_)
+    selected_ = std::make_unique<gpu::Buffer>(context_, groups_.size(), gpu::MemoryUse::Upload);
+  uint32_t* out = selected_->as<uint32_t>();
+  std::size_t count = 0;
+  for (std::size_t c = 0; c < runs.size(); ++c) {
+    const std::size_t groups = (std::size_t(sizes_[c].area()) + 3) / 4;
+    std::size_t after = 0;  // runs increase and do not overlap, so the list fits
+    for (const GroupRun& run : runs[c]) {
+      if (run.first < after || run.first > run.end || run.end > groups)
+        throw Error("GpuBackgroundStage::recordSelected: " + cameraText(c) + "'s run [" +
+                    std::to_string(run.first) + ", " + std::to_string(run.end) +
+                    ") overlaps the one before or is past its " + std::to_string(groups) +
+                    " groups");
+      for (std::size_t g = run.first; g < run.end; ++g) out[count++] = groupEntry(c, g);
+      after = run.end;
+    }
+  }
+  selected_->flushHostWrites();
+  recordDispatch(seq, classify_kernel_, frames, masks, *selected_, count);
 }
 
 std::vector<cv::Mat> GpuBackgroundStage::classify(const std::vector<cv::Mat>& frames) {

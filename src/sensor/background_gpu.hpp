@@ -29,6 +29,12 @@ void widenToPixelGroups(cv::Mat& region);
 // writes as storage buffers (the shader says why).
 std::vector<gpu::Binding> backgroundShaderBindings();
 
+// A run of one camera's groups of 4 pixels, [first, end) in its row-major group order
+// (group g is pixels 4g..4g+3).
+struct GroupRun {
+  std::size_t first, end;
+};
+
 class GpuBackgroundStage {
  public:
   // One model per camera; sizes[i] = image size of camera i. Throws hulltrack::Error for
@@ -61,6 +67,15 @@ class GpuBackgroundStage {
   void record(gpu::Sequence& seq, const gpu::Buffer& frames, gpu::Buffer& masks,
               bool update = true);
 
+  // Records into `seq` the classification, without the update, of only the groups in
+  // `runs` (per camera, increasing, not overlapping, each group one that holds a pixel
+  // of the camera's region); every other pixel of the masks is left as it is. The list
+  // is written to host-visible memory now, for this recording: record again before a
+  // replay whose runs differ (the Sensor does, on each frame that follows its
+  // silhouettes). Throws as record() does, or for runs past a camera's groups.
+  void recordSelected(gpu::Sequence& seq, const gpu::Buffer& frames, gpu::Buffer& masks,
+                      const std::vector<std::vector<GroupRun>>& runs);
+
   // Byte offsets (multiples of 4) and total sizes of the frame and mask layouts: every
   // camera padded to whole groups of 4 pixels (12 frame bytes, 4 mask bytes).
   std::size_t frameOffset(std::size_t camera) const { return 3 * first_pixel_.at(camera); }
@@ -85,7 +100,13 @@ class GpuBackgroundStage {
 
  private:
   const gpu::Bindings& bindingsFor(const gpu::Kernel& kernel, const gpu::Buffer& frames,
-                                   const gpu::Buffer& masks);
+                                   const gpu::Buffer& masks, const gpu::Buffer& groups);
+  // record()'s checks of the models and the buffers' sizes.
+  void checkRecordable(const char* what, const gpu::Buffer& frames,
+                       const gpu::Buffer& masks) const;
+  // One dispatch of `kernel` over the first `count` entries of `groups`, and a barrier.
+  void recordDispatch(gpu::Sequence& seq, const gpu::Kernel& kernel, const gpu::Buffer& frames,
+                      gpu::Buffer& masks, const gpu::Buffer& groups, std::size_t count);
   // Camera `camera`'s group `group` of 4 pixels as an entry of the shader's list.
   uint32_t groupEntry(std::size_t camera, std::size_t group) const;
 
@@ -104,12 +125,15 @@ class GpuBackgroundStage {
   // device all cameras' one after the other (room for every group).
   std::vector<std::vector<uint32_t>> lists_;
   gpu::Buffer groups_;
+  // recordSelected()'s list (host-visible, rewritten by each such recording).
+  std::unique_ptr<gpu::Buffer> selected_;
   bool recorded_ = false;
   gpu::Kernel update_kernel_;    // classifies and updates the models
   gpu::Kernel classify_kernel_;  // only classifies (the frames between updates)
-  // One descriptor set per (kernel, frames, masks) seen by record(); kept for the stage's
+  // One descriptor set per (kernel, frames, masks, groups) recorded; kept for the stage's
   // life because recorded sequences refer to them.
-  std::map<std::tuple<const gpu::Kernel*, VkBuffer, VkBuffer>, std::unique_ptr<gpu::Bindings>>
+  std::map<std::tuple<const gpu::Kernel*, VkBuffer, VkBuffer, VkBuffer>,
+           std::unique_ptr<gpu::Bindings>>
       bindings_;
   // For classify(): upload and readback buffers, a sequence with and one without the
   // update, recorded on first use, and the frames classified since the last learn().

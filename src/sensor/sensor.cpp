@@ -1,7 +1,11 @@
 #include "hulltrack/sensor.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <cstring>
+#include <Eigen/LU>
 #include <opencv2/core/utility.hpp>
 
 #include "gpu/buffer.hpp"
@@ -66,6 +70,100 @@ std::vector<RowSpan> uploadSpans(const cv::Mat& region, cv::Size reduced) {
   return spans;
 }
 
+// Camera `c`'s groups of 4 pixels that hold a pixel of `region` (empty: every group of
+// an image of `size`), as runs.
+std::vector<detail::GroupRun> groupRuns(const cv::Mat& region, cv::Size size) {
+  const std::size_t area = std::size_t(size.area()), groups = (area + 3) / 4;
+  if (region.empty()) return {{0, groups}};
+  std::vector<detail::GroupRun> runs;
+  for (std::size_t g = 0; g < groups; ++g) {
+    bool any = false;
+    for (std::size_t p = 4 * g; p < std::min(4 * g + 4, area); ++p) any = any || region.data[p];
+    if (!any) continue;
+    if (!runs.empty() && runs.back().end == g)
+      ++runs.back().end;
+    else
+      runs.push_back({g, g + 1});
+  }
+  return runs;
+}
+
+// The pixels of `runs` (groups of an image `width` wide of `area` pixels) as row spans.
+std::vector<RowSpan> runSpans(const std::vector<detail::GroupRun>& runs, int width,
+                              std::size_t area) {
+  std::vector<RowSpan> spans;
+  for (const detail::GroupRun& run : runs) {
+    const std::size_t p0 = 4 * run.first, p1 = std::min(4 * run.end, area);
+    for (std::size_t p = p0; p < p1;) {
+      const int y = int(p / std::size_t(width));
+      const std::size_t row_end = std::min(p1, std::size_t(y + 1) * std::size_t(width));
+      spans.push_back({y, int(p % std::size_t(width)), int(row_end - std::size_t(y) * width)});
+      p = row_end;
+    }
+  }
+  return spans;
+}
+
+// How far, in pixels, the image of a point of `grid`'s box in `camera` can move when the
+// point moves `margin` metres; -1 when the box comes so near the camera that no bound is
+// useful. A point at depth z and normalised image x / z moving by d moves its normalised
+// image by (d_x - (x / z) d_z) / (z + d_z), at most margin sqrt(1 + t^2) / (z - margin),
+// with t the largest |x / z| in the image; the distortion stretches that by at most its
+// largest singular value, sampled over the image (with 5 % to spare between samples).
+// The box's nearest depth is at a corner (depth is linear in the point).
+int followRadius(const Camera& camera, const VoxelGrid& grid, double margin) {
+  const Eigen::Vector3d size(grid.nx * grid.voxel_size, grid.ny * grid.voxel_size,
+                             grid.nz * grid.voxel_size);
+  double z_min = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector3d corner =
+        grid.origin + Eigen::Vector3d(k & 1 ? size.x() : 0, k & 2 ? size.y() : 0, k & 4 ? size.z() : 0);
+    z_min = std::min(z_min, camera.toCamera(corner).z());
+  }
+  if (!(z_min > 2 * margin)) return -1;
+  double t = 0, stretch = 0;
+  constexpr int kSamples = 9;
+  constexpr double h = 1e-5;  // normalised units, for the distortion's Jacobian
+  for (int i = 0; i < kSamples; ++i)
+    for (int j = 0; j < kSamples; ++j) {
+      const double u = (camera.width - 1) * double(i) / (kSamples - 1);
+      const double v = (camera.height - 1) * double(j) / (kSamples - 1);
+      const Eigen::Vector2d n =
+          camera.undistort({(u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy});
+      t = std::max({t, std::abs(n.x()), std::abs(n.y())});
+      Eigen::Matrix2d jac;
+      jac.col(0) = (camera.distort(n + Eigen::Vector2d(h, 0)) - camera.distort(n - Eigen::Vector2d(h, 0))) / (2 * h);
+      jac.col(1) = (camera.distort(n + Eigen::Vector2d(0, h)) - camera.distort(n - Eigen::Vector2d(0, h))) / (2 * h);
+      jac.row(0) *= camera.fx;
+      jac.row(1) *= camera.fy;
+      // The largest singular value of a 2 x 2 matrix, from the eigenvalues of J^T J.
+      const Eigen::Matrix2d g = jac.transpose() * jac;
+      const double mean = 0.5 * g.trace(), gap = std::sqrt(std::max(0.0, mean * mean - g.determinant()));
+      stretch = std::max(stretch, std::sqrt(mean + gap));
+    }
+  const double r = 1.05 * stretch * margin * std::sqrt(1 + t * t) / (z_min - margin);
+  if (!(r < std::max(camera.width, camera.height))) return -1;
+  return int(std::ceil(r)) + 1;  // + 1: a pixel is where the point's image rounds to
+}
+
+// The first and last non-zero byte of [from, to) of `row`, 8 bytes at a time where it
+// can (most of a mask row is background); first = to when there is none.
+std::pair<int, int> nonZeroExtent(const uint8_t* row, int from, int to) {
+  auto zeroWord = [&](int x) {
+    uint64_t w;
+    std::memcpy(&w, row + x, 8);
+    return w == 0;
+  };
+  int first = from;
+  while (first + 8 <= to && zeroWord(first)) first += 8;
+  while (first < to && !row[first]) ++first;
+  if (first == to) return {to, to};
+  int last = to;
+  while (last - 8 > first && zeroWord(last - 8)) last -= 8;
+  while (!row[last - 1]) --last;
+  return {first, last - 1};
+}
+
 }  // namespace
 
 bool SensorOptions::isValid(std::string* why) const {
@@ -80,6 +178,10 @@ bool SensorOptions::isValid(std::string* why) const {
   }
   if (min_cameras < 0) {
     if (why) *why = "min_cameras must be >= 0 (0 = all cameras)";
+    return false;
+  }
+  if (!(follow_margin >= 0) || !std::isfinite(follow_margin)) {
+    if (why) *why = "follow_margin must be a finite number of metres >= 0 (0 = off)";
     return false;
   }
   if (image_scale != kAutoImageScale && !isImageScale(image_scale)) {
@@ -124,9 +226,17 @@ struct Sensor::Impl {
       for (std::size_t c = 0; c < rig.size(); ++c)
         regions.push_back(sensorRegion(lut, surface, rig.cameras[c], c));
     }
-    for (std::size_t c = 0; c < rig.size(); ++c)
-      upload_spans.push_back(
-          uploadSpans(region(c), cv::Size(rig.cameras[c].width, rig.cameras[c].height)));
+    for (std::size_t c = 0; c < rig.size(); ++c) {
+      const cv::Size size(rig.cameras[c].width, rig.cameras[c].height);
+      upload_spans.push_back(uploadSpans(region(c), size));
+      region_runs.push_back(groupRuns(region(c), size));
+      region_pixels += regions.empty() ? std::size_t(size.area())
+                                       : std::size_t(cv::countNonZero(regions[c]));
+      if (options.follow_margin > 0)
+        follow_radius.push_back(followRadius(rig.cameras[c], grid, options.follow_margin));
+    }
+    selection.resize(rig.size());
+    selection_spans.resize(rig.size());
   }
   // Camera c's region, or an empty Mat (every pixel) when the option is off.
   cv::Mat region(std::size_t c) const { return regions.empty() ? cv::Mat() : regions[c]; }
@@ -156,7 +266,7 @@ struct Sensor::Impl {
   // a span of whole blocks gives the same pixels as reducing the whole image (each
   // reduced pixel is the mean of its own block, reduceImage's arithmetic).
   void reduceInto(std::size_t c, const cv::Mat& frame, cv::Mat& out) const {
-    for (const RowSpan& span : upload_spans[c]) {
+    for (const RowSpan& span : follows ? selection_spans[c] : upload_spans[c]) {
       const int width = span.x1 - span.x0;
       uint8_t* into = out.ptr<uint8_t>(span.y) + 3 * span.x0;
       if (scale == 1) {
@@ -197,6 +307,63 @@ struct Sensor::Impl {
   // counted from the last learnt background, the same for both twins.
   bool updatesModels() const { return options.background.updatesOn(frames_since_learn); }
 
+  // Chooses the pixels this frame classifies (SensorOptions::follow_margin), for both
+  // twins alike: on an update frame, or when a camera's last silhouette is empty or no
+  // bound holds for it, the whole region (follows = false); otherwise, per camera, each
+  // row's region pixels from its first foreground pixel in the rows within the radius to
+  // its last, widened by the radius. frame.masks still hold the last frame's silhouettes.
+  void chooseSelection() {
+    follows = false;
+    classified_pixels = region_pixels;
+    if (follow_radius.empty() || !have_previous || updatesModels()) return;
+    std::size_t pixels = 0;
+    for (std::size_t c = 0; c < rig.size(); ++c) {
+      const int r = follow_radius[c];
+      if (r < 0) return;
+      const cv::Mat& mask = frame.masks[c];
+      const int width = mask.cols, height = mask.rows;
+      // Each row's foreground extent (first > last: none); nothing outside the region is
+      // ever foreground, so the region's spans are all there is to look at.
+      std::vector<std::pair<int, int>> extent(std::size_t(height), {width, -1});
+      bool any = false;
+      for (const RowSpan& span : upload_spans[c]) {
+        const auto e = nonZeroExtent(mask.ptr<uint8_t>(span.y), span.x0, span.x1);
+        if (e.first == span.x1) continue;
+        extent[std::size_t(span.y)] = e;
+        any = true;
+      }
+      if (!any) return;  // who left this camera's view may come back anywhere
+      std::vector<detail::GroupRun>& runs = selection[c];
+      runs.clear();
+      const std::vector<detail::GroupRun>& region = region_runs[c];
+      std::size_t k = 0;  // the first region run that may meet this row's groups
+      for (int y = 0; y < height; ++y) {
+        int a = width, b = -1;
+        for (int yy = std::max(0, y - r); yy <= std::min(height - 1, y + r); ++yy) {
+          a = std::min(a, extent[std::size_t(yy)].first);
+          b = std::max(b, extent[std::size_t(yy)].second);
+        }
+        if (a > b) continue;
+        const std::size_t row = std::size_t(y) * std::size_t(width);
+        const std::size_t g0 = (row + std::size_t(std::max(0, a - r))) / 4;
+        const std::size_t g1 = (row + std::size_t(std::min(width - 1, b + r)) + 1 + 3) / 4;
+        while (k < region.size() && region[k].end <= g0) ++k;
+        for (std::size_t j = k; j < region.size() && region[j].first < g1; ++j) {
+          const detail::GroupRun run{std::max(region[j].first, g0), std::min(region[j].end, g1)};
+          if (!runs.empty() && runs.back().end >= run.first)
+            runs.back().end = std::max(runs.back().end, run.end);
+          else
+            runs.push_back(run);
+        }
+      }
+      const std::size_t area = std::size_t(mask.total());
+      selection_spans[c] = runSpans(runs, width, area);
+      for (const RowSpan& span : selection_spans[c]) pixels += std::size_t(span.x1 - span.x0);
+    }
+    follows = true;
+    classified_pixels = pixels;
+  }
+
   Rig input;  // the cameras the frames come from
   int scale;
   Rig rig;                // `input` at 1/scale: the masks', LUT's and regions' cameras
@@ -207,6 +374,19 @@ struct Sensor::Impl {
   std::size_t frames_since_learn = 0;  // frames processed since a camera last learnt
   std::vector<cv::Mat> regions;        // per camera; empty when restrict_to_volume is off
   std::vector<std::vector<RowSpan>> upload_spans;  // per camera (uploadSpans)
+  // Per camera its region's groups of 4 pixels (every group without a region), and the
+  // pixels they hold over all cameras.
+  std::vector<std::vector<detail::GroupRun>> region_runs;
+  std::size_t region_pixels = 0;
+  // Per camera followRadius() (-1: no bound); empty when follow_margin is 0.
+  std::vector<int> follow_radius;
+  bool have_previous = false;  // frame holds a processed frame's silhouettes
+  // This frame's choice (chooseSelection): whether it classifies only `selection` (per
+  // camera; its pixels as row spans) or the whole region, and how many pixels.
+  bool follows = false;
+  std::vector<std::vector<detail::GroupRun>> selection;
+  std::vector<std::vector<RowSpan>> selection_spans;
+  std::size_t classified_pixels = 0;
   std::vector<cv::Mat> reduced;        // per camera, the last frame reduced
   SensorFrame frame;
 };
@@ -224,13 +404,15 @@ struct CpuSensor final : Sensor::Impl {
     auto t = Clock::now();
     const auto start = t;
     SensorTimings& times = frame.timings;
+    chooseSelection();
     // Only the reduction: the twins read the host images.
     const std::vector<cv::Mat>& frames = reduce(input_frames);
     times.upload_ms = msSince(t);
     frame.masks.resize(rig.size());
     const bool update = updatesModels();
     for (std::size_t c = 0; c < rig.size(); ++c)
-      models[c].classify(frames[c], frame.masks[c], region(c), update);
+      models[c].classify(frames[c], frame.masks[c], follows ? selectionMask(c) : region(c),
+                         update);
     times.background_ms = msSince(t);
     if (options.cleanup_enabled)
       forEachCamera(rig.size(), [&](std::size_t c) {
@@ -242,7 +424,18 @@ struct CpuSensor final : Sensor::Impl {
     times.readback_ms = 0;
     times.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
   }
+  // This frame's selection of camera c as a region for BackgroundModel::classify.
+  const cv::Mat& selectionMask(std::size_t c) {
+    if (selection_masks.empty()) selection_masks.resize(rig.size());
+    cv::Mat& m = selection_masks[c];
+    m.create(rig.cameras[c].height, rig.cameras[c].width, CV_8U);
+    m.setTo(0);
+    for (const RowSpan& span : selection_spans[c])
+      std::memset(m.ptr<uint8_t>(span.y) + span.x0, 255, std::size_t(span.x1 - span.x0));
+    return m;
+  }
   std::vector<BackgroundModel> models;
+  std::vector<cv::Mat> selection_masks;
 };
 
 // The Vulkan path: two recorded sequences, upload + background, then carving; between
@@ -257,7 +450,8 @@ struct GpuSensor final : Sensor::Impl {
         masks(*gpu, background.maskBytes(), gpu::MemoryUse::Readback),
         first(*gpu),
         first_classify_only(*gpu),
-        second(*gpu) {
+        second(*gpu),
+        selected(*gpu) {
     // Where the upload memory is not device-local (a discrete GPU), the frames are
     // copied into device memory as an explicit operation of their own.
     if (!upload.deviceLocal())
@@ -308,6 +502,7 @@ struct GpuSensor final : Sensor::Impl {
     auto t = Clock::now();
     const auto start = t;
     SensorTimings& times = frame.timings;
+    chooseSelection();
     // Straight into the upload memory: reduced there, or copied at full resolution.
     forEachCamera(rig.size(), [&](std::size_t c) {
       cv::Mat into(rig.cameras[c].height, rig.cameras[c].width, CV_8UC3,
@@ -317,7 +512,21 @@ struct GpuSensor final : Sensor::Impl {
     upload.flushHostWrites();
     times.upload_ms = msSince(t);
     if (!recorded) recordSequences();
-    (updatesModels() ? first : first_classify_only).run();
+    if (follows) {
+      // The masks still hold the last frame's silhouettes, whose every foreground pixel
+      // (the holes cleanup filled included) lies in this selection: it is rewritten.
+      selected.begin();
+      if (device_frames) {
+        selected.copy(upload, *device_frames, upload.size());
+        selected.barrier();
+      }
+      background.recordSelected(selected, device_frames ? *device_frames : upload, masks,
+                                selection);
+      selected.end();
+      selected.run();
+    } else {
+      (updatesModels() ? first : first_classify_only).run();
+    }
     masks.invalidateForHostReads();
     times.background_ms = msSince(t);
     if (options.cleanup_enabled) {
@@ -339,8 +548,9 @@ struct GpuSensor final : Sensor::Impl {
   detail::GpuCarveStage carve;
   gpu::Buffer upload, masks;
   std::unique_ptr<gpu::Buffer> device_frames;
-  // Upload + background with the models' update, the same without it, and carving.
-  gpu::Sequence first, first_classify_only, second;
+  // Upload + background with the models' update, the same without it, and carving;
+  // upload + background of a selection, recorded again on each frame that follows.
+  gpu::Sequence first, first_classify_only, second, selected;
   bool recorded = false;
 };
 
@@ -382,6 +592,8 @@ void Sensor::learnBackground(std::size_t camera, const std::vector<cv::Mat>& emp
 const SensorFrame& Sensor::process(const std::vector<cv::Mat>& frames) {
   impl_->checkFrames(frames);
   impl_->process(frames);
+  impl_->frame.classified_pixels = impl_->classified_pixels;
+  impl_->have_previous = true;
   ++impl_->frames_since_learn;
   return impl_->frame;
 }
