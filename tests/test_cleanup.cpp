@@ -101,7 +101,7 @@ TEST(Cleanup, SpeckInsideASmallHoleIsRemovedThenTheHoleFilled) {
 // The definition, spelled out on the whole image with cv::connectedComponentsWithStats:
 // cleanupSilhouette's faster labelling and its search for holes only inside the
 // foreground's bounding box must give exactly this.
-cv::Mat referenceCleanup(cv::Mat mask, const CleanupOptions& o) {
+cv::Mat referenceCleanup(cv::Mat mask, const CleanupOptions& o, const cv::Mat& region = {}) {
   cv::Mat labels, stats, centroids;
   int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
   for (int y = 0; y < mask.rows; ++y)
@@ -122,14 +122,17 @@ cv::Mat referenceCleanup(cv::Mat mask, const CleanupOptions& o) {
   }
   for (int y = 0; y < mask.rows; ++y)
     for (int x = 0; x < mask.cols; ++x)
-      if (hole[std::size_t(labels.at<int32_t>(y, x))]) mask.at<uint8_t>(y, x) = 255;
+      if (hole[std::size_t(labels.at<int32_t>(y, x))] && (region.empty() || region.at<uint8_t>(y, x)))
+        mask.at<uint8_t>(y, x) = 255;
   return mask;
 }
 
+// Every third trial with a region, where holes may be filled only; some masks are parts
+// of a larger image (rows not contiguous).
 TEST(Cleanup, EqualsTheWholeImageDefinitionOnRandomMasks) {
   cv::RNG rng(9);
   int changed = 0;
-  for (int trial = 0; trial < 40; ++trial) {
+  for (int trial = 0; trial < 300; ++trial) {
     cv::Mat mask = cv::Mat::zeros(rng.uniform(20, 90), rng.uniform(20, 90), CV_8U);
     // Blobs (some touching the border), then salt and pepper noise of varying density.
     for (int i = rng.uniform(0, 6); i > 0; --i)
@@ -143,13 +146,21 @@ TEST(Cleanup, EqualsTheWholeImageDefinitionOnRandomMasks) {
     CleanupOptions o;
     o.min_blob_area = rng.uniform(0, 12);
     o.max_hole_area = rng.uniform(0, 40);
-    const cv::Mat expected = referenceCleanup(mask.clone(), o);
-    cv::Mat got = mask.clone();
-    cleanupSilhouette(got, o);
+    cv::Mat region;
+    if (trial % 3 == 0) {
+      region = cv::Mat::zeros(mask.size(), CV_8U);
+      cv::ellipse(region, {mask.cols / 2, mask.rows / 2}, {mask.cols / 3 + 1, mask.rows / 2},
+                  rng.uniform(0, 180), 0, 360, 255, cv::FILLED);
+    }
+    const cv::Mat expected = referenceCleanup(mask.clone(), o, region);
+    cv::Mat larger(mask.rows + 2, mask.cols + 5, CV_8U, cv::Scalar(255));
+    cv::Mat got = trial % 2 ? larger(cv::Rect(3, 1, mask.cols, mask.rows)) : cv::Mat(mask.clone());
+    mask.copyTo(got);
+    cleanupSilhouette(got, o, region);
     ASSERT_EQ(cv::countNonZero(got != expected), 0) << "trial " << trial;
     changed += cv::countNonZero(got != mask) > 0;
   }
-  EXPECT_GT(changed, 30);  // the cleanup did something in most trials
+  EXPECT_GT(changed, 220);  // the cleanup did something in most trials
 }
 
 TEST(Cleanup, RefusesBadInput) {

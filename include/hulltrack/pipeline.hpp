@@ -139,6 +139,7 @@ struct PipelineFrame {
   Pose pose;
   std::array<Eigen::Vector3d, kJointCount> joints{};  // joints.hpp order, world metres
   int voxels = 0;
+  std::size_t classified_pixels = 0;  // SensorFrame::classified_pixels
   TrackSummary track;  // zero for frames that were not tracked
   StageTimes times;
 };
@@ -185,6 +186,11 @@ struct PipelineResult {
   // CPU milliseconds per steady frame; 0 without a steady state.
   double coresBusy() const;
   double cpuMsPerFrame() const;
+  // Pixels a frame that classifies the whole region classifies (Sensor::regionPixels),
+  // and the steady state's mean share of them classified per frame (below 1 where the
+  // sensor followed the silhouettes, SensorOptions::follow_margin); 0 without frames.
+  std::size_t region_pixels = 0;
+  double classifiedShare() const;
   // Milliseconds per frame per stage, averaged over the steady state (zero when there are
   // no frames). Its total_ms is the latency of a frame, sensor and tracking one after
   // another.

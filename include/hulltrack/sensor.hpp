@@ -110,6 +110,9 @@ class Sensor {
   // Per camera the pixels classified (CV_8U, non-zero = classified; whole groups of 4
   // pixels in row-major order), or empty when restrict_to_volume is off.
   const std::vector<cv::Mat>& regions() const;
+  // The pixels of the regions (of the whole images without them), over all cameras: what
+  // a frame that does not follow the silhouettes classifies.
+  std::size_t regionPixels() const;
 
   struct Impl;
 

@@ -24,6 +24,7 @@ struct BenchArgs {
   bool quick = false, no_cpu = false, quiet = false, no_overlap = false, no_coverage = false,
        no_full_resolution = false;
   int passes = 0;  // 0: 1 with --quick, else 4
+  double follow_margin = SensorOptions{}.follow_margin;
 };
 
 // The machine's CPU time in clock ticks since boot, all CPUs (Linux's /proc/stat): in
@@ -143,6 +144,7 @@ void runBench(const BenchArgs& a) {
     PipelineOptions options;
     options.voxel_size = size;
     options.sensor.image_scale = scale;
+    options.sensor.follow_margin = a.follow_margin;
     options.acquisition.facing = sceneFacing(*scene);
     options.overlap_tracking = !a.no_overlap;
     if (a.no_coverage) turnOffCoverage(options.tracker);
@@ -212,6 +214,7 @@ void runBench(const BenchArgs& a) {
   report["quick"] = a.quick;
   report["passes"] = passes;
   report["image_scale_option"] = a.image_scale;
+  report["follow_margin_m"] = a.follow_margin;
   for (const BenchRow& row : rows) {
     const PipelineResult& r = row.result;
     const StageTimes s = r.meanTimes();
@@ -251,6 +254,7 @@ void runBench(const BenchArgs& a) {
          {"acquired", r.acquired()},
          {"fps", r.pipelineFps()},
          {"cores_busy", r.coresBusy()},
+         {"classified_share", r.classifiedShare()},
          {"cpu_ms_per_frame", r.cpuMsPerFrame()},
          {"steal_percent", row.ticks.valid ? nlohmann::json(row.ticks.stealPercent())
                                            : nlohmann::json()},
@@ -317,6 +321,9 @@ void addBenchCommand(CLI::App& app) {
                 "Leave out the full-resolution rows beside a reduced image scale");
   cmd->add_flag("--no-overlap", a->no_overlap, kNoOverlapHelp);
   cmd->add_flag("--no-coverage", a->no_coverage, kNoCoverageHelp);
+  cmd->add_option("--follow-margin", a->follow_margin, kFollowMarginHelp)
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "No progress bars");
   cmd->callback([a] { runBench(*a); });
 }

@@ -35,6 +35,7 @@ struct RunArgs {
   int background_frames = 0;
   bool cpu = false, quick = false, quiet = false, shadows = false, rigid_torso = false;
   bool no_overlap = false, no_coverage = false;
+  double follow_margin = SensorOptions{}.follow_margin;
 };
 
 // "all", or a comma-separated list of frame numbers and A:B ranges (B exclusive).
@@ -81,7 +82,7 @@ constexpr unsigned kSuspectFlags = kTrackNoVoxels | kTrackSegmentWithoutVoxels |
                                    kTrackNonFiniteVoxels | kTrackVoxelsTooSpread;
 
 nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
-                          const std::string& solver, bool rigid_torso) {
+                          const std::string& solver, bool rigid_torso, double follow_margin) {
   nlohmann::json j;
   j["hulltrack_run"] = 1;
   j["source"] = source;
@@ -94,6 +95,10 @@ nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
   j["grid"] = {r.grid.nx, r.grid.ny, r.grid.nz};
   // The scale the sensors ran at (what auto chose); the acquisition's is null without one.
   j["image_scale"] = r.image_scale;
+  // The silhouettes followed between the model's update frames (0: off), and the share of
+  // the volume's image classified per frame over the steady state.
+  j["follow_margin_m"] = follow_margin;
+  j["classified_share"] = r.classifiedShare();
   j["acquisition_image_scale"] =
       r.acquisition_image_scale > 0 ? nlohmann::json(r.acquisition_image_scale) : nlohmann::json();
   j["frames"] = {{"first", r.first_frame},
@@ -148,7 +153,7 @@ void writeOutputs(const PipelineResult& r, const RunArgs& a, const fs::path& dir
     const double units = a.bvh_units == "cm" ? 100.0 : 1.0;
     writeBvh(resultBvh(r, units), dir / "motion.bvh");
   }
-  nlohmann::json report = reportJson(r, source, a.solver, a.rigid_torso);
+  nlohmann::json report = reportJson(r, source, a.solver, a.rigid_torso, a.follow_margin);
   if (evaluation) {
     writeEvaluationJson(*evaluation, dir / "eval.json");
     report["evaluation"] = {{"mean_m", evaluation->mean_m},
@@ -202,6 +207,7 @@ int runCommand(const RunArgs& a) {
   options.voxel_size = parseVoxelSize(a.voxel);
   options.background_frames = a.background_frames;
   options.sensor.image_scale = parseImageScale(a.image_scale);
+  options.sensor.follow_margin = a.follow_margin;
 
   // The frames: a dataset, or the built-in standard scene rendered in memory.
   std::optional<Dataset> dataset;
@@ -430,6 +436,9 @@ void addRunCommand(CLI::App& app) {
                   "bench box [-1,1]x[-1,1]x[0,2])");
   cmd->add_flag("--no-overlap", a->no_overlap, kNoOverlapHelp);
   cmd->add_flag("--no-coverage", a->no_coverage, kNoCoverageHelp);
+  cmd->add_option("--follow-margin", a->follow_margin, kFollowMarginHelp)
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->callback([a] {
     const int code = runCommand(*a);

@@ -24,6 +24,12 @@ inline constexpr const char* kNoCoverageHelp =
     "Track on the voxels alone, without asking the model to cover each camera's image of the "
     "hull (faster; an arm may bend in the wrong plane)";
 
+// The help of --follow-margin (hulltrack run and bench: SensorOptions::follow_margin).
+inline constexpr const char* kFollowMarginHelp =
+    "Between the background model's update frames, classify only the pixels within reach "
+    "of the last frame's silhouettes, for a person moving up to this many metres a frame "
+    "(0: every frame classifies the whole image of the volume)";
+
 // What --no-coverage does: the tracker's silhouette coverage weights set to 0.
 void turnOffCoverage(TrackerOptions& tracker);
 

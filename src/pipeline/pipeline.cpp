@@ -182,6 +182,18 @@ double PipelineResult::cpuMsPerFrame() const {
   return n > 0 ? 1000.0 * steady_cpu_seconds / n : 0.0;
 }
 
+double PipelineResult::classifiedShare() const {
+  const bool all = everyFrameSteady(frames);
+  double sum = 0;
+  int n = 0;
+  for (const PipelineFrame& f : frames)
+    if (all || trackedAfterAcquisition(f)) {
+      sum += double(f.classified_pixels);
+      ++n;
+    }
+  return n > 0 && region_pixels > 0 ? sum / n / double(region_pixels) : 0.0;
+}
+
 double PipelineResult::pipelineFps() const {
   const double ms = meanTimes().interval_ms;
   return ms > 0 ? 1000.0 / ms : 0.0;
@@ -286,6 +298,7 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
   result.voxel_size = o.voxel_size;
   result.grid = impl_->grid;
   result.image_scale = impl_->sensor->imageScale();
+  result.region_pixels = impl_->sensor->regionPixels();
   if (impl_->acquisition_sensor)
     result.acquisition_image_scale = impl_->acquisition_sensor->imageScale();
   result.fps = source.fps() > 0 ? source.fps() : 30.0;
@@ -394,6 +407,7 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
     frame.times.readback_ms = st.readback_ms;
     frame.times.total_ms = st.total_ms;
     frame.voxels = int(sensed->voxels.size());
+    frame.classified_pixels = sensed->classified_pixels;
 
     if (tracker && worker) {
       pending.frame = frame;

@@ -607,5 +607,6 @@ const Rig& Sensor::rig() const { return impl_->rig; }
 const Rig& Sensor::inputRig() const { return impl_->input; }
 int Sensor::imageScale() const { return impl_->scale; }
 const std::vector<cv::Mat>& Sensor::regions() const { return impl_->regions; }
+std::size_t Sensor::regionPixels() const { return impl_->region_pixels; }
 
 }  // namespace hulltrack
