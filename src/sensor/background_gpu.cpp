@@ -250,7 +250,7 @@ void GpuBackgroundStage::recordSelected(gpu::Sequence& seq, const gpu::Buffer& f
   uint32_t* out = selected_->as<uint32_t>();
   std::size_t count = 0;
   for (std::size_t c = 0; c < runs.size(); ++c) {
-    const std::size_t groups = (std::size_t(sizes_[c].area()) + 3) / 4;
+    const std::size_t area = std::size_t(sizes_[c].area()), groups = (area + 3) / 4;
     std::size_t after = 0;  // runs increase and do not overlap, so the list fits
     for (const GroupRun& run : runs[c]) {
       if (run.first < after || run.first > run.end || run.end > groups)
@@ -258,7 +258,11 @@ void GpuBackgroundStage::recordSelected(gpu::Sequence& seq, const gpu::Buffer& f
                     std::to_string(run.first) + ", " + std::to_string(run.end) +
                     ") overlaps the one before or is past its " + std::to_string(groups) +
                     " groups");
-      for (std::size_t g = run.first; g < run.end; ++g) out[count++] = groupEntry(c, g);
+      // groupEntry(c, g), spelled out: all but a camera's last group have 4 pixels.
+      const uint32_t base = uint32_t(first_pixel_[c] / 4), whole = uint32_t(area / 4);
+      for (std::size_t g = run.first; g < run.end; ++g)
+        out[count++] = (base + uint32_t(g)) |
+                       (g < whole ? 3u : uint32_t(area - 4 * g - 1)) << 30;
       after = run.end;
     }
   }

@@ -164,6 +164,35 @@ std::pair<int, int> nonZeroExtent(const uint8_t* row, int from, int to) {
   return {first, last - 1};
 }
 
+// Each row's extent widened over the rows within `r` of it: the least first and the
+// greatest last among them (an empty extent is {INT_MAX, -1}). Van Herk / Gil-Werman:
+// running extremes within blocks of 2r + 1 rows, forwards and backwards, so that each
+// window is one block's tail and the next block's head, whatever r is.
+std::vector<std::pair<int, int>> widenOverRows(const std::vector<std::pair<int, int>>& extent,
+                                               int r) {
+  const int n = int(extent.size()), w = 2 * r + 1;
+  const int padded = (n + 2 * r + w - 1) / w * w;  // r empty rows each side, whole blocks
+  const std::pair<int, int> none{std::numeric_limits<int>::max(), -1};
+  auto join = [](std::pair<int, int> a, std::pair<int, int> b) {
+    return std::pair<int, int>{std::min(a.first, b.first), std::max(a.second, b.second)};
+  };
+  std::vector<std::pair<int, int>> head(std::size_t(padded), none), tail(std::size_t(padded), none);
+  for (int i = 0; i < padded; ++i) {
+    const int y = i - r;
+    const std::pair<int, int> e = y >= 0 && y < n ? extent[std::size_t(y)] : none;
+    head[std::size_t(i)] = i % w == 0 ? e : join(head[std::size_t(i - 1)], e);
+  }
+  for (int i = padded - 1; i >= 0; --i) {
+    const int y = i - r;
+    const std::pair<int, int> e = y >= 0 && y < n ? extent[std::size_t(y)] : none;
+    tail[std::size_t(i)] = i % w == w - 1 ? e : join(tail[std::size_t(i + 1)], e);
+  }
+  // Row y's window is padded rows [y, y + 2r].
+  std::vector<std::pair<int, int>> out(static_cast<std::size_t>(n));
+  for (int y = 0; y < n; ++y) out[std::size_t(y)] = join(tail[std::size_t(y)], head[std::size_t(y + 2 * r)]);
+  return out;
+}
+
 }  // namespace
 
 bool SensorOptions::isValid(std::string* why) const {
@@ -324,7 +353,8 @@ struct Sensor::Impl {
       const int width = mask.cols, height = mask.rows;
       // Each row's foreground extent (first > last: none); nothing outside the region is
       // ever foreground, so the region's spans are all there is to look at.
-      std::vector<std::pair<int, int>> extent(std::size_t(height), {width, -1});
+      std::vector<std::pair<int, int>> extent(std::size_t(height),
+                                              {std::numeric_limits<int>::max(), -1});
       bool any = false;
       for (const RowSpan& span : upload_spans[c]) {
         const auto e = nonZeroExtent(mask.ptr<uint8_t>(span.y), span.x0, span.x1);
@@ -336,13 +366,10 @@ struct Sensor::Impl {
       std::vector<detail::GroupRun>& runs = selection[c];
       runs.clear();
       const std::vector<detail::GroupRun>& region = region_runs[c];
+      const std::vector<std::pair<int, int>> window = widenOverRows(extent, r);
       std::size_t k = 0;  // the first region run that may meet this row's groups
       for (int y = 0; y < height; ++y) {
-        int a = width, b = -1;
-        for (int yy = std::max(0, y - r); yy <= std::min(height - 1, y + r); ++yy) {
-          a = std::min(a, extent[std::size_t(yy)].first);
-          b = std::max(b, extent[std::size_t(yy)].second);
-        }
+        const auto [a, b] = window[std::size_t(y)];
         if (a > b) continue;
         const std::size_t row = std::size_t(y) * std::size_t(width);
         const std::size_t g0 = (row + std::size_t(std::max(0, a - r))) / 4;
