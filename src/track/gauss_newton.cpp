@@ -38,6 +38,25 @@ void holdHidden(const BodyModel& model, int s, const SegmentJacobian& local,
   }
 }
 
+// hessian += local^T m local over the DOF `dofs` (n of them): the rows and columns of the
+// others are untouched. Each entry is summed as Eigen's dense products sum it (the rows
+// of local^T m one by one, then over the 6 twist components in order), so the tracking is
+// the same to the bit; Eigen ran these products, whose sizes it does not know at compile
+// time, through its general matrix product, a fifth of a two-inch frame's tracking.
+void addQuadratic(const int* dofs, int n, const SegmentJacobian& local,
+                  const Eigen::Matrix<double, 6, 6>& m,
+                  Eigen::Matrix<double, kPoseDof, kPoseDof>& hessian) {
+  Eigen::Matrix<double, 6, kPoseDof> chosen;  // columns 0..n-1: local's at dofs
+  for (int i = 0; i < n; ++i) chosen.col(i) = local.col(dofs[i]);
+  Eigen::Matrix<double, kPoseDof, 6> left;  // rows 0..n-1: local^T m
+  for (int i = 0; i < n; ++i) left.row(i) = chosen.col(i).transpose() * m;
+  for (int j = 0; j < n; ++j) {
+    Eigen::Matrix<double, kPoseDof, 1> column = left.col(0) * chosen(0, j);
+    for (int k = 1; k < 6; ++k) column += left.col(k) * chosen(k, j);
+    for (int i = 0; i < n; ++i) hessian(dofs[i], dofs[j]) += column(i);
+  }
+}
+
 }  // namespace
 
 PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
@@ -73,10 +92,13 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
     local.bottomRows<3>() = data.rotation[s].transpose() * jacobians[s].bottomRows<3>();
     // The floor acts on the segment's own DOF only: one diagonal block of the Hessian.
     const SegmentDescription& d = model.segment(s);
-    const auto own = local.middleCols(d.dofOffset, d.dofCount);
-    hessian.noalias() += local.transpose() * sums[s].hessian * local;
-    hessian.block(d.dofOffset, d.dofOffset, d.dofCount, d.dofCount).noalias() +=
-        own.transpose() * floor * own;
+    // The segment's own DOF, then its ancestors': the columns of its Jacobian that
+    // segmentJacobian can make non-zero (the others' terms are zero).
+    int dofs[kPoseDof], n = 0;
+    for (int a = s; a >= 0; a = model.segment(a).parent)
+      for (int c = 0; c < model.segment(a).dofCount; ++c) dofs[n++] = model.segment(a).dofOffset + c;
+    addQuadratic(dofs, n, local, sums[s].hessian, hessian);
+    addQuadratic(dofs, d.dofCount, local, floor, hessian);
     gradient.noalias() += local.transpose() * sums[s].gradient;
     if (s > 0 && hidden_mass[s] > 0)
       holdHidden(model, s, local, hidden_mass[s] * unit_floor, to_hold, hessian, gradient);
