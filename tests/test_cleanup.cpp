@@ -122,7 +122,8 @@ cv::Mat referenceCleanup(cv::Mat mask, const CleanupOptions& o, const cv::Mat& r
   }
   for (int y = 0; y < mask.rows; ++y)
     for (int x = 0; x < mask.cols; ++x)
-      if (hole[std::size_t(labels.at<int32_t>(y, x))] && (region.empty() || region.at<uint8_t>(y, x)))
+      if (hole[std::size_t(labels.at<int32_t>(y, x))] &&
+          (region.empty() || region.at<uint8_t>(y, x)))
         mask.at<uint8_t>(y, x) = 255;
   return mask;
 }

@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include <opencv2/imgproc.hpp>
 #include <limits>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "hulltrack/dataset.hpp"
@@ -229,8 +229,8 @@ TEST(Sensor, BadFramesAreClearErrors) {
   SensorOptions bad;
   bad.min_cameras = -1;
   EXPECT_THROW(Sensor(rig, VoxelGrid::benchVolume(kTwoInch), bad, nullptr), Error);
-  for (double margin : {-0.1, std::numeric_limits<double>::quiet_NaN(),
-                        std::numeric_limits<double>::infinity()}) {
+  for (double margin :
+       {-0.1, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
     SensorOptions o;
     o.follow_margin = margin;
     std::string why;

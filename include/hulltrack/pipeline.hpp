@@ -140,7 +140,7 @@ struct PipelineFrame {
   std::array<Eigen::Vector3d, kJointCount> joints{};  // joints.hpp order, world metres
   int voxels = 0;
   std::size_t classified_pixels = 0;  // SensorFrame::classified_pixels
-  TrackSummary track;  // zero for frames that were not tracked
+  TrackSummary track;                 // zero for frames that were not tracked
   StageTimes times;
 };
 
@@ -159,7 +159,7 @@ struct PipelineResult {
   // Why the run stopped before the end of the range ("" when it did not): a camera
   // dropping out, an unreadable frame. Frames before it are kept.
   std::string error;
-  double wall_seconds = 0;        // the processing loop, reading included
+  double wall_seconds = 0;  // the processing loop, reading included
   // The process's CPU time (every thread: the Vulkan driver's, OpenCV's, the tracker's)
   // and the wall time over the steady state, from the end of the acquisition frame (the
   // start, when none) to the end of the run, reading included. Their ratio is how many

@@ -230,19 +230,18 @@ void runBench(const BenchArgs& a) {
         "{:>7.2f} {:>7.2f} {:>8.0f} {:>6} {:>6}\n",
         voxelSizeName(row.voxel_size), row.pipeline, row.image_scale,
         r.overlap_tracking ? "on" : "off", r.pipelineFps(), r.coresBusy(), s.upload_ms,
-        s.background_ms,
-        s.cleanup_ms, s.carve_ms, s.readback_ms, s.tracking_ms, s.total_ms, voxels,
+        s.background_ms, s.cleanup_ms, s.carve_ms, s.readback_ms, s.tracking_ms, s.total_ms, voxels,
         target > 0 ? fmt::format("{:.0f}", target) : "", gpu_row ? paperFps(row.voxel_size) : "");
     if (target > 0 && r.pipelineFps() < target)
-      shortfalls.push_back(
-          fmt::format("{} on the GPU at image scale {}: {:.0f} fps, below the target of {:.0f}; {} "
-                      "takes {:.2f} of {:.2f} ms per frame ({:.0f}%); the cores were busy {:.2f} of "
-                      "{} ({:.1f} CPU ms a frame){}",
-                      voxelSizeName(row.voxel_size), row.image_scale, r.pipelineFps(), target,
-                      stage, stage_ms, s.total_ms, 100 * stage_ms / std::max(s.total_ms, 1e-9),
-                      r.coresBusy(), cores, r.cpuMsPerFrame(),
-                      row.ticks.valid ? fmt::format("; steal {:.0f} %", row.ticks.stealPercent())
-                                      : std::string()));
+      shortfalls.push_back(fmt::format(
+          "{} on the GPU at image scale {}: {:.0f} fps, below the target of {:.0f}; {} "
+          "takes {:.2f} of {:.2f} ms per frame ({:.0f}%); the cores were busy {:.2f} of "
+          "{} ({:.1f} CPU ms a frame){}",
+          voxelSizeName(row.voxel_size), row.image_scale, r.pipelineFps(), target, stage, stage_ms,
+          s.total_ms, 100 * stage_ms / std::max(s.total_ms, 1e-9), r.coresBusy(), cores,
+          r.cpuMsPerFrame(),
+          row.ticks.valid ? fmt::format("; steal {:.0f} %", row.ticks.stealPercent())
+                          : std::string()));
     report["results"].push_back(
         {{"voxel_size", voxelSizeName(row.voxel_size)},
          {"voxel_size_m", row.voxel_size},
@@ -256,8 +255,8 @@ void runBench(const BenchArgs& a) {
          {"cores_busy", r.coresBusy()},
          {"classified_share", r.classifiedShare()},
          {"cpu_ms_per_frame", r.cpuMsPerFrame()},
-         {"steal_percent", row.ticks.valid ? nlohmann::json(row.ticks.stealPercent())
-                                           : nlohmann::json()},
+         {"steal_percent",
+          row.ticks.valid ? nlohmann::json(row.ticks.stealPercent()) : nlohmann::json()},
          {"steady_frames", r.steadyFrameCount()},
          {"acquisition_frame_ms", r.acquisitionMs()},
          {"overlap_tracking", r.overlap_tracking},

@@ -261,8 +261,7 @@ void GpuBackgroundStage::recordSelected(gpu::Sequence& seq, const gpu::Buffer& f
       // groupEntry(c, g), spelled out: all but a camera's last group have 4 pixels.
       const uint32_t base = uint32_t(first_pixel_[c] / 4), whole = uint32_t(area / 4);
       for (std::size_t g = run.first; g < run.end; ++g)
-        out[count++] = (base + uint32_t(g)) |
-                       (g < whole ? 3u : uint32_t(area - 4 * g - 1)) << 30;
+        out[count++] = (base + uint32_t(g)) | (g < whole ? 3u : uint32_t(area - 4 * g - 1)) << 30;
       after = run.end;
     }
   }

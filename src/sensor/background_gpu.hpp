@@ -15,6 +15,7 @@
 #include "gpu/kernel.hpp"
 #include "gpu/sequence.hpp"
 #include "hulltrack/background.hpp"
+#include "sensor/selection.hpp"
 
 namespace hulltrack::detail {
 
@@ -28,12 +29,6 @@ void widenToPixelGroups(cv::Mat& region);
 // means again; what it reads through views of 32-bit words or 16-byte texels, what it
 // writes as storage buffers (the shader says why).
 std::vector<gpu::Binding> backgroundShaderBindings();
-
-// A run of one camera's groups of 4 pixels, [first, end) in its row-major group order
-// (group g is pixels 4g..4g+3).
-struct GroupRun {
-  std::size_t first, end;
-};
 
 class GpuBackgroundStage {
  public:
@@ -102,8 +97,7 @@ class GpuBackgroundStage {
   const gpu::Bindings& bindingsFor(const gpu::Kernel& kernel, const gpu::Buffer& frames,
                                    const gpu::Buffer& masks, const gpu::Buffer& groups);
   // record()'s checks of the models and the buffers' sizes.
-  void checkRecordable(const char* what, const gpu::Buffer& frames,
-                       const gpu::Buffer& masks) const;
+  void checkRecordable(const char* what, const gpu::Buffer& frames, const gpu::Buffer& masks) const;
   // One dispatch of `kernel` over the first `count` entries of `groups`, and a barrier.
   void recordDispatch(gpu::Sequence& seq, const gpu::Kernel& kernel, const gpu::Buffer& frames,
                       gpu::Buffer& masks, const gpu::Buffer& groups, std::size_t count);

@@ -49,7 +49,8 @@ void findRuns(const cv::Mat& mask, const cv::Rect& box, std::vector<Run>& runs,
 }
 
 int findRoot(std::vector<int>& parent, int i) {
-  while (parent[std::size_t(i)] != i) i = parent[std::size_t(i)] = parent[std::size_t(parent[std::size_t(i)])];
+  while (parent[std::size_t(i)] != i)
+    i = parent[std::size_t(i)] = parent[std::size_t(parent[std::size_t(i)])];
   return i;
 }
 
@@ -81,7 +82,8 @@ void connectRuns(const std::vector<Run>& runs, const std::vector<int>& starts, b
 // Pixels per region of connectRuns()'s roots (indexed by root).
 std::vector<int> regionAreas(const std::vector<Run>& runs, const std::vector<int>& root) {
   std::vector<int> area(runs.size(), 0);
-  for (std::size_t i = 0; i < runs.size(); ++i) area[std::size_t(root[i])] += runs[i].x1 - runs[i].x0;
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    area[std::size_t(root[i])] += runs[i].x1 - runs[i].x0;
   return area;
 }
 
@@ -188,7 +190,8 @@ void cleanupSilhouette(cv::Mat& mask, const CleanupOptions& options, const cv::M
       }
     for (std::size_t r = 0; r + 1 < gap_starts.size(); ++r) {
       uint8_t* m = mask.ptr<uint8_t>(box.y + int(r)) + box.x;
-      const uint8_t* allowed = region.empty() ? nullptr : region.ptr<uint8_t>(box.y + int(r)) + box.x;
+      const uint8_t* allowed =
+          region.empty() ? nullptr : region.ptr<uint8_t>(box.y + int(r)) + box.x;
       for (int i = gap_starts[r]; i < gap_starts[r + 1]; ++i) {
         const Run& gap = gaps[std::size_t(i)];
         if (area[std::size_t(root[std::size_t(i)])] >= options.max_hole_area) continue;

@@ -2,10 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
-#include <limits>
 #include <cstring>
-#include <Eigen/LU>
 #include <opencv2/core/utility.hpp>
 
 #include "gpu/buffer.hpp"
@@ -14,9 +11,13 @@
 #include "sensor/background_gpu.hpp"
 #include "sensor/carve_gpu.hpp"
 #include "sensor/reduce_blocks.hpp"
+#include "sensor/selection.hpp"
 
 namespace hulltrack {
 namespace {
+
+using detail::GroupRun;
+using detail::RowSpan;
 
 using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point& t) {
@@ -41,156 +42,6 @@ cv::Mat sensorRegion(const VoxelLut& lut, const VoxelList& surface, const Camera
     if (pixels[j] != VoxelLut::kNotSeen) region.data[pixels[j]] = 255;
   detail::widenToPixelGroups(region);
   return region;
-}
-
-// One row of a camera's reduced image that the frames are reduced and uploaded on:
-// pixels [x0, x1) of row y, in reduced pixels.
-struct RowSpan {
-  int y, x0, x1;
-};
-
-// The spans covering `region` (a mask at the reduced size; empty: the whole image), one
-// per row that has a pixel of it, from its first pixel to its last. No stage reads a
-// pixel outside the region, so the frames are reduced and uploaded there only. (On the
-// bench rig each row's region is one run, so the spans are the region, 46 % of the
-// image: Sensor.VolumeRegionsKeepTheHullAndSkipTheRest.)
-std::vector<RowSpan> uploadSpans(const cv::Mat& region, cv::Size reduced) {
-  std::vector<RowSpan> spans;
-  for (int y = 0; y < reduced.height; ++y) {
-    if (region.empty()) {
-      spans.push_back({y, 0, reduced.width});
-      continue;
-    }
-    const uint8_t* row = region.ptr<uint8_t>(y);
-    int x0 = 0, x1 = reduced.width;
-    while (x0 < x1 && !row[x0]) ++x0;
-    while (x1 > x0 && !row[x1 - 1]) --x1;
-    if (x0 < x1) spans.push_back({y, x0, x1});
-  }
-  return spans;
-}
-
-// Camera `c`'s groups of 4 pixels that hold a pixel of `region` (empty: every group of
-// an image of `size`), as runs.
-std::vector<detail::GroupRun> groupRuns(const cv::Mat& region, cv::Size size) {
-  const std::size_t area = std::size_t(size.area()), groups = (area + 3) / 4;
-  if (region.empty()) return {{0, groups}};
-  std::vector<detail::GroupRun> runs;
-  for (std::size_t g = 0; g < groups; ++g) {
-    bool any = false;
-    for (std::size_t p = 4 * g; p < std::min(4 * g + 4, area); ++p) any = any || region.data[p];
-    if (!any) continue;
-    if (!runs.empty() && runs.back().end == g)
-      ++runs.back().end;
-    else
-      runs.push_back({g, g + 1});
-  }
-  return runs;
-}
-
-// The pixels of `runs` (groups of an image `width` wide of `area` pixels) as row spans.
-std::vector<RowSpan> runSpans(const std::vector<detail::GroupRun>& runs, int width,
-                              std::size_t area) {
-  std::vector<RowSpan> spans;
-  for (const detail::GroupRun& run : runs) {
-    const std::size_t p0 = 4 * run.first, p1 = std::min(4 * run.end, area);
-    for (std::size_t p = p0; p < p1;) {
-      const int y = int(p / std::size_t(width));
-      const std::size_t row_end = std::min(p1, std::size_t(y + 1) * std::size_t(width));
-      spans.push_back({y, int(p % std::size_t(width)), int(row_end - std::size_t(y) * width)});
-      p = row_end;
-    }
-  }
-  return spans;
-}
-
-// How far, in pixels, the image of a point of `grid`'s box in `camera` can move when the
-// point moves `margin` metres; -1 when the box comes so near the camera that no bound is
-// useful. A point at depth z and normalised image x / z moving by d moves its normalised
-// image by (d_x - (x / z) d_z) / (z + d_z), at most margin sqrt(1 + t^2) / (z - margin),
-// with t the largest |x / z| in the image; the distortion stretches that by at most its
-// largest singular value, sampled over the image (with 5 % to spare between samples).
-// The box's nearest depth is at a corner (depth is linear in the point).
-int followRadius(const Camera& camera, const VoxelGrid& grid, double margin) {
-  const Eigen::Vector3d size(grid.nx * grid.voxel_size, grid.ny * grid.voxel_size,
-                             grid.nz * grid.voxel_size);
-  double z_min = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < 8; ++k) {
-    const Eigen::Vector3d corner =
-        grid.origin + Eigen::Vector3d(k & 1 ? size.x() : 0, k & 2 ? size.y() : 0, k & 4 ? size.z() : 0);
-    z_min = std::min(z_min, camera.toCamera(corner).z());
-  }
-  if (!(z_min > 2 * margin)) return -1;
-  double t = 0, stretch = 0;
-  constexpr int kSamples = 9;
-  constexpr double h = 1e-5;  // normalised units, for the distortion's Jacobian
-  for (int i = 0; i < kSamples; ++i)
-    for (int j = 0; j < kSamples; ++j) {
-      const double u = (camera.width - 1) * double(i) / (kSamples - 1);
-      const double v = (camera.height - 1) * double(j) / (kSamples - 1);
-      const Eigen::Vector2d n =
-          camera.undistort({(u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy});
-      t = std::max({t, std::abs(n.x()), std::abs(n.y())});
-      Eigen::Matrix2d jac;
-      jac.col(0) = (camera.distort(n + Eigen::Vector2d(h, 0)) - camera.distort(n - Eigen::Vector2d(h, 0))) / (2 * h);
-      jac.col(1) = (camera.distort(n + Eigen::Vector2d(0, h)) - camera.distort(n - Eigen::Vector2d(0, h))) / (2 * h);
-      jac.row(0) *= camera.fx;
-      jac.row(1) *= camera.fy;
-      // The largest singular value of a 2 x 2 matrix, from the eigenvalues of J^T J.
-      const Eigen::Matrix2d g = jac.transpose() * jac;
-      const double mean = 0.5 * g.trace(), gap = std::sqrt(std::max(0.0, mean * mean - g.determinant()));
-      stretch = std::max(stretch, std::sqrt(mean + gap));
-    }
-  const double r = 1.05 * stretch * margin * std::sqrt(1 + t * t) / (z_min - margin);
-  if (!(r < std::max(camera.width, camera.height))) return -1;
-  return int(std::ceil(r)) + 1;  // + 1: a pixel is where the point's image rounds to
-}
-
-// The first and last non-zero byte of [from, to) of `row`, 8 bytes at a time where it
-// can (most of a mask row is background); first = to when there is none.
-std::pair<int, int> nonZeroExtent(const uint8_t* row, int from, int to) {
-  auto zeroWord = [&](int x) {
-    uint64_t w;
-    std::memcpy(&w, row + x, 8);
-    return w == 0;
-  };
-  int first = from;
-  while (first + 8 <= to && zeroWord(first)) first += 8;
-  while (first < to && !row[first]) ++first;
-  if (first == to) return {to, to};
-  int last = to;
-  while (last - 8 > first && zeroWord(last - 8)) last -= 8;
-  while (!row[last - 1]) --last;
-  return {first, last - 1};
-}
-
-// Each row's extent widened over the rows within `r` of it: the least first and the
-// greatest last among them (an empty extent is {INT_MAX, -1}). Van Herk / Gil-Werman:
-// running extremes within blocks of 2r + 1 rows, forwards and backwards, so that each
-// window is one block's tail and the next block's head, whatever r is.
-std::vector<std::pair<int, int>> widenOverRows(const std::vector<std::pair<int, int>>& extent,
-                                               int r) {
-  const int n = int(extent.size()), w = 2 * r + 1;
-  const int padded = (n + 2 * r + w - 1) / w * w;  // r empty rows each side, whole blocks
-  const std::pair<int, int> none{std::numeric_limits<int>::max(), -1};
-  auto join = [](std::pair<int, int> a, std::pair<int, int> b) {
-    return std::pair<int, int>{std::min(a.first, b.first), std::max(a.second, b.second)};
-  };
-  std::vector<std::pair<int, int>> head(std::size_t(padded), none), tail(std::size_t(padded), none);
-  for (int i = 0; i < padded; ++i) {
-    const int y = i - r;
-    const std::pair<int, int> e = y >= 0 && y < n ? extent[std::size_t(y)] : none;
-    head[std::size_t(i)] = i % w == 0 ? e : join(head[std::size_t(i - 1)], e);
-  }
-  for (int i = padded - 1; i >= 0; --i) {
-    const int y = i - r;
-    const std::pair<int, int> e = y >= 0 && y < n ? extent[std::size_t(y)] : none;
-    tail[std::size_t(i)] = i % w == w - 1 ? e : join(tail[std::size_t(i + 1)], e);
-  }
-  // Row y's window is padded rows [y, y + 2r].
-  std::vector<std::pair<int, int>> out(static_cast<std::size_t>(n));
-  for (int y = 0; y < n; ++y) out[std::size_t(y)] = join(tail[std::size_t(y)], head[std::size_t(y + 2 * r)]);
-  return out;
 }
 
 }  // namespace
@@ -257,12 +108,12 @@ struct Sensor::Impl {
     }
     for (std::size_t c = 0; c < rig.size(); ++c) {
       const cv::Size size(rig.cameras[c].width, rig.cameras[c].height);
-      upload_spans.push_back(uploadSpans(region(c), size));
-      region_runs.push_back(groupRuns(region(c), size));
-      region_pixels += regions.empty() ? std::size_t(size.area())
-                                       : std::size_t(cv::countNonZero(regions[c]));
+      upload_spans.push_back(detail::regionRowSpans(region(c), size));
+      region_runs.push_back(detail::groupRuns(region(c), size));
+      region_pixels +=
+          regions.empty() ? std::size_t(size.area()) : std::size_t(cv::countNonZero(regions[c]));
       if (options.follow_margin > 0)
-        follow_radius.push_back(followRadius(rig.cameras[c], grid, options.follow_margin));
+        follow_radius.push_back(detail::followRadius(rig.cameras[c], grid, options.follow_margin));
     }
     selection.resize(rig.size());
     selection_spans.resize(rig.size());
@@ -350,41 +201,9 @@ struct Sensor::Impl {
       const int r = follow_radius[c];
       if (r < 0) return;
       const cv::Mat& mask = frame.masks[c];
-      const int width = mask.cols, height = mask.rows;
-      // Each row's foreground extent (first > last: none); nothing outside the region is
-      // ever foreground, so the region's spans are all there is to look at.
-      std::vector<std::pair<int, int>> extent(std::size_t(height),
-                                              {std::numeric_limits<int>::max(), -1});
-      bool any = false;
-      for (const RowSpan& span : upload_spans[c]) {
-        const auto e = nonZeroExtent(mask.ptr<uint8_t>(span.y), span.x0, span.x1);
-        if (e.first == span.x1) continue;
-        extent[std::size_t(span.y)] = e;
-        any = true;
-      }
-      if (!any) return;  // who left this camera's view may come back anywhere
-      std::vector<detail::GroupRun>& runs = selection[c];
-      runs.clear();
-      const std::vector<detail::GroupRun>& region = region_runs[c];
-      const std::vector<std::pair<int, int>> window = widenOverRows(extent, r);
-      std::size_t k = 0;  // the first region run that may meet this row's groups
-      for (int y = 0; y < height; ++y) {
-        const auto [a, b] = window[std::size_t(y)];
-        if (a > b) continue;
-        const std::size_t row = std::size_t(y) * std::size_t(width);
-        const std::size_t g0 = (row + std::size_t(std::max(0, a - r))) / 4;
-        const std::size_t g1 = (row + std::size_t(std::min(width - 1, b + r)) + 1 + 3) / 4;
-        while (k < region.size() && region[k].end <= g0) ++k;
-        for (std::size_t j = k; j < region.size() && region[j].first < g1; ++j) {
-          const detail::GroupRun run{std::max(region[j].first, g0), std::min(region[j].end, g1)};
-          if (!runs.empty() && runs.back().end >= run.first)
-            runs.back().end = std::max(runs.back().end, run.end);
-          else
-            runs.push_back(run);
-        }
-      }
-      const std::size_t area = std::size_t(mask.total());
-      selection_spans[c] = runSpans(runs, width, area);
+      // Who left this camera's view may come back anywhere.
+      if (!detail::followSilhouette(mask, upload_spans[c], region_runs[c], r, selection[c])) return;
+      selection_spans[c] = detail::runSpans(selection[c], mask.cols, mask.total());
       for (const RowSpan& span : selection_spans[c]) pixels += std::size_t(span.x1 - span.x0);
     }
     follows = true;
@@ -400,21 +219,25 @@ struct Sensor::Impl {
   std::vector<bool> learnt;
   std::size_t frames_since_learn = 0;  // frames processed since a camera last learnt
   std::vector<cv::Mat> regions;        // per camera; empty when restrict_to_volume is off
-  std::vector<std::vector<RowSpan>> upload_spans;  // per camera (uploadSpans)
+  // Per camera its region's row spans (detail::regionRowSpans). No stage reads a pixel
+  // outside the region, so the frames are reduced and uploaded there only. (On the bench
+  // rig each row's region is one run, so the spans are the region, 46 % of the image:
+  // Sensor.VolumeRegionsKeepTheHullAndSkipTheRest.)
+  std::vector<std::vector<RowSpan>> upload_spans;
   // Per camera its region's groups of 4 pixels (every group without a region), and the
   // pixels they hold over all cameras.
-  std::vector<std::vector<detail::GroupRun>> region_runs;
+  std::vector<std::vector<GroupRun>> region_runs;
   std::size_t region_pixels = 0;
-  // Per camera followRadius() (-1: no bound); empty when follow_margin is 0.
+  // Per camera detail::followRadius() (-1: no bound); empty when follow_margin is 0.
   std::vector<int> follow_radius;
   bool have_previous = false;  // frame holds a processed frame's silhouettes
   // This frame's choice (chooseSelection): whether it classifies only `selection` (per
   // camera; its pixels as row spans) or the whole region, and how many pixels.
   bool follows = false;
-  std::vector<std::vector<detail::GroupRun>> selection;
+  std::vector<std::vector<GroupRun>> selection;
   std::vector<std::vector<RowSpan>> selection_spans;
   std::size_t classified_pixels = 0;
-  std::vector<cv::Mat> reduced;        // per camera, the last frame reduced
+  std::vector<cv::Mat> reduced;  // per camera, the last frame reduced
   SensorFrame frame;
 };
 
@@ -438,8 +261,7 @@ struct CpuSensor final : Sensor::Impl {
     frame.masks.resize(rig.size());
     const bool update = updatesModels();
     for (std::size_t c = 0; c < rig.size(); ++c)
-      models[c].classify(frames[c], frame.masks[c], follows ? selectionMask(c) : region(c),
-                         update);
+      models[c].classify(frames[c], frame.masks[c], follows ? selectionMask(c) : region(c), update);
     times.background_ms = msSince(t);
     if (options.cleanup_enabled)
       forEachCamera(rig.size(), [&](std::size_t c) {

@@ -96,7 +96,8 @@ PoseTangent gaussNewtonStep(const BodyModel& model, const BodyData& data,
     // segmentJacobian can make non-zero (the others' terms are zero).
     int dofs[kPoseDof], n = 0;
     for (int a = s; a >= 0; a = model.segment(a).parent)
-      for (int c = 0; c < model.segment(a).dofCount; ++c) dofs[n++] = model.segment(a).dofOffset + c;
+      for (int c = 0; c < model.segment(a).dofCount; ++c)
+        dofs[n++] = model.segment(a).dofOffset + c;
     addQuadratic(dofs, n, local, sums[s].hessian, hessian);
     addQuadratic(dofs, d.dofCount, local, floor, hessian);
     gradient.noalias() += local.transpose() * sums[s].gradient;

@@ -1,0 +1,50 @@
+#pragma once
+// Which pixels of each camera the sensor reduces, uploads and classifies: its region (the
+// image of the capture volume, in whole groups of 4 pixels, the GPU background stage's
+// unit), and between the background model's update frames only the region's pixels near
+// the last frame's silhouettes (SensorOptions::follow_margin). Both twins take their
+// pixels from here, so they classify the same ones.
+#include <opencv2/core.hpp>
+#include <utility>
+#include <vector>
+
+#include "hulltrack/camera.hpp"
+#include "hulltrack/hull.hpp"
+
+namespace hulltrack::detail {
+
+// A run of one camera's groups of 4 pixels, [first, end) in its row-major group order
+// (group g is pixels 4g..4g+3).
+struct GroupRun {
+  std::size_t first, end;
+};
+
+// Pixels [x0, x1) of row y of one camera's (reduced) image.
+struct RowSpan {
+  int y, x0, x1;
+};
+
+// The spans covering `region` (a mask of `size`; empty: the whole image), one per row
+// that has a pixel of it, from its first pixel to its last.
+std::vector<RowSpan> regionRowSpans(const cv::Mat& region, cv::Size size);
+// The groups of 4 pixels that hold a pixel of `region` (a continuous mask of `size`;
+// empty: every group of the image), as runs.
+std::vector<GroupRun> groupRuns(const cv::Mat& region, cv::Size size);
+// The pixels of `runs` (of an image `width` wide with `area` pixels) as row spans.
+std::vector<RowSpan> runSpans(const std::vector<GroupRun>& runs, int width, std::size_t area);
+
+// How far, in pixels, the image in `camera` of a point of `grid`'s box can move when the
+// point moves `margin` metres, rounded up, plus one pixel for where an image rounds to;
+// -1 when the box comes so near the camera that no useful bound holds.
+int followRadius(const Camera& camera, const VoxelGrid& grid, double margin);
+
+// The groups of `region_runs` a frame classifies when it follows `mask`, the last frame's
+// silhouette in this camera (CV_8U, non-zero = foreground, 0 outside the region, whose
+// row spans are `region_spans`): in each row, from the first to the last foreground
+// pixel among the rows within `radius`, widened by `radius` on either side. Returns
+// false, leaving `runs` empty, when the mask has no foreground.
+bool followSilhouette(const cv::Mat& mask, const std::vector<RowSpan>& region_spans,
+                      const std::vector<GroupRun>& region_runs, int radius,
+                      std::vector<GroupRun>& runs);
+
+}  // namespace hulltrack::detail
