@@ -75,6 +75,12 @@ TEST(CliRun, SyntheticDatasetWritesJointsBvhReportOverlaysAndPly) {
   // overlays and the PLY; the steady state leaves the acquisition frame out.
   EXPECT_EQ(report["fps"]["overlap_tracking"], true);
   EXPECT_EQ(report["silhouette_coverage"], true);  // the default
+  // The sensor followed the silhouettes between the update frames (the default margin):
+  // over the steady state, less than the whole region per frame, more than the update
+  // frames' quarter.
+  EXPECT_EQ(report["follow_margin_m"], SensorOptions{}.follow_margin);
+  EXPECT_GT(report["classified_share"].get<double>(), 0.25);
+  EXPECT_LT(report["classified_share"].get<double>(), 0.8);
   EXPECT_EQ(report["fps"]["steady_frames"], 14);
   EXPECT_GT(report["fps"]["acquisition_frame_ms"].get<double>(), 0);
   for (const char* stage : {"upload", "background", "cleanup", "carve", "readback", "tracking"})
@@ -298,6 +304,9 @@ TEST(CliBench, QuickTwoInchTablesGpuAndCpuAndWritesJson) {
     EXPECT_NEAR(row["cpu_ms_per_frame"].get<double>(),
                 row["cores_busy"].get<double>() * 1000 / row["fps"].get<double>(),
                 0.5 * row["cpu_ms_per_frame"].get<double>());
+    // Both twins follow the silhouettes alike (the default margin).
+    EXPECT_GT(row["classified_share"].get<double>(), 0.25);
+    EXPECT_LT(row["classified_share"].get<double>(), 0.8);
     if (!row["steal_percent"].is_null()) {
       EXPECT_GE(row["steal_percent"].get<double>(), 0);
       EXPECT_LE(row["steal_percent"].get<double>(), 100);
@@ -316,10 +325,11 @@ TEST(CliBench, QuickTwoInchTablesGpuAndCpuAndWritesJson) {
 TEST(CliBench, PassesAndRowsAsAsked) {
   const fs::path dir = test::tempDir();
   std::string log;
-  const int rc = test::runCli("bench --quick --quiet --voxels two-inch --no-cpu "
-                              "--no-full-resolution --passes 2 --json " +
-                                  (dir / "bench.json").string(),
-                              &log);
+  const int rc = test::runCli(
+      "bench --quick --quiet --voxels two-inch --no-cpu "
+      "--no-full-resolution --passes 2 --follow-margin 0 --json " +
+          (dir / "bench.json").string(),
+      &log);
   ASSERT_EQ(rc, 0) << log;
   const auto report = nlohmann::json::parse(std::ifstream(dir / "bench.json"));
   EXPECT_EQ(report["passes"], 2);
@@ -330,8 +340,13 @@ TEST(CliBench, PassesAndRowsAsAsked) {
   // Two passes over the scene, each with its own acquisition frame.
   EXPECT_EQ(row["frames"], report["frames"]);
   EXPECT_EQ(row["steady_frames"].get<int>(), row["frames"].get<int>() - 2);
+  // --follow-margin 0: every frame classifies the whole region.
+  EXPECT_EQ(report["follow_margin_m"], 0.0);
+  EXPECT_DOUBLE_EQ(row["classified_share"].get<double>(), 1.0);
   EXPECT_NE(test::runCli("bench --quick --passes 0", &log), 0);  // CLI11 refuses it
   EXPECT_NE(log.find("--passes"), std::string::npos) << log;
+  EXPECT_NE(test::runCli("bench --quick --follow-margin -0.1", &log), 0);
+  EXPECT_NE(log.find("--follow-margin"), std::string::npos) << log;
 }
 
 }  // namespace

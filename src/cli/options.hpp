@@ -28,7 +28,8 @@ inline constexpr const char* kNoCoverageHelp =
 inline constexpr const char* kFollowMarginHelp =
     "Between the background model's update frames, classify only the pixels within reach "
     "of the last frame's silhouettes, for a person moving up to this many metres a frame "
-    "(0: every frame classifies the whole image of the volume)";
+    "(0.15 m is 4.5 m/s at 30 fps, a walking foot's swing: raise it for fast motion; 0: every "
+    "frame classifies the whole image of the volume)";
 
 // What --no-coverage does: the tracker's silhouette coverage weights set to 0.
 void turnOffCoverage(TrackerOptions& tracker);
