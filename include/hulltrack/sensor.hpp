@@ -95,8 +95,10 @@ class Sensor {
   // process().
   void learnBackground(std::size_t camera, const std::vector<cv::Mat>& empty_frames);
   // Processes one synchronised frame set, one BGR8 image per camera in rig order, of
-  // the input rig's sizes. Throws hulltrack::Error for a missing camera or an image of
-  // the wrong size or type.
+  // the input rig's sizes: the next frame of the capture, since between the update frames
+  // the sensor looks for the person near the last frame's silhouettes
+  // (SensorOptions::follow_margin; set it to 0 to process frames far apart). Throws
+  // hulltrack::Error for a missing camera or an image of the wrong size or type.
   const SensorFrame& process(const std::vector<cv::Mat>& frames);
 
   bool usesGpu() const;
