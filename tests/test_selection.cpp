@@ -2,6 +2,7 @@
 // and the window that follows the last frame's silhouettes.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
@@ -19,8 +20,9 @@ using detail::GroupRun;
 // The pixels of `runs` as a mask of `size` (whole groups).
 cv::Mat runMask(const std::vector<GroupRun>& runs, cv::Size size) {
   cv::Mat m = cv::Mat::zeros(size, CV_8U);
-  for (const detail::RowSpan& s : detail::runSpans(runs, size.width, m.total()))
-    m(cv::Rect(s.x0, s.y, s.x1 - s.x0, 1)) = 255;
+  std::vector<detail::RowSpan> spans;
+  detail::runSpans(runs, size.width, m.total(), spans);
+  for (const detail::RowSpan& s : spans) m(cv::Rect(s.x0, s.y, s.x1 - s.x0, 1)) = 255;
   return m;
 }
 
@@ -55,6 +57,9 @@ cv::Mat referenceWindow(const cv::Mat& mask, const cv::Mat& region, int r) {
 
 TEST(SensorSelection, FollowsTheSilhouetteAsTheDefinitionOnRandomMasks) {
   std::mt19937 rng(11);
+  // Reused across trials of every size, as the sensor reuses them across frames.
+  detail::FollowScratch scratch;
+  std::vector<GroupRun> runs;
   for (int trial = 0; trial < 60; ++trial) {
     // Widths that are not multiples of 4 put groups across rows.
     const cv::Size size(std::uniform_int_distribution<int>(9, 70)(rng),
@@ -72,9 +77,8 @@ TEST(SensorSelection, FollowsTheSilhouetteAsTheDefinitionOnRandomMasks) {
                  std::uniform_int_distribution<int>(0, 4)(rng), 255, cv::FILLED);
     mask &= region;
     const int r = std::uniform_int_distribution<int>(0, 12)(rng);
-    std::vector<GroupRun> runs;
     const bool any = detail::followSilhouette(mask, detail::regionRowSpans(region, size),
-                                              detail::groupRuns(region, size), r, runs);
+                                              detail::groupRuns(region, size), r, scratch, runs);
     ASSERT_EQ(any, cv::countNonZero(mask) > 0) << "trial " << trial;
     if (!any) {
       EXPECT_TRUE(runs.empty());
@@ -120,6 +124,8 @@ TEST(SensorSelection, RadiusBoundsTheImageMotionOfAPointMovingTheMargin) {
       if (!a || !b || !camera.inImage(*a)) continue;
       largest = std::max(largest, (*b - *a).norm());
     }
+    std::printf("%s: radius %d px, largest image motion %.1f px\n", camera.name.c_str(), r,
+                largest);
     EXPECT_LE(largest, r - 1) << camera.name;
     EXPECT_GT(largest, 0.5 * (r - 1)) << camera.name << ": the bound is loose";
   }

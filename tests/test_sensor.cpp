@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <limits>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -47,15 +48,28 @@ std::vector<cv::Mat> sceneWithBalls(const Rig& rig, const std::vector<cv::Mat>& 
   return out;
 }
 
+// `count` empty scenes, per camera: what a sensor learns its backgrounds from.
+std::vector<std::vector<cv::Mat>> learningFrames(const Rig& rig, std::mt19937& rng, int count) {
+  std::vector<std::vector<cv::Mat>> learning(rig.size());
+  for (int k = 0; k < count; ++k) {
+    const auto e = emptyScene(rig, rng);
+    for (std::size_t c = 0; c < rig.size(); ++c) learning[c].push_back(e[c]);
+  }
+  return learning;
+}
+
+// Every sensor learns every camera's background from the same frames.
+void learnAll(std::initializer_list<Sensor*> sensors,
+              const std::vector<std::vector<cv::Mat>>& learning) {
+  for (Sensor* sensor : sensors)
+    for (std::size_t c = 0; c < learning.size(); ++c) sensor->learnBackground(c, learning[c]);
+}
+
 TEST(Sensor, GpuPipelineEqualsCpuTwinsFrameByFrame) {
   const Rig rig = makeBenchRig(4);
   std::mt19937 rng(9);
   const auto empty = emptyScene(rig, rng);
-  std::vector<std::vector<cv::Mat>> learning(rig.size());
-  for (int k = 0; k < 6; ++k) {
-    const auto e = emptyScene(rig, rng);
-    for (std::size_t c = 0; c < rig.size(); ++c) learning[c].push_back(e[c]);
-  }
+  const auto learning = learningFrames(rig, rng, 6);
   // Variants: defaults; no cleanup; whole images; half resolution (image scale 2: both
   // twins read the same reduced frames).
   for (int variant = 0; variant < 4; ++variant) {
@@ -69,10 +83,7 @@ TEST(Sensor, GpuPipelineEqualsCpuTwinsFrameByFrame) {
     Sensor cpu(rig, VoxelGrid::benchVolume(kTwoInch), options, nullptr);
     EXPECT_TRUE(gpu.usesGpu());
     EXPECT_EQ(cpu.deviceName(), "cpu");
-    for (std::size_t c = 0; c < rig.size(); ++c) {
-      gpu.learnBackground(c, learning[c]);
-      cpu.learnBackground(c, learning[c]);
-    }
+    learnAll({&gpu, &cpu}, learning);
     for (int frame = 0; frame < 4; ++frame) {
       const double s = 0.1 * frame;
       const auto frames =
@@ -104,11 +115,7 @@ TEST(Sensor, GpuPipelineEqualsCpuTwinsFrameByFrame) {
 TEST(Sensor, BothTwinsUpdateTheModelsOnTheSameFrames) {
   const Rig rig = makeBenchRig(4);
   std::mt19937 rng(4);
-  std::vector<std::vector<cv::Mat>> learning(rig.size());
-  for (int k = 0; k < 4; ++k) {
-    const auto e = emptyScene(rig, rng);
-    for (std::size_t c = 0; c < rig.size(); ++c) learning[c].push_back(e[c]);
-  }
+  const auto learning = learningFrames(rig, rng, 4);
   SensorOptions options;
   options.background.learning_rate = 0.25;
   SensorOptions every_frame = options;  // the same drift followed on every frame
@@ -118,11 +125,7 @@ TEST(Sensor, BothTwinsUpdateTheModelsOnTheSameFrames) {
   Sensor gpu(rig, VoxelGrid::benchVolume(kTwoInch), options, ctx);
   Sensor cpu(rig, VoxelGrid::benchVolume(kTwoInch), options, nullptr);
   Sensor follower(rig, VoxelGrid::benchVolume(kTwoInch), every_frame, nullptr);
-  for (std::size_t c = 0; c < rig.size(); ++c) {
-    gpu.learnBackground(c, learning[c]);
-    cpu.learnBackground(c, learning[c]);
-    follower.learnBackground(c, learning[c]);
-  }
+  learnAll({&gpu, &cpu, &follower}, learning);
   const std::vector<cv::Mat> empty = emptyScene(rig, rng);
   std::size_t behind = 0;  // foreground pixels of the twins' frame 3 that the follower has not
   for (int frame = 0; frame < 6; ++frame) {
@@ -151,11 +154,7 @@ TEST(Sensor, VolumeRegionsKeepTheHullAndSkipTheRest) {
   for (int scale : {1, 2}) {
     SCOPED_TRACE("image scale " + std::to_string(scale));
     std::mt19937 rng(3);
-    std::vector<std::vector<cv::Mat>> learning(rig.size());
-    for (int k = 0; k < 4; ++k) {
-      const auto e = emptyScene(rig, rng);
-      for (std::size_t c = 0; c < rig.size(); ++c) learning[c].push_back(e[c]);
-    }
+    const auto learning = learningFrames(rig, rng, 4);
     SensorOptions restricted_options, whole_options;
     restricted_options.image_scale = whole_options.image_scale = scale;
     whole_options.restrict_to_volume = false;
@@ -264,11 +263,7 @@ TEST(Sensor, FollowingTheSilhouettesKeepsTheStandardScenesHull) {
     scene->renderEmptyScene(i, images);
     for (std::size_t c = 0; c < rig.size(); ++c) empty[c].push_back(images[c].clone());
   }
-  for (std::size_t c = 0; c < rig.size(); ++c) {
-    gpu.learnBackground(c, empty[c]);
-    cpu.learnBackground(c, empty[c]);
-    reference.learnBackground(c, empty[c]);
-  }
+  learnAll({&gpu, &cpu, &reference}, empty);
   std::size_t region = 0;
   for (const cv::Mat& r : reference.regions()) region += std::size_t(cv::countNonZero(r));
   int followed = 0;
@@ -291,6 +286,8 @@ TEST(Sensor, FollowingTheSilhouettesKeepsTheStandardScenesHull) {
       share += double(c.classified_pixels) / double(region);
     }
   }
+  std::printf("%d of %d frames followed, classifying %.1f %% of the region on average\n", followed,
+              scene->frameCount(), 100 * share / followed);
   EXPECT_GT(followed, scene->frameCount() * 7 / 10);
   EXPECT_LT(share / followed, 0.4);
   EXPECT_GT(share / followed, 0.15);
@@ -303,11 +300,7 @@ TEST(Sensor, FollowingTheSilhouettesKeepsTheStandardScenesHull) {
 TEST(Sensor, WhatMovesPastTheMarginIsFoundOnTheNextUpdateFrame) {
   const Rig rig = makeBenchRig(4);
   std::mt19937 rng(5);
-  std::vector<std::vector<cv::Mat>> learning(rig.size());
-  for (int k = 0; k < 4; ++k) {
-    const auto e = emptyScene(rig, rng);
-    for (std::size_t c = 0; c < rig.size(); ++c) learning[c].push_back(e[c]);
-  }
+  const auto learning = learningFrames(rig, rng, 4);
   const VoxelGrid grid = VoxelGrid::benchVolume(kTwoInch);
   SensorOptions following, whole;
   whole.follow_margin = 0;
@@ -315,11 +308,7 @@ TEST(Sensor, WhatMovesPastTheMarginIsFoundOnTheNextUpdateFrame) {
   Sensor gpu(rig, grid, following, ctx);
   Sensor cpu(rig, grid, following, nullptr);
   Sensor reference(rig, grid, whole, nullptr);
-  for (std::size_t c = 0; c < rig.size(); ++c) {
-    gpu.learnBackground(c, learning[c]);
-    cpu.learnBackground(c, learning[c]);
-    reference.learnBackground(c, learning[c]);
-  }
+  learnAll({&gpu, &cpu, &reference}, learning);
   const Eigen::Vector4d staying(0, 0, 1.0, 0.2), before(-0.5, -0.5, 1.4, 0.12),
       after(0.5, 0.5, 1.4, 0.12);  // 1.4 m in one frame
   for (int frame = 0; frame < 7; ++frame) {

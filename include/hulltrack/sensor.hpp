@@ -43,8 +43,8 @@ struct SensorOptions {
   // to the camera, distortion included). An update frame, and one after a frame with an
   // empty silhouette, classifies the whole region, so a person entering the volume, or
   // a limb that moved further, is seen again within update_interval frames. On the
-  // standard scene those frames classify about a third of the region, and the hull is
-  // the same (tests/test_sensor.cpp). 0.15 m a frame is 4.5 m/s at 30 fps, a walking
+  // standard scene (noise 4, shadows) those frames classify 36 % of the region on
+  // average, and the hull is the same (tests/test_sensor.cpp). 0.15 m a frame is 4.5 m/s at 30 fps, a walking
   // foot's swing. 0: every frame classifies the whole region.
   double follow_margin = 0.15;  // metres per frame
   // Voxels seen by fewer cameras are left out of the hull; 0 = every camera of the rig.

@@ -156,15 +156,23 @@ StageTimes& StageTimes::operator+=(const StageTimes& o) {
 
 namespace {
 bool trackedAfterAcquisition(const PipelineFrame& f) { return f.tracked && !f.acquisition; }
-// True when the steady state is every frame: none was tracked after an acquisition.
-bool everyFrameSteady(const std::vector<PipelineFrame>& frames) {
-  return std::none_of(frames.begin(), frames.end(), trackedAfterAcquisition);
+// Calls f on every frame of the steady state (steadyFrameCount) and returns how many.
+template <typename F>
+int forEachSteadyFrame(const std::vector<PipelineFrame>& frames, F&& f) {
+  // Every frame when none was tracked after an acquisition.
+  const bool every = std::none_of(frames.begin(), frames.end(), trackedAfterAcquisition);
+  int n = 0;
+  for (const PipelineFrame& frame : frames)
+    if (every || trackedAfterAcquisition(frame)) {
+      f(frame);
+      ++n;
+    }
+  return n;
 }
 }  // namespace
 
 int PipelineResult::steadyFrameCount() const {
-  if (everyFrameSteady(frames)) return int(frames.size());
-  return int(std::count_if(frames.begin(), frames.end(), trackedAfterAcquisition));
+  return forEachSteadyFrame(frames, [](const PipelineFrame&) {});
 }
 
 double PipelineResult::acquisitionMs() const {
@@ -183,14 +191,9 @@ double PipelineResult::cpuMsPerFrame() const {
 }
 
 double PipelineResult::classifiedShare() const {
-  const bool all = everyFrameSteady(frames);
   double sum = 0;
-  int n = 0;
-  for (const PipelineFrame& f : frames)
-    if (all || trackedAfterAcquisition(f)) {
-      sum += double(f.classified_pixels);
-      ++n;
-    }
+  const int n = forEachSteadyFrame(
+      frames, [&](const PipelineFrame& f) { sum += double(f.classified_pixels); });
   return n > 0 && region_pixels > 0 ? sum / n / double(region_pixels) : 0.0;
 }
 
@@ -200,14 +203,8 @@ double PipelineResult::pipelineFps() const {
 }
 
 StageTimes PipelineResult::meanTimes() const {
-  const bool every = everyFrameSteady(frames);
   StageTimes sum;
-  int n = 0;
-  for (const PipelineFrame& f : frames)
-    if (every || trackedAfterAcquisition(f)) {
-      sum += f.times;
-      ++n;
-    }
+  const int n = forEachSteadyFrame(frames, [&](const PipelineFrame& f) { sum += f.times; });
   if (n == 0) return sum;
   for (double* ms :
        {&sum.read_ms, &sum.upload_ms, &sum.background_ms, &sum.cleanup_ms, &sum.carve_ms,

@@ -63,13 +63,6 @@ void upload(GpuContext& context, const void* data, std::size_t bytes, const gpu:
   seq.run();
 }
 
-// Whether group `g` of 4 pixels (4g..4g+3, fewer at the end) of a continuous 8-bit mask
-// of `area` pixels holds a non-zero pixel: the unit in which regions are classified.
-bool groupHasPixel(const uint8_t* mask, std::size_t area, std::size_t g) {
-  const std::size_t end = std::min(4 * g + 4, area);
-  return std::any_of(mask + 4 * g, mask + end, [](uint8_t v) { return v != 0; });
-}
-
 }  // namespace
 
 std::vector<gpu::Binding> backgroundShaderBindings() {
@@ -87,9 +80,8 @@ void widenToPixelGroups(cv::Mat& region) {
   if (region.type() != CV_8UC1 || !region.isContinuous())
     throw Error("widenToPixelGroups: the region is not a continuous 8-bit mask");
   const std::size_t area = region.total();
-  for (std::size_t g = 0; 4 * g < area; ++g)
-    if (groupHasPixel(region.data, area, g))
-      std::fill(region.data + 4 * g, region.data + std::min(4 * g + 4, area), uint8_t(255));
+  for (const GroupRun& run : groupRuns(region, region.size()))
+    std::fill(region.data + 4 * run.first, region.data + std::min(4 * run.end, area), uint8_t(255));
 }
 
 GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size> sizes,
@@ -114,16 +106,27 @@ GpuBackgroundStage::GpuBackgroundStage(GpuContext& context, std::vector<cv::Size
     pixels += roundUp4(std::size_t(s.area()));
   }
   // Every group of every camera until setRegion() says otherwise.
-  for (std::size_t c = 0; c < sizes_.size(); ++c) {
-    const std::size_t area = std::size_t(sizes_[c].area());
-    std::vector<uint32_t>& list = lists_.emplace_back();
-    for (std::size_t g = 0; g * 4 < area; ++g) list.push_back(groupEntry(c, g));
-  }
+  lists_.resize(sizes_.size());
+  for (std::size_t c = 0; c < sizes_.size(); ++c) listRuns(c, groupRuns(cv::Mat(), sizes_[c]));
 }
 
-uint32_t GpuBackgroundStage::groupEntry(std::size_t camera, std::size_t group) const {
-  const std::size_t n = std::min<std::size_t>(4, std::size_t(sizes_[camera].area()) - group * 4);
-  return uint32_t(first_pixel_[camera] / 4 + group) | uint32_t(n - 1) << 30;
+uint32_t* GpuBackgroundStage::writeEntries(std::size_t camera, const GroupRun& run,
+                                           uint32_t* out) const {
+  // All but a camera's last group have 4 pixels.
+  const std::size_t area = std::size_t(sizes_[camera].area());
+  const uint32_t base = uint32_t(first_pixel_[camera] / 4), whole = uint32_t(area / 4);
+  for (std::size_t g = run.first; g < run.end; ++g)
+    *out++ = (base + uint32_t(g)) | (g < whole ? 3u : uint32_t(area - 4 * g - 1)) << 30;
+  return out;
+}
+
+void GpuBackgroundStage::listRuns(std::size_t camera, const std::vector<GroupRun>& runs) {
+  std::vector<uint32_t>& list = lists_[camera];
+  std::size_t count = 0;
+  for (const GroupRun& run : runs) count += run.end - run.first;
+  list.resize(count);
+  uint32_t* out = list.data();
+  for (const GroupRun& run : runs) out = writeEntries(camera, run, out);
 }
 
 void GpuBackgroundStage::setRegion(std::size_t camera, const cv::Mat& region) {
@@ -134,12 +137,7 @@ void GpuBackgroundStage::setRegion(std::size_t camera, const cv::Mat& region) {
   if (region.type() != CV_8UC1 || region.size() != sizes_[camera])
     throw Error("GpuBackgroundStage::setRegion: " + cameraText(camera) +
                 "'s region is not an 8-bit mask of " + sizeText(sizes_[camera]));
-  const cv::Mat flat = region.isContinuous() ? region : region.clone();
-  const std::size_t area = std::size_t(sizes_[camera].area());
-  std::vector<uint32_t>& list = lists_[camera];
-  list.clear();
-  for (std::size_t g = 0; g * 4 < area; ++g)
-    if (groupHasPixel(flat.data, area, g)) list.push_back(groupEntry(camera, g));
+  listRuns(camera, groupRuns(region.isContinuous() ? region : region.clone(), sizes_[camera]));
 }
 
 void GpuBackgroundStage::learn(std::size_t camera, const std::vector<cv::Mat>& frames) {
@@ -247,10 +245,10 @@ void GpuBackgroundStage::recordSelected(gpu::Sequence& seq, const gpu::Buffer& f
                 " cameras, the stage has " + std::to_string(sizes_.size()));
   if (!selected_)
     selected_ = std::make_unique<gpu::Buffer>(context_, groups_.size(), gpu::MemoryUse::Upload);
-  uint32_t* out = selected_->as<uint32_t>();
-  std::size_t count = 0;
+  uint32_t* const list = selected_->as<uint32_t>();
+  uint32_t* out = list;
   for (std::size_t c = 0; c < runs.size(); ++c) {
-    const std::size_t area = std::size_t(sizes_[c].area()), groups = (area + 3) / 4;
+    const std::size_t groups = (std::size_t(sizes_[c].area()) + 3) / 4;
     std::size_t after = 0;  // runs increase and do not overlap, so the list fits
     for (const GroupRun& run : runs[c]) {
       if (run.first < after || run.first > run.end || run.end > groups)
@@ -258,15 +256,12 @@ void GpuBackgroundStage::recordSelected(gpu::Sequence& seq, const gpu::Buffer& f
                     std::to_string(run.first) + ", " + std::to_string(run.end) +
                     ") overlaps the one before or is past its " + std::to_string(groups) +
                     " groups");
-      // groupEntry(c, g), spelled out: all but a camera's last group have 4 pixels.
-      const uint32_t base = uint32_t(first_pixel_[c] / 4), whole = uint32_t(area / 4);
-      for (std::size_t g = run.first; g < run.end; ++g)
-        out[count++] = (base + uint32_t(g)) | (g < whole ? 3u : uint32_t(area - 4 * g - 1)) << 30;
+      out = writeEntries(c, run, out);
       after = run.end;
     }
   }
   selected_->flushHostWrites();
-  recordDispatch(seq, classify_kernel_, frames, masks, *selected_, count);
+  recordDispatch(seq, classify_kernel_, frames, masks, *selected_, std::size_t(out - list));
 }
 
 std::vector<cv::Mat> GpuBackgroundStage::classify(const std::vector<cv::Mat>& frames) {

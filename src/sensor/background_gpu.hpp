@@ -101,8 +101,11 @@ class GpuBackgroundStage {
   // One dispatch of `kernel` over the first `count` entries of `groups`, and a barrier.
   void recordDispatch(gpu::Sequence& seq, const gpu::Kernel& kernel, const gpu::Buffer& frames,
                       gpu::Buffer& masks, const gpu::Buffer& groups, std::size_t count);
-  // Camera `camera`'s group `group` of 4 pixels as an entry of the shader's list.
-  uint32_t groupEntry(std::size_t camera, std::size_t group) const;
+  // Camera `camera`'s groups of `run` as entries of the shader's list, written from `out`
+  // on; returns the end of what it wrote.
+  uint32_t* writeEntries(std::size_t camera, const GroupRun& run, uint32_t* out) const;
+  // Camera `camera`'s list (lists_) made of the groups of `runs`.
+  void listRuns(std::size_t camera, const std::vector<GroupRun>& runs);
 
   GpuContext& context_;
   BackgroundOptions options_;

@@ -32,15 +32,17 @@ std::pair<int, int> nonZeroExtent(const uint8_t* row, int from, int to) {
 // greatest last among them (an empty extent is {INT_MAX, -1}). Van Herk / Gil-Werman:
 // running extremes within blocks of 2r + 1 rows, forwards and backwards, so that each
 // window is one block's tail and the next block's head, whatever r is.
-std::vector<std::pair<int, int>> widenOverRows(const std::vector<std::pair<int, int>>& extent,
-                                               int r) {
+void widenOverRows(const std::vector<std::pair<int, int>>& extent, int r, FollowScratch& s,
+                   std::vector<std::pair<int, int>>& out) {
   const int n = int(extent.size()), w = 2 * r + 1;
   const int padded = (n + 2 * r + w - 1) / w * w;  // r empty rows each side, whole blocks
   const std::pair<int, int> none{std::numeric_limits<int>::max(), -1};
   auto join = [](std::pair<int, int> a, std::pair<int, int> b) {
     return std::pair<int, int>{std::min(a.first, b.first), std::max(a.second, b.second)};
   };
-  std::vector<std::pair<int, int>> head(std::size_t(padded), none), tail(std::size_t(padded), none);
+  std::vector<std::pair<int, int>>&head = s.head, &tail = s.tail;
+  head.assign(std::size_t(padded), none);
+  tail.assign(std::size_t(padded), none);
   for (int i = 0; i < padded; ++i) {
     const int y = i - r;
     const std::pair<int, int> e = y >= 0 && y < n ? extent[std::size_t(y)] : none;
@@ -52,10 +54,9 @@ std::vector<std::pair<int, int>> widenOverRows(const std::vector<std::pair<int, 
     tail[std::size_t(i)] = i % w == w - 1 ? e : join(tail[std::size_t(i + 1)], e);
   }
   // Row y's window is padded rows [y, y + 2r].
-  std::vector<std::pair<int, int>> out(static_cast<std::size_t>(n));
+  out.resize(std::size_t(n));
   for (int y = 0; y < n; ++y)
     out[std::size_t(y)] = join(tail[std::size_t(y)], head[std::size_t(y + 2 * r)]);
-  return out;
 }
 
 }  // namespace
@@ -92,8 +93,9 @@ std::vector<GroupRun> groupRuns(const cv::Mat& region, cv::Size size) {
   return runs;
 }
 
-std::vector<RowSpan> runSpans(const std::vector<GroupRun>& runs, int width, std::size_t area) {
-  std::vector<RowSpan> spans;
+void runSpans(const std::vector<GroupRun>& runs, int width, std::size_t area,
+              std::vector<RowSpan>& spans) {
+  spans.clear();
   for (const GroupRun& run : runs) {
     const std::size_t p0 = 4 * run.first, p1 = std::min(4 * run.end, area);
     for (std::size_t p = p0; p < p1;) {
@@ -103,7 +105,6 @@ std::vector<RowSpan> runSpans(const std::vector<GroupRun>& runs, int width, std:
       p = row_end;
     }
   }
-  return spans;
 }
 
 // How far, in pixels, the image of a point of `grid`'s box in `camera` can move when the
@@ -155,14 +156,14 @@ int followRadius(const Camera& camera, const VoxelGrid& grid, double margin) {
 }
 
 bool followSilhouette(const cv::Mat& mask, const std::vector<RowSpan>& region_spans,
-                      const std::vector<GroupRun>& region_runs, int radius,
+                      const std::vector<GroupRun>& region_runs, int radius, FollowScratch& scratch,
                       std::vector<GroupRun>& runs) {
   runs.clear();
   const int width = mask.cols, height = mask.rows;
   // Each row's foreground extent (first > last: none); nothing outside the region is
   // ever foreground, so the region's spans are all there is to look at.
-  std::vector<std::pair<int, int>> extent(std::size_t(height),
-                                          {std::numeric_limits<int>::max(), -1});
+  std::vector<std::pair<int, int>>& extent = scratch.extent;
+  extent.assign(std::size_t(height), {std::numeric_limits<int>::max(), -1});
   bool any = false;
   for (const RowSpan& span : region_spans) {
     const auto e = nonZeroExtent(mask.ptr<uint8_t>(span.y), span.x0, span.x1);
@@ -171,7 +172,8 @@ bool followSilhouette(const cv::Mat& mask, const std::vector<RowSpan>& region_sp
     any = true;
   }
   if (!any) return false;
-  const std::vector<std::pair<int, int>> window = widenOverRows(extent, radius);
+  std::vector<std::pair<int, int>>& window = scratch.window;
+  widenOverRows(extent, radius, scratch, window);
   std::size_t k = 0;  // the first region run that may meet this row's groups
   for (int y = 0; y < height; ++y) {
     const auto [a, b] = window[std::size_t(y)];

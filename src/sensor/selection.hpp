@@ -30,13 +30,20 @@ std::vector<RowSpan> regionRowSpans(const cv::Mat& region, cv::Size size);
 // The groups of 4 pixels that hold a pixel of `region` (a continuous mask of `size`;
 // empty: every group of the image), as runs.
 std::vector<GroupRun> groupRuns(const cv::Mat& region, cv::Size size);
-// The pixels of `runs` (of an image `width` wide with `area` pixels) as row spans.
-std::vector<RowSpan> runSpans(const std::vector<GroupRun>& runs, int width, std::size_t area);
+// The pixels of `runs` (of an image `width` wide with `area` pixels) as row spans, into
+// `spans` (cleared first, its storage kept: the sensor calls it every frame).
+void runSpans(const std::vector<GroupRun>& runs, int width, std::size_t area,
+              std::vector<RowSpan>& spans);
 
 // How far, in pixels, the image in `camera` of a point of `grid`'s box can move when the
 // point moves `margin` metres, rounded up, plus one pixel for where an image rounds to;
 // -1 when the box comes so near the camera that no useful bound holds.
 int followRadius(const Camera& camera, const VoxelGrid& grid, double margin);
+
+// followSilhouette()'s working rows, kept between frames so that a frame allocates nothing.
+struct FollowScratch {
+  std::vector<std::pair<int, int>> extent, head, tail, window;
+};
 
 // The groups of `region_runs` a frame classifies when it follows `mask`, the last frame's
 // silhouette in this camera (CV_8U, non-zero = foreground, 0 outside the region, whose
@@ -44,7 +51,7 @@ int followRadius(const Camera& camera, const VoxelGrid& grid, double margin);
 // pixel among the rows within `radius`, widened by `radius` on either side. Returns
 // false, leaving `runs` empty, when the mask has no foreground.
 bool followSilhouette(const cv::Mat& mask, const std::vector<RowSpan>& region_spans,
-                      const std::vector<GroupRun>& region_runs, int radius,
+                      const std::vector<GroupRun>& region_runs, int radius, FollowScratch& scratch,
                       std::vector<GroupRun>& runs);
 
 }  // namespace hulltrack::detail

@@ -194,7 +194,7 @@ struct Sensor::Impl {
   // its last, widened by the radius. frame.masks still hold the last frame's silhouettes.
   void chooseSelection() {
     follows = false;
-    classified_pixels = region_pixels;
+    frame.classified_pixels = region_pixels;
     if (follow_radius.empty() || !have_previous || updatesModels()) return;
     std::size_t pixels = 0;
     for (std::size_t c = 0; c < rig.size(); ++c) {
@@ -202,12 +202,14 @@ struct Sensor::Impl {
       if (r < 0) return;
       const cv::Mat& mask = frame.masks[c];
       // Who left this camera's view may come back anywhere.
-      if (!detail::followSilhouette(mask, upload_spans[c], region_runs[c], r, selection[c])) return;
-      selection_spans[c] = detail::runSpans(selection[c], mask.cols, mask.total());
+      if (!detail::followSilhouette(mask, upload_spans[c], region_runs[c], r, follow_scratch,
+                                    selection[c]))
+        return;
+      detail::runSpans(selection[c], mask.cols, mask.total(), selection_spans[c]);
       for (const RowSpan& span : selection_spans[c]) pixels += std::size_t(span.x1 - span.x0);
     }
     follows = true;
-    classified_pixels = pixels;
+    frame.classified_pixels = pixels;
   }
 
   Rig input;  // the cameras the frames come from
@@ -231,12 +233,12 @@ struct Sensor::Impl {
   // Per camera detail::followRadius() (-1: no bound); empty when follow_margin is 0.
   std::vector<int> follow_radius;
   bool have_previous = false;  // frame holds a processed frame's silhouettes
-  // This frame's choice (chooseSelection): whether it classifies only `selection` (per
-  // camera; its pixels as row spans) or the whole region, and how many pixels.
+  // This frame's choice (chooseSelection; frame.classified_pixels counts it): whether it
+  // classifies only `selection` (per camera; its pixels as row spans) or the whole region.
   bool follows = false;
   std::vector<std::vector<GroupRun>> selection;
   std::vector<std::vector<RowSpan>> selection_spans;
-  std::size_t classified_pixels = 0;
+  detail::FollowScratch follow_scratch;
   std::vector<cv::Mat> reduced;  // per camera, the last frame reduced
   SensorFrame frame;
 };
@@ -441,7 +443,6 @@ void Sensor::learnBackground(std::size_t camera, const std::vector<cv::Mat>& emp
 const SensorFrame& Sensor::process(const std::vector<cv::Mat>& frames) {
   impl_->checkFrames(frames);
   impl_->process(frames);
-  impl_->frame.classified_pixels = impl_->classified_pixels;
   impl_->have_previous = true;
   ++impl_->frames_since_learn;
   return impl_->frame;
