@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
@@ -92,51 +93,118 @@ TEST(SensorSelection, FollowsTheSilhouetteAsTheDefinitionOnRandomMasks) {
   }
 }
 
-// The radius bounds how far a point's image moves when the point moves the margin: random
-// points of the bench volume moved by the margin in random directions, in each camera of
-// the bench rig at half resolution, and in one given strong barrel and pincushion
-// distortion.
-TEST(SensorSelection, RadiusBoundsTheImageMotionOfAPointMovingTheMargin) {
-  const VoxelGrid grid = VoxelGrid::benchVolume(kTwoInch);
-  const double margin = SensorOptions{}.follow_margin;
+// The bench rig at half resolution, and two of its cameras given a strong barrel and a
+// strong pincushion distortion.
+Rig distortedBenchRig() {
   Rig rig = scaleRig(makeBenchRig(4), 2);
   Camera barrel = rig.cameras[0], pincushion = rig.cameras[1];
   barrel.distortion = {-0.25, 0.05, 0.001, -0.001, 0};
   pincushion.distortion = {0.15, 0.02, 0, 0, 0};
   rig.cameras.push_back(barrel);
   rig.cameras.push_back(pincushion);
-  std::mt19937 rng(2);
+  return rig;
+}
+
+// The largest image motion in `camera` of 20,000 random points of `grid`'s box at least
+// `depth` in front of it, each moved by `margin` in a random direction.
+double largestImageMotion(const Camera& camera, const VoxelGrid& grid, double margin, double depth,
+                          std::mt19937& rng) {
   std::uniform_real_distribution<double> unit(0, 1);
   std::normal_distribution<double> gauss(0, 1);
-  for (const Camera& camera : rig.cameras) {
+  double largest = 0;
+  for (int i = 0; i < 20000;) {
+    const Eigen::Vector3d p =
+        grid.origin +
+        Eigen::Vector3d(unit(rng) * grid.nx, unit(rng) * grid.ny, unit(rng) * grid.nz) *
+            grid.voxel_size;
+    if (camera.toCamera(p).z() < depth) continue;
+    ++i;
+    const Eigen::Vector3d d = Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng)).normalized() * margin;
+    const auto a = camera.project(p), b = camera.project(p + d);
+    if (!a || !b || !camera.inImage(*a)) continue;
+    largest = std::max(largest, (*b - *a).norm());
+  }
+  return largest;
+}
+
+// followRadius() against the image motion of random points of the bench volume moved by
+// the margin in random directions, in each camera of distortedBenchRig().
+TEST(SensorSelection, RadiusBoundsTheImageMotionOfAPointMovingTheMargin) {
+  const VoxelGrid grid = VoxelGrid::benchVolume(kTwoInch);
+  const double margin = SensorOptions{}.follow_margin;
+  std::mt19937 rng(2);
+  for (const Camera& camera : distortedBenchRig().cameras) {
     const int r = detail::followRadius(camera, grid, margin);
     ASSERT_GT(r, 0) << camera.name;
     ASSERT_LT(r, 60) << camera.name;
-    double largest = 0;
-    for (int i = 0; i < 20000; ++i) {
-      const Eigen::Vector3d p =
-          grid.origin +
-          Eigen::Vector3d(unit(rng) * grid.nx, unit(rng) * grid.ny, unit(rng) * grid.nz) *
-              grid.voxel_size;
-      const Eigen::Vector3d d =
-          Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng)).normalized() * margin;
-      const auto a = camera.project(p), b = camera.project(p + d);
-      if (!a || !b || !camera.inImage(*a)) continue;
-      largest = std::max(largest, (*b - *a).norm());
-    }
+    const double largest = largestImageMotion(camera, grid, margin, 0, rng);
     std::printf("%s: radius %d px, largest image motion %.1f px\n", camera.name.c_str(), r,
                 largest);
     EXPECT_LE(largest, r - 1) << camera.name;
     EXPECT_GT(largest, 0.5 * (r - 1)) << camera.name << ": the bound is loose";
   }
   // A box that reaches the camera has no useful bound.
-  const Camera& near = rig.cameras[0];
+  const Camera& near = distortedBenchRig().cameras[0];
   const Eigen::Vector3d c = near.centre();
   EXPECT_EQ(detail::followRadius(near,
                                  VoxelGrid::fromBox(c - Eigen::Vector3d::Constant(0.5),
                                                     c + Eigen::Vector3d::Constant(0.5), kTwoInch),
                                  margin),
             -1);
+}
+
+// The radius of points farther than the box's nearest (the sensor's radius about the
+// last frame's hull) bounds their motion, and is smaller.
+TEST(SensorSelection, RadiusAtADepthBoundsThePointsBeyondIt) {
+  const VoxelGrid grid = VoxelGrid::benchVolume(kTwoInch);
+  const double margin = SensorOptions{}.follow_margin;
+  std::mt19937 rng(3);
+  for (const Camera& camera : distortedBenchRig().cameras) {
+    const detail::ImageMotionBound bound = detail::imageMotionBound(camera);
+    const double depth = detail::nearestDepth(camera, grid) + 1.0;
+    const int r = detail::followRadius(bound, depth, margin);
+    const double largest = largestImageMotion(camera, grid, margin, depth, rng);
+    std::printf("%s: at %.2f m radius %d px (the box's %d), largest image motion %.1f px\n",
+                camera.name.c_str(), depth, r, detail::followRadius(camera, grid, margin), largest);
+    EXPECT_LE(largest, r - 1) << camera.name;
+    EXPECT_GT(largest, 0.5 * (r - 1)) << camera.name << ": the bound is loose";
+    EXPECT_LT(r, detail::followRadius(camera, grid, margin)) << camera.name;
+  }
+  EXPECT_EQ(detail::followRadius(detail::imageMotionBound(distortedBenchRig().cameras[0]), 0.3, margin),
+            -1);
+}
+
+// nearestDepth() of a voxel list is the least depth of any point of the voxels' cubes:
+// no random point of a cube is nearer, and a corner of one is as near.
+TEST(SensorSelection, NearestDepthOfVoxelsIsTheirCubesNearestPoint) {
+  const VoxelGrid grid = VoxelGrid::benchVolume(kTwoInch);
+  const double s = grid.voxel_size;
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> unit(0, 1);
+  VoxelList voxels;
+  for (int i = 0; i < 50; ++i)
+    voxels.positions.push_back(
+        (grid.origin + Eigen::Vector3d(unit(rng) * grid.nx, unit(rng) * grid.ny,
+                                       unit(rng) * grid.nz) * s).cast<float>());
+  voxels.indices.resize(voxels.positions.size());
+  for (const Camera& camera : distortedBenchRig().cameras) {
+    const double z = detail::nearestDepth(camera, voxels, s);
+    double corner = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3f& p : voxels.positions) {
+      for (int k = 0; k < 8; ++k)
+        corner = std::min(corner, camera.toCamera(p.cast<double>() + 0.5 * s * Eigen::Vector3d(
+                                                      k & 1 ? 1 : -1, k & 2 ? 1 : -1, k & 4 ? 1 : -1))
+                                      .z());
+      for (int i = 0; i < 100; ++i) {
+        const Eigen::Vector3d q =
+            p.cast<double>() + s * Eigen::Vector3d(unit(rng) - 0.5, unit(rng) - 0.5, unit(rng) - 0.5);
+        EXPECT_GE(camera.toCamera(q).z(), z - 1e-9) << camera.name;
+      }
+    }
+    EXPECT_NEAR(z, corner, 1e-6) << camera.name;
+  }
+  EXPECT_EQ(detail::nearestDepth(makeBenchRig(4).cameras[0], VoxelList{}, s),
+            std::numeric_limits<double>::infinity());
 }
 
 }  // namespace

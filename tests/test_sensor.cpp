@@ -10,6 +10,7 @@
 #include "hulltrack/error.hpp"
 #include "hulltrack/pipeline.hpp"
 #include "hulltrack/sensor.hpp"
+#include "sensor/selection.hpp"
 #include "test_support.hpp"
 
 namespace hulltrack {
@@ -242,7 +243,8 @@ TEST(Sensor, BadFramesAreClearErrors) {
 // Following the last frame's silhouettes (SensorOptions::follow_margin) leaves the hull
 // of the standard scene as it was on every frame, with sensor noise and floor shadows,
 // in both twins alike, while the frames between the update frames classify about a
-// third of the region.
+// quarter of the region (the window's radius about the last frame's hull is about two
+// thirds of the volume's).
 TEST(Sensor, FollowingTheSilhouettesKeepsTheStandardScenesHull) {
   RenderOptions render;
   render.noise_sigma = 4;
@@ -267,7 +269,9 @@ TEST(Sensor, FollowingTheSilhouettesKeepsTheStandardScenesHull) {
   std::size_t region = 0;
   for (const cv::Mat& r : reference.regions()) region += std::size_t(cv::countNonZero(r));
   int followed = 0;
-  double share = 0;
+  double share = 0, hull_radius = 0;
+  const Camera& first = gpu.rig().cameras[0];
+  const int interval = following.background.update_interval;
   for (int f = 0; f < scene->frameCount(); ++f) {
     scene->render(f, images);
     const SensorFrame& g = gpu.process(images);
@@ -280,16 +284,23 @@ TEST(Sensor, FollowingTheSilhouettesKeepsTheStandardScenesHull) {
       ASSERT_EQ(cv::countNonZero(g.masks[k] != c.masks[k]), 0) << "camera " << k << " frame " << f;
     ASSERT_EQ(w.classified_pixels, region);
     ASSERT_EQ(g.classified_pixels, c.classified_pixels);
-    if (f % 4 == 0) ASSERT_EQ(c.classified_pixels, region) << "update frame " << f;
+    if (f % interval == 0) ASSERT_EQ(c.classified_pixels, region) << "update frame " << f;
+    // The radius the next frame follows camera 1 with, about this hull.
+    hull_radius += detail::followRadius(detail::imageMotionBound(first),
+                                        detail::nearestDepth(first, w.voxels, grid.voxel_size),
+                                        following.follow_margin);
     if (c.classified_pixels < region) {
       ++followed;
       share += double(c.classified_pixels) / double(region);
     }
   }
-  std::printf("%d of %d frames followed, classifying %.1f %% of the region on average\n", followed,
-              scene->frameCount(), 100 * share / followed);
+  std::printf(
+      "%d of %d frames followed, classifying %.1f %% of the region on average; camera 1's radius "
+      "%.1f px about the hull, %d about the volume\n",
+      followed, scene->frameCount(), 100 * share / followed, hull_radius / scene->frameCount(),
+      detail::followRadius(first, grid, following.follow_margin));
   EXPECT_GT(followed, scene->frameCount() * 7 / 10);
-  EXPECT_LT(share / followed, 0.4);
+  EXPECT_LT(share / followed, 0.3);  // 35.8 % with the volume's radius alone
   EXPECT_GT(share / followed, 0.15);
   EXPECT_EQ(ctx->validationMessages(), 0u);
 }

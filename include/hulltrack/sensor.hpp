@@ -39,13 +39,14 @@ struct SensorOptions {
   // Between the background model's update frames, classify only the pixels near the
   // last frame's silhouettes: in each camera, each row from the first to the last
   // foreground pixel of the rows around it, widened by how far in that image a point of
-  // the volume moves when it moves follow_margin metres (from the volume's nearest point
-  // to the camera, distortion included). An update frame, and one after a frame with an
-  // empty silhouette, classifies the whole region, so a person entering the volume, or
-  // a limb that moved further, is seen again within update_interval frames. On the
-  // standard scene (noise 4, shadows) those frames classify 36 % of the region on
-  // average, and the hull is the same (tests/test_sensor.cpp). 0.15 m a frame is 4.5 m/s at 30 fps, a walking
-  // foot's swing. 0: every frame classifies the whole region.
+  // the last frame's hull (which holds the person; of the volume, when the hull is
+  // empty) moves when it moves follow_margin metres (from its nearest point to the
+  // camera, distortion included). An update frame, and one after a frame with an empty
+  // silhouette, classifies the whole region, so a person entering the volume, or a limb
+  // that moved further, is seen again within update_interval frames. On the standard
+  // scene (noise 4, shadows) those frames classify 25.8 % of the region on average, and
+  // the hull is the same (tests/test_sensor.cpp). 0.15 m a frame is 4.5 m/s at 30 fps, a
+  // walking foot's swing. 0: every frame classifies the whole region.
   double follow_margin = 0.15;  // metres per frame
   // Voxels seen by fewer cameras are left out of the hull; 0 = every camera of the rig.
   int min_cameras = 0;

@@ -107,25 +107,14 @@ void runSpans(const std::vector<GroupRun>& runs, int width, std::size_t area,
   }
 }
 
-// How far, in pixels, the image of a point of `grid`'s box in `camera` can move when the
-// point moves `margin` metres; -1 when the box comes so near the camera that no bound is
-// useful. A point at depth z and normalised image x / z moving by d moves its normalised
-// image by (d_x - (x / z) d_z) / (z + d_z), at most margin sqrt(1 + t^2) / (z - margin),
-// with t the largest |x / z| in the image; the distortion stretches that by at most its
-// largest singular value, sampled over the image (with 5 % to spare between samples).
-// The box's nearest depth is at a corner (depth is linear in the point).
-int followRadius(const Camera& camera, const VoxelGrid& grid, double margin) {
-  const Eigen::Vector3d size(grid.nx * grid.voxel_size, grid.ny * grid.voxel_size,
-                             grid.nz * grid.voxel_size);
-  double z_min = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < 8; ++k) {
-    const Eigen::Vector3d corner =
-        grid.origin +
-        Eigen::Vector3d(k & 1 ? size.x() : 0, k & 2 ? size.y() : 0, k & 4 ? size.z() : 0);
-    z_min = std::min(z_min, camera.toCamera(corner).z());
-  }
-  if (!(z_min > 2 * margin)) return -1;
-  double t = 0, stretch = 0;
+// A point at depth z and normalised image (x, y) / z moving by d moves its normalised
+// image by (d_x - (x / z) d_z, d_y - (y / z) d_z) / (z + d_z), whose length is at most
+// |d| sqrt(1 + t^2) / (z - |d|), t^2 the largest (x^2 + y^2) / z^2 in the image (the
+// largest singular value of [1 0 -x/z; 0 1 -y/z] is sqrt(1 + (x^2 + y^2) / z^2)); the
+// distortion stretches that by at most its largest singular value, sampled over the
+// image (with 5 % to spare between samples).
+ImageMotionBound imageMotionBound(const Camera& camera) {
+  double t2 = 0, stretch = 0;
   constexpr int kSamples = 9;
   constexpr double h = 1e-5;  // normalised units, for the distortion's Jacobian
   for (int i = 0; i < kSamples; ++i)
@@ -134,7 +123,7 @@ int followRadius(const Camera& camera, const VoxelGrid& grid, double margin) {
       const double v = (camera.height - 1) * double(j) / (kSamples - 1);
       const Eigen::Vector2d n =
           camera.undistort({(u - camera.cx) / camera.fx, (v - camera.cy) / camera.fy});
-      t = std::max({t, std::abs(n.x()), std::abs(n.y())});
+      t2 = std::max(t2, n.squaredNorm());
       Eigen::Matrix2d jac;
       jac.col(0) =
           (camera.distort(n + Eigen::Vector2d(h, 0)) - camera.distort(n - Eigen::Vector2d(h, 0))) /
@@ -150,9 +139,42 @@ int followRadius(const Camera& camera, const VoxelGrid& grid, double margin) {
                    gap = std::sqrt(std::max(0.0, mean * mean - g.determinant()));
       stretch = std::max(stretch, std::sqrt(mean + gap));
     }
-  const double r = 1.05 * stretch * margin * std::sqrt(1 + t * t) / (z_min - margin);
-  if (!(r < std::max(camera.width, camera.height))) return -1;
+  return {1.05 * stretch * std::sqrt(1 + t2), std::max(camera.width, camera.height)};
+}
+
+int followRadius(const ImageMotionBound& bound, double depth, double margin) {
+  if (!(depth > 2 * margin)) return -1;
+  const double r = bound.pixels_per_unit * margin / (depth - margin);
+  if (!(r < bound.image_extent)) return -1;
   return int(std::ceil(r)) + 1;  // + 1: a pixel is where the point's image rounds to
+}
+
+double nearestDepth(const Camera& camera, const VoxelGrid& grid) {
+  const Eigen::Vector3d size(grid.nx * grid.voxel_size, grid.ny * grid.voxel_size,
+                             grid.nz * grid.voxel_size);
+  double z_min = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector3d corner =
+        grid.origin +
+        Eigen::Vector3d(k & 1 ? size.x() : 0, k & 2 ? size.y() : 0, k & 4 ? size.z() : 0);
+    z_min = std::min(z_min, camera.toCamera(corner).z());
+  }
+  return z_min;
+}
+
+double nearestDepth(const Camera& camera, const VoxelList& voxels, double voxel_size) {
+  // Depth is R.row(2) p + t_z: over a cube of side s about c, at least the centre's
+  // depth less s / 2 times the row's 1-norm (R's rows are unit vectors: at most
+  // sqrt(3) s / 2).
+  const Eigen::RowVector3d row = camera.R.row(2);
+  double z_min = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3f& p : voxels.positions)
+    z_min = std::min(z_min, row.dot(p.cast<double>()));
+  return z_min + camera.t.z() - 0.5 * voxel_size * row.lpNorm<1>();
+}
+
+int followRadius(const Camera& camera, const VoxelGrid& grid, double margin) {
+  return followRadius(imageMotionBound(camera), nearestDepth(camera, grid), margin);
 }
 
 bool followSilhouette(const cv::Mat& mask, const std::vector<RowSpan>& region_spans,

@@ -35,9 +35,26 @@ std::vector<GroupRun> groupRuns(const cv::Mat& region, cv::Size size);
 void runSpans(const std::vector<GroupRun>& runs, int width, std::size_t area,
               std::vector<RowSpan>& spans);
 
-// How far, in pixels, the image in `camera` of a point of `grid`'s box can move when the
-// point moves `margin` metres, rounded up, plus one pixel for where an image rounds to;
-// -1 when the box comes so near the camera that no useful bound holds.
+// What bounds how far the image of a point in a camera moves when the point moves: the
+// image's widest ray and the distortion's largest stretch (selection.cpp derives it),
+// found once per camera.
+struct ImageMotionBound {
+  double pixels_per_unit = 0;  // pixels per metre of motion per metre of depth
+  int image_extent = 0;        // the image's larger side: no useful radius is as wide
+};
+ImageMotionBound imageMotionBound(const Camera& camera);
+// How far, in pixels, the image of a point at least `depth` metres in front of the camera
+// can move when the point moves `margin` metres, rounded up, plus one pixel for where an
+// image rounds to; -1 when the point may come so near the camera (depth at most twice
+// the margin) that no useful bound holds.
+int followRadius(const ImageMotionBound& bound, double depth, double margin);
+// The least depth in `camera` of a point of `grid`'s box (at a corner: depth is linear
+// in the point).
+double nearestDepth(const Camera& camera, const VoxelGrid& grid);
+// The least depth in `camera` of a point of `voxels` (cubes of side `voxel_size` about
+// their positions); +infinity when there are none.
+double nearestDepth(const Camera& camera, const VoxelList& voxels, double voxel_size);
+// followRadius() for every point of `grid`'s box.
 int followRadius(const Camera& camera, const VoxelGrid& grid, double margin);
 
 // followSilhouette()'s working rows, kept between frames so that a frame allocates nothing.

@@ -112,8 +112,11 @@ struct Sensor::Impl {
       region_runs.push_back(detail::groupRuns(region(c), size));
       region_pixels +=
           regions.empty() ? std::size_t(size.area()) : std::size_t(cv::countNonZero(regions[c]));
-      if (options.follow_margin > 0)
-        follow_radius.push_back(detail::followRadius(rig.cameras[c], grid, options.follow_margin));
+      if (options.follow_margin > 0) {
+        motion_bounds.push_back(detail::imageMotionBound(rig.cameras[c]));
+        follow_radius.push_back(detail::followRadius(
+            motion_bounds.back(), detail::nearestDepth(rig.cameras[c], grid), options.follow_margin));
+      }
     }
     selection.resize(rig.size());
     selection_spans.resize(rig.size());
@@ -198,7 +201,7 @@ struct Sensor::Impl {
     if (follow_radius.empty() || !have_previous || updatesModels()) return;
     std::size_t pixels = 0;
     for (std::size_t c = 0; c < rig.size(); ++c) {
-      const int r = follow_radius[c];
+      const int r = followRadius(c);
       if (r < 0) return;
       const cv::Mat& mask = frame.masks[c];
       // Who left this camera's view may come back anywhere.
@@ -210,6 +213,22 @@ struct Sensor::Impl {
     }
     follows = true;
     frame.classified_pixels = pixels;
+  }
+
+  // How far camera c's image of the person can move in a frame: that of a point of the
+  // last frame's hull, which holds the person, when it has voxels; of a point of the
+  // volume otherwise (and never more). The person stands about the volume's middle, so
+  // the hull's nearest point is farther from each camera than the volume's: on the
+  // standard scene camera 1's radius is 17.7 px on average, the volume's 30
+  // (Sensor.FollowingTheSilhouettesKeepsTheStandardScenesHull).
+  int followRadius(std::size_t c) const {
+    const int volume = follow_radius[c];
+    if (volume < 0 || frame.voxels.size() == 0) return volume;
+    const int hull = detail::followRadius(
+        motion_bounds[c],
+        detail::nearestDepth(rig.cameras[c], frame.voxels, lut.grid().voxel_size),
+        options.follow_margin);
+    return hull < 0 ? volume : std::min(volume, hull);
   }
 
   Rig input;  // the cameras the frames come from
@@ -230,8 +249,10 @@ struct Sensor::Impl {
   // pixels they hold over all cameras.
   std::vector<std::vector<GroupRun>> region_runs;
   std::size_t region_pixels = 0;
-  // Per camera detail::followRadius() (-1: no bound); empty when follow_margin is 0.
+  // Per camera detail::followRadius() over the volume (-1: no bound) and the bound it
+  // comes from; empty when follow_margin is 0.
   std::vector<int> follow_radius;
+  std::vector<detail::ImageMotionBound> motion_bounds;
   bool have_previous = false;  // frame holds a processed frame's silhouettes
   // This frame's choice (chooseSelection; frame.classified_pixels counts it): whether it
   // classifies only `selection` (per camera; its pixels as row spans) or the whole region.
