@@ -180,11 +180,16 @@ TEST(Background, AdaptiveUpdateFollowsSlowDrift) {
   // the floor, so a frozen model loses the scene while an adaptive one follows it (an
   // exponential average at rate 0.2 lags a ramp of slope 1 by (1 - 0.2) / 0.2 = 4 levels
   // per channel, 6.9 levels in all, inside the quiet pixels' 14.4). A foreground patch
-  // held still meanwhile must not be learnt in.
+  // held still meanwhile must not be learnt in. Updated every 4th frame, by 0.8: a model
+  // updated every I-th frame lags a ramp by at least I times its slope just before an
+  // update, whatever the rate, and 8 levels a channel is no longer inside the quiet
+  // pixels' threshold. (At the default rate, 0.01 a frame, the rate sets how fast a drift
+  // the model follows, about 0.1 level a frame, at an interval of 4 or 8 alike.)
   cv::RNG rng(11);
   std::vector<cv::Mat> learn = noisyScene(30, rng, {32, 16});
   for (cv::Mat& f : learn) f = f(cv::Rect(0, 0, 16, 16)).clone();  // the quiet half only
   BackgroundOptions adaptive;
+  adaptive.update_interval = 4;
   adaptive.learning_rate = 0.2;
   BackgroundOptions frozen = adaptive;
   frozen.learning_rate = 0.0;
@@ -209,29 +214,29 @@ TEST(Background, AdaptiveUpdateFollowsSlowDrift) {
 }
 
 TEST(Background, UpdateArithmeticIsTheDocumentedFixedPoint) {
-  // M = 100 * 256 = 25600; by default the model is updated every 4th frame at 4 times the
-  // rate: a = round(min(1, 0.01 * 4) * 4096) = 164. For I = 105, d = 1280 and
-  // step = (1280 * 164 + 2048) >> 12 = 51; for I = 95 the same step down.
+  // M = 100 * 256 = 25600; by default the model is updated every 8th frame at 8 times the
+  // rate: a = round(min(1, 0.01 * 8) * 4096) = 328. For I = 105, d = 1280 and
+  // step = (1280 * 328 + 2048) >> 12 = 103; for I = 95 the same step down.
   std::vector<cv::Mat> frames(3, cv::Mat(2, 2, CV_8UC3, cv::Scalar::all(100)));
   BackgroundModel model;
-  ASSERT_EQ(model.options().update_interval, 4);
+  ASSERT_EQ(model.options().update_interval, 8);
   model.learn(frames);
   EXPECT_EQ(model.means().at<cv::Vec3w>(0, 0), cv::Vec3w(25600, 25600, 25600));
   const cv::Mat frame(2, 2, CV_8UC3, cv::Scalar(105, 100, 95));
   cv::Mat mask;
   model.classify(frame, mask);  // frame 0 since learning: an update frame
   EXPECT_EQ(cv::countNonZero(mask), 0);
-  EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25651, 25600, 25549));
-  for (int k = 1; k < 4; ++k) {  // frames 1-3 only classify
+  EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25703, 25600, 25497));
+  for (int k = 1; k < 8; ++k) {  // frames 1-7 only classify
     model.classify(frame, mask);
-    EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25651, 25600, 25549)) << k;
+    EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25703, 25600, 25497)) << k;
   }
-  // Frame 4 updates: d = 26880 - 25651 = 1229, step = (1229 * 164 + 2048) >> 12 = 49.
+  // Frame 8 updates: d = 26880 - 25703 = 1177, step = (1177 * 328 + 2048) >> 12 = 94.
   model.classify(frame, mask);
-  EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25700, 25600, 25500));
+  EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25797, 25600, 25403));
   // The caller's choice overrides the cadence and leaves the model's count alone.
   model.classify(frame, mask, cv::Mat(), false);
-  EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25700, 25600, 25500));
+  EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25797, 25600, 25403));
   // Learning again restarts the cadence; an interval of 1 updates every frame at the
   // plain rate, a = round(0.01 * 4096) = 41, step = (1280 * 41 + 2048) >> 12 = 13.
   BackgroundOptions every_frame;
@@ -244,7 +249,7 @@ TEST(Background, UpdateArithmeticIsTheDocumentedFixedPoint) {
   }
   model.learn(frames);
   model.classify(frame, mask);
-  EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25651, 25600, 25549));
+  EXPECT_EQ(model.means().at<cv::Vec3w>(1, 1), cv::Vec3w(25703, 25600, 25497));
   // Whitening of a noiseless pixel: Q = I / min_threshold^2, L = I / 12 in Q15.
   const cv::Vec<int16_t, 6> l = model.whitening().at<cv::Vec<int16_t, 6>>(0, 0);
   EXPECT_EQ(l, (cv::Vec<int16_t, 6>(2731, 0, 0, 2731, 0, 2731)));

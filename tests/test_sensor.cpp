@@ -107,8 +107,8 @@ TEST(Sensor, GpuPipelineEqualsCpuTwinsFrameByFrame) {
 }
 
 // Both twins update their background models on the same frames: the sensor keeps one
-// cadence for every camera (BackgroundOptions::update_interval 4, frames 0 and 4 since the
-// background was learnt). The scene brightens by 4 levels a frame, and an update moves a
+// cadence for every camera (BackgroundOptions::update_interval, here 4: frames 0 and 4
+// since the background was learnt). The scene brightens by 4 levels a frame, and an update moves a
 // background pixel all the way to the frame (learning_rate 0.25 x 4): a model updated
 // every frame follows the drift, one updated every 4th falls 12 levels behind by frame 3
 // and sees the whole volume's image change, so the twins' masks match only when they
@@ -118,6 +118,7 @@ TEST(Sensor, BothTwinsUpdateTheModelsOnTheSameFrames) {
   std::mt19937 rng(4);
   const auto learning = learningFrames(rig, rng, 4);
   SensorOptions options;
+  options.background.update_interval = 4;
   options.background.learning_rate = 0.25;
   SensorOptions every_frame = options;  // the same drift followed on every frame
   every_frame.background.update_interval = 1;
@@ -322,10 +323,11 @@ TEST(Sensor, WhatMovesPastTheMarginIsFoundOnTheNextUpdateFrame) {
   learnAll({&gpu, &cpu, &reference}, learning);
   const Eigen::Vector4d staying(0, 0, 1.0, 0.2), before(-0.5, -0.5, 1.4, 0.12),
       after(0.5, 0.5, 1.4, 0.12);  // 1.4 m in one frame
-  for (int frame = 0; frame < 7; ++frame) {
+  const int n = following.background.update_interval;  // frames 0 and n update
+  for (int frame = 0; frame < n + 3; ++frame) {
     std::vector<Eigen::Vector4d> balls{staying, frame == 0 ? before : after};
-    if (frame == 5) balls.clear();  // everything leaves
-    if (frame == 6) balls = {before};
+    if (frame == n + 1) balls.clear();  // everything leaves
+    if (frame == n + 2) balls = {before};
     const auto frames = sceneWithBalls(rig, emptyScene(rig, rng), balls);
     const SensorFrame& g = gpu.process(frames);
     const SensorFrame& c = cpu.process(frames);
@@ -334,15 +336,15 @@ TEST(Sensor, WhatMovesPastTheMarginIsFoundOnTheNextUpdateFrame) {
     ASSERT_EQ(g.voxels.indices, c.voxels.indices);
     for (std::size_t k = 0; k < rig.size(); ++k)
       ASSERT_EQ(cv::countNonZero(g.masks[k] != c.masks[k]), 0) << "camera " << k;
-    if (frame >= 1 && frame <= 3) {  // followed: the ball that jumped is not there
+    if (frame >= 1 && frame < n) {  // followed: the ball that jumped is not there
       EXPECT_LT(c.classified_pixels, w.classified_pixels);
       EXPECT_GT(c.voxels.size(), 100u);
       EXPECT_GT(w.voxels.size(), c.voxels.size() + 50);
-    } else if (frame == 5) {  // followed, and nothing there
+    } else if (frame == n + 1) {  // followed, and nothing there
       EXPECT_LT(c.classified_pixels, w.classified_pixels);
       EXPECT_EQ(w.voxels.size(), 0u);
       EXPECT_EQ(c.voxels.size(), 0u);
-    } else {  // frames 0 and 4 update; 6 comes after empty silhouettes
+    } else {  // frames 0 and n update; n + 2 comes after empty silhouettes
       EXPECT_EQ(c.classified_pixels, w.classified_pixels);
       EXPECT_GT(c.voxels.size(), 50u);
       EXPECT_EQ(c.voxels.indices, w.voxels.indices);

@@ -90,9 +90,13 @@ struct BackgroundOptions {
   // The model is updated on every update_interval-th frame only, by learning_rate *
   // update_interval (at most 1), so it follows drift as fast as one updated every frame.
   // The frames between are only classified: the GPU stage then writes no model back,
-  // which on lavapipe saves about a fifth of the dispatch (bench_floor's
-  // background_4px_classify_only). 1 updates every frame.
-  int update_interval = 4;
+  // which on lavapipe saves about a third of the dispatch (bench_floor's
+  // background_4px_classify_only), and the sensor classifies only the pixels near the
+  // last silhouettes there (SensorOptions::follow_margin), so that the update frames,
+  // over the whole region, were most of its work at 4: 8 took the two-inch bench from
+  // 589 to 676 fps (three alternated pairs on lavapipe) and moved the realistic runs
+  // within the tracker's own noise (README, End to end). 1 updates every frame.
+  int update_interval = 8;
   // Whether the `frame`-th frame classified since learning (from 0) updates the model.
   bool updatesOn(std::size_t frame) const {
     return update_interval > 0 && frame % std::size_t(update_interval) == 0;
