@@ -217,7 +217,9 @@ struct Sensor::Impl {
 
   // How far camera c's image of the person can move in a frame: that of a point of the
   // last frame's hull, which holds the person, when it has voxels; of a point of the
-  // volume otherwise (and never more). The person stands about the volume's middle, so
+  // volume otherwise (and never more). (A part of the person the hull lost, through a
+  // hole in some silhouette, and nearer a camera than the rest, is found again on the
+  // next update frame, like a limb that moved past the margin.) The person stands about the volume's middle, so
   // the hull's nearest point is farther from each camera than the volume's: on the
   // standard scene camera 1's radius is 17.7 px on average, the volume's 30
   // (Sensor.FollowingTheSilhouettesKeepsTheStandardScenesHull).
