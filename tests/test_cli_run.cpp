@@ -75,10 +75,11 @@ TEST(CliRun, SyntheticDatasetWritesJointsBvhReportOverlaysAndPly) {
   // overlays and the PLY; the steady state leaves the acquisition frame out.
   EXPECT_EQ(report["fps"]["overlap_tracking"], true);
   EXPECT_EQ(report["silhouette_coverage"], true);  // the default
-  // The sensor followed the silhouettes between the update frames (the default margin):
-  // over the steady state, less than the whole region per frame, more than the update
-  // frames' quarter.
+  // The sensor followed the silhouettes between the update frames (the default margin
+  // and interval): over the steady state, less than the whole region per frame, more
+  // than the update frames' eighth.
   EXPECT_EQ(report["follow_margin_m"], SensorOptions{}.follow_margin);
+  EXPECT_EQ(report["update_interval"], BackgroundOptions{}.update_interval);
   EXPECT_GT(report["classified_share"].get<double>(), 0.25);
   EXPECT_LT(report["classified_share"].get<double>(), 0.8);
   EXPECT_EQ(report["fps"]["steady_frames"], 14);
@@ -347,6 +348,21 @@ TEST(CliBench, PassesAndRowsAsAsked) {
   EXPECT_NE(log.find("--passes"), std::string::npos) << log;
   EXPECT_NE(test::runCli("bench --quick --follow-margin -0.1", &log), 0);
   EXPECT_NE(log.find("--follow-margin"), std::string::npos) << log;
+  // --update-interval 1: every frame updates the models, so every frame classifies the
+  // whole region, following or not.
+  ASSERT_EQ(test::runCli("bench --quick --quiet --voxels two-inch --no-cpu --no-full-resolution "
+                         "--update-interval 1 --json " +
+                             (dir / "every.json").string(),
+                         &log),
+            0)
+      << log;
+  const auto every = nlohmann::json::parse(std::ifstream(dir / "every.json"));
+  EXPECT_EQ(every["update_interval"], 1);
+  EXPECT_DOUBLE_EQ(every["results"][0]["classified_share"].get<double>(), 1.0);
+  EXPECT_NE(test::runCli("bench --quick --update-interval 0", &log), 0);
+  EXPECT_NE(log.find("--update-interval"), std::string::npos) << log;
+  EXPECT_NE(test::runCli("run --quick --update-interval 1001", &log), 0);
+  EXPECT_NE(log.find("--update-interval"), std::string::npos) << log;
 }
 
 }  // namespace

@@ -25,6 +25,7 @@ struct BenchArgs {
        no_full_resolution = false;
   int passes = 0;  // 0: 1 with --quick, else 4
   double follow_margin = SensorOptions{}.follow_margin;
+  int update_interval = BackgroundOptions{}.update_interval;
 };
 
 // The machine's CPU time in clock ticks since boot, all CPUs (Linux's /proc/stat): in
@@ -145,6 +146,7 @@ void runBench(const BenchArgs& a) {
     options.voxel_size = size;
     options.sensor.image_scale = scale;
     options.sensor.follow_margin = a.follow_margin;
+    options.sensor.background.update_interval = a.update_interval;
     options.acquisition.facing = sceneFacing(*scene);
     options.overlap_tracking = !a.no_overlap;
     if (a.no_coverage) turnOffCoverage(options.tracker);
@@ -215,6 +217,7 @@ void runBench(const BenchArgs& a) {
   report["passes"] = passes;
   report["image_scale_option"] = a.image_scale;
   report["follow_margin_m"] = a.follow_margin;
+  report["update_interval"] = a.update_interval;
   for (const BenchRow& row : rows) {
     const PipelineResult& r = row.result;
     const StageTimes s = r.meanTimes();
@@ -322,6 +325,9 @@ void addBenchCommand(CLI::App& app) {
   cmd->add_flag("--no-coverage", a->no_coverage, kNoCoverageHelp);
   cmd->add_option("--follow-margin", a->follow_margin, kFollowMarginHelp)
       ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--update-interval", a->update_interval, kUpdateIntervalHelp)
+      ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "No progress bars");
   cmd->callback([a] { runBench(*a); });

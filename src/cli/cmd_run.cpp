@@ -36,6 +36,7 @@ struct RunArgs {
   bool cpu = false, quick = false, quiet = false, shadows = false, rigid_torso = false;
   bool no_overlap = false, no_coverage = false;
   double follow_margin = SensorOptions{}.follow_margin;
+  int update_interval = BackgroundOptions{}.update_interval;
 };
 
 // "all", or a comma-separated list of frame numbers and A:B ranges (B exclusive).
@@ -81,23 +82,24 @@ constexpr unsigned kSuspectFlags = kTrackNoVoxels | kTrackSegmentWithoutVoxels |
                                    kTrackNonFiniteStep | kTrackBadVoxelSize |
                                    kTrackNonFiniteVoxels | kTrackVoxelsTooSpread;
 
-nlohmann::json reportJson(const PipelineResult& r, const std::string& source,
-                          const std::string& solver, bool rigid_torso, double follow_margin) {
+nlohmann::json reportJson(const PipelineResult& r, const std::string& source, const RunArgs& a) {
   nlohmann::json j;
   j["hulltrack_run"] = 1;
   j["source"] = source;
   j["device"] = r.device;
   j["voxel_size_m"] = r.voxel_size;
   j["voxel_size"] = voxelSizeName(r.voxel_size);
-  j["solver"] = solver;
-  j["rigid_torso"] = rigid_torso;
+  j["solver"] = a.solver;
+  j["rigid_torso"] = a.rigid_torso;
   j["silhouette_coverage"] = r.silhouette_coverage;
   j["grid"] = {r.grid.nx, r.grid.ny, r.grid.nz};
   // The scale the sensors ran at (what auto chose); the acquisition's is null without one.
   j["image_scale"] = r.image_scale;
-  // The silhouettes followed between the model's update frames (0: off), and the share of
-  // the volume's image classified per frame over the steady state.
-  j["follow_margin_m"] = follow_margin;
+  // The silhouettes followed between the model's update frames (0: off), every how many
+  // frames those come, and the share of the volume's image classified per frame over the
+  // steady state.
+  j["follow_margin_m"] = a.follow_margin;
+  j["update_interval"] = a.update_interval;
   j["classified_share"] = r.classifiedShare();
   j["acquisition_image_scale"] =
       r.acquisition_image_scale > 0 ? nlohmann::json(r.acquisition_image_scale) : nlohmann::json();
@@ -153,7 +155,7 @@ void writeOutputs(const PipelineResult& r, const RunArgs& a, const fs::path& dir
     const double units = a.bvh_units == "cm" ? 100.0 : 1.0;
     writeBvh(resultBvh(r, units), dir / "motion.bvh");
   }
-  nlohmann::json report = reportJson(r, source, a.solver, a.rigid_torso, a.follow_margin);
+  nlohmann::json report = reportJson(r, source, a);
   if (evaluation) {
     writeEvaluationJson(*evaluation, dir / "eval.json");
     report["evaluation"] = {{"mean_m", evaluation->mean_m},
@@ -208,6 +210,7 @@ int runCommand(const RunArgs& a) {
   options.background_frames = a.background_frames;
   options.sensor.image_scale = parseImageScale(a.image_scale);
   options.sensor.follow_margin = a.follow_margin;
+  options.sensor.background.update_interval = a.update_interval;
 
   // The frames: a dataset, or the built-in standard scene rendered in memory.
   std::optional<Dataset> dataset;
@@ -438,6 +441,9 @@ void addRunCommand(CLI::App& app) {
   cmd->add_flag("--no-coverage", a->no_coverage, kNoCoverageHelp);
   cmd->add_option("--follow-margin", a->follow_margin, kFollowMarginHelp)
       ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--update-interval", a->update_interval, kUpdateIntervalHelp)
+      ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->callback([a] {

@@ -31,6 +31,14 @@ inline constexpr const char* kFollowMarginHelp =
     "(0.15 m is 4.5 m/s at 30 fps, a walking foot's swing: raise it for fast motion; 0: every "
     "frame classifies the whole image of the volume)";
 
+// The help of --update-interval (hulltrack run and bench: BackgroundOptions::
+// update_interval, which also sets how soon the sensor looks beyond the followed
+// silhouettes).
+inline constexpr const char* kUpdateIntervalHelp =
+    "Update the background model on every N-th frame only, by N times the learning rate, and "
+    "classify the whole image of the volume there, so that a person walking in is found "
+    "within N frames (between them the sensor follows the silhouettes; 1 updates every frame)";
+
 // What --no-coverage does: the tracker's silhouette coverage weights set to 0.
 void turnOffCoverage(TrackerOptions& tracker);
 
