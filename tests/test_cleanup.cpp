@@ -160,6 +160,19 @@ TEST(Cleanup, EqualsTheWholeImageDefinitionOnRandomMasks) {
     cleanupSilhouette(got, o, region);
     ASSERT_EQ(cv::countNonZero(got != expected), 0) << "trial " << trial;
     changed += cv::countNonZero(got != mask) > 0;
+    // Given bounds that hold the foreground (the foreground's box widened at random,
+    // within the mask), the same.
+    const cv::Rect box = cv::boundingRect(mask);
+    const cv::Rect whole(0, 0, mask.cols, mask.rows);
+    const int left = rng.uniform(0, 4), top = rng.uniform(0, 4);
+    const cv::Rect bounds =
+        box.empty() ? cv::Rect(0, 0, 1, 1)
+                    : cv::Rect(box.x - left, box.y - top, box.width + left + rng.uniform(0, 4),
+                               box.height + top + rng.uniform(0, 4)) &
+                          whole;
+    cv::Mat within = mask.clone();
+    cleanupSilhouette(within, o, region, bounds);
+    ASSERT_EQ(cv::countNonZero(within != expected), 0) << "trial " << trial << " with bounds";
   }
   EXPECT_GT(changed, 220);  // the cleanup did something in most trials
 }
@@ -176,6 +189,7 @@ TEST(Cleanup, RefusesBadInput) {
   EXPECT_FALSE(o.isValid(&why));
   EXPECT_NE(why.find("min_blob_area"), std::string::npos);
   EXPECT_THROW(cleanupSilhouette(mask, o), Error);
+  EXPECT_THROW(cleanupSilhouette(mask, {}, cv::Mat(), cv::Rect(5, 5, 6, 2)), Error);  // outside
   o = {};
   o.max_hole_area = -5;
   EXPECT_FALSE(o.isValid(&why));

@@ -184,9 +184,11 @@ BackgroundFixedPoint toFixedPoint(const BackgroundOptions& options);
 // contour routine). `mask` is CV_8U, 0 or 255, modified in place. Specks are removed
 // first, so a speck inside a small hole does not keep the hole open. With a `region`
 // (CV_8U, the mask's size) holes are filled only at its non-zero pixels, so a mask that
-// is 0 outside the region stays so. Throws hulltrack::Error for invalid options, a mask
-// that is not CV_8U or a region of another size or type.
+// is 0 outside the region stays so. `bounds`, when not empty, is a rectangle of the mask
+// that holds every foreground pixel (the sensor's classified pixels), so that only it is
+// searched for the foreground. Throws hulltrack::Error for invalid options, a mask that
+// is not CV_8U, a region of another size or type, or bounds outside the mask.
 void cleanupSilhouette(cv::Mat& mask, const CleanupOptions& options = {},
-                       const cv::Mat& region = cv::Mat());
+                       const cv::Mat& region = cv::Mat(), cv::Rect bounds = cv::Rect());
 
 }  // namespace hulltrack

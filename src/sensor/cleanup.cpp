@@ -103,7 +103,8 @@ bool CleanupOptions::isValid(std::string* why) const {
   return true;
 }
 
-void cleanupSilhouette(cv::Mat& mask, const CleanupOptions& options, const cv::Mat& region) {
+void cleanupSilhouette(cv::Mat& mask, const CleanupOptions& options, const cv::Mat& region,
+                       cv::Rect bounds) {
   std::string why;
   if (!options.isValid(&why)) throw Error(why);
   if (mask.empty()) throw Error("cleanupSilhouette: the mask is empty");
@@ -112,13 +113,17 @@ void cleanupSilhouette(cv::Mat& mask, const CleanupOptions& options, const cv::M
                 std::to_string(mask.type()) + ")");
   if (!region.empty() && (region.type() != CV_8UC1 || region.size() != mask.size()))
     throw Error("cleanupSilhouette: the region is not an 8-bit mask of the mask's size");
+  const cv::Rect whole(0, 0, mask.cols, mask.rows);
+  if (bounds.empty()) bounds = whole;
+  if ((bounds & whole) != bounds)
+    throw Error("cleanupSilhouette: the bounds reach outside the mask");
 
   // Both passes label only the foreground's bounding box: every speck lies inside it, and
   // so does every hole. A background region that reaches the box's edge either reaches
   // the image border there or continues outside the box, where everything is background,
   // so it is no hole. Regions are found as runs of pixels joined row to row (union-find):
   // a silhouette row is a few runs, so this costs a fraction of labelling every pixel.
-  cv::Rect box = cv::boundingRect(mask);
+  cv::Rect box = cv::boundingRect(mask(bounds)) + bounds.tl();
   if (box.empty()) return;
   std::vector<Run> runs;
   std::vector<int> starts, root;

@@ -191,6 +191,19 @@ struct Sensor::Impl {
   // 1.70-1.74 -> 1.57-1.65 ms). A scratch loop over 192 cold frames: 0.082 -> 0.034 ms a
   // camera.
   static constexpr std::size_t kPrefetchSpans = 2;
+  // The rectangle around the pixels camera c classifies this frame, which holds every
+  // foreground pixel of its mask: cleanupSilhouette need search only there for the
+  // foreground (on a followed frame, the window about the last silhouettes).
+  cv::Rect classifiedBounds(std::size_t c) const {
+    const std::vector<RowSpan>& spans = follows ? selection_spans[c] : upload_spans[c];
+    if (spans.empty()) return cv::Rect();  // the whole mask
+    int x0 = spans.front().x0, x1 = spans.front().x1, y0 = spans.front().y, y1 = y0;
+    for (const RowSpan& span : spans) {
+      x0 = std::min(x0, span.x0), x1 = std::max(x1, span.x1);
+      y0 = std::min(y0, span.y), y1 = std::max(y1, span.y);
+    }
+    return cv::Rect(x0, y0, x1 - x0, y1 - y0 + 1);
+  }
   // The frames reduced by the image scale (sharing the caller's images at scale 1): both
   // twins read these, so they see the same pixels.
   // The cameras in parallel: at s = 2 the four reductions are a tenth of the frame.
@@ -313,7 +326,7 @@ struct CpuSensor final : Sensor::Impl {
     times.background_ms = msSince(t);
     if (options.cleanup_enabled)
       forEachCamera(rig.size(), [&](std::size_t c) {
-        cleanupSilhouette(frame.masks[c], options.cleanup, region(c));
+        cleanupSilhouette(frame.masks[c], options.cleanup, region(c), classifiedBounds(c));
       });
     times.cleanup_ms = msSince(t);
     carveHull(lut, frame.masks, frame.voxels);
@@ -428,7 +441,7 @@ struct GpuSensor final : Sensor::Impl {
     times.background_ms = msSince(t);
     if (options.cleanup_enabled) {
       forEachCamera(rig.size(), [&](std::size_t c) {
-        cleanupSilhouette(frame.masks[c], options.cleanup, region(c));
+        cleanupSilhouette(frame.masks[c], options.cleanup, region(c), classifiedBounds(c));
       });
       masks.flushHostWrites();
     }
