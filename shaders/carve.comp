@@ -15,7 +15,8 @@
 // every frame the same (and the CPU twin's). A scan of the counts and a compaction pass
 // cost lavapipe two more dispatches, the scan's barriers making it run as coroutines.
 //
-// Most blocks are nowhere near the person. Each piece first reads, per word, one bit of
+// Most blocks are nowhere near the person. The host runs only the invocations with a
+// word that no piece culls (to_run, below), and each piece first reads, per word, one bit of
 // the silhouette dilated over a window that holds all the block's pixels: background
 // there means all 32 voxels are background in that camera, and the word is cleared
 // without reading their pixels (at half-inch the first camera's pixel reads were most of
@@ -76,9 +77,14 @@ layout(std140, binding = 12) uniform WindowBits0 { uvec4 window_bits0[4096]; };
 layout(std140, binding = 13) uniform WindowBits1 { uvec4 window_bits1[4096]; };
 layout(std140, binding = 14) uniform WindowBits2 { uvec4 window_bits2[4096]; };
 layout(std140, binding = 15) uniform WindowBits3 { uvec4 window_bits3[4096]; };
+// The invocations to run, increasing: word 0 their count, then each one's index (the host
+// leaves out those whose every word some camera culls: on lavapipe running their culls
+// here was most of the half-inch stage, each a few gathers per piece and loops that run
+// once masked). The dispatch's group count, read when it runs, covers the count.
+layout(binding = 16, r32ui) uniform readonly uimageBuffer to_run;
 
 layout(push_constant) uniform Params {
-  uint invocation_count;  // words / 4
+  uint invocation_count;  // words / 4 (the listed invocations are among them)
   uint piece_count;       // pieces in this dispatch, 1 to 4
   uint first_dispatch;    // start from all candidates, not from occupancy
   uint last_dispatch;     // write the counts too
@@ -143,7 +149,8 @@ uint listWord(uint w, uint bits, uint at) {
 }
 
 void main() {
-  const uint i = gl_GlobalInvocationID.x;
+  if (gl_GlobalInvocationID.x >= imageLoad(to_run, 0).x) return;
+  const uint i = imageLoad(to_run, int(gl_GlobalInvocationID.x) + 1).x;
   if (i >= invocation_count) return;
   uvec4 bits;
   if (first_dispatch != 0u)

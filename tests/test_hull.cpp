@@ -1,11 +1,14 @@
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "hulltrack/error.hpp"
 #include "hulltrack/gpu.hpp"
 #include "hulltrack/hull.hpp"
+#include "hulltrack/image_scale.hpp"
 #include "sensor/carve_gpu.hpp"
 
 namespace hulltrack {
@@ -13,7 +16,7 @@ namespace {
 
 // Silhouettes of a few spheres in every camera, drawn by projecting dense surface
 // samples, plus salt noise so that the masks are not too regular.
-std::vector<cv::Mat> sphereMasks(const Rig& rig, std::mt19937& rng) {
+std::vector<cv::Mat> sphereMasks(const Rig& rig, std::mt19937& rng, int salt = 2000) {
   std::uniform_real_distribution<double> u(-1, 1);
   struct Sphere {
     Eigen::Vector3d c;
@@ -31,7 +34,7 @@ std::vector<cv::Mat> sphereMasks(const Rig& rig, std::mt19937& rng) {
       const double radius_px = cam.fx * s.r / cam.toCamera(s.c).z();
       cv::circle(m, cv::Point(int(c->x()), int(c->y())), int(radius_px), cv::Scalar(255), -1);
     }
-    for (int k = 0; k < 2000; ++k) m.at<uint8_t>(rng() % cam.height, rng() % cam.width) = 255;
+    for (int k = 0; k < salt; ++k) m.at<uint8_t>(rng() % cam.height, rng() % cam.width) = 255;
     masks.push_back(m);
   }
   return masks;
@@ -141,10 +144,13 @@ TEST(VoxelLut, CandidatesComeBlockByBlock) {
 }
 
 TEST(Carve, GpuListEqualsCpuTwin) {
-  const Rig rig = makeBenchRig(4);
   auto ctx = GpuContext::create({"", true});
   std::mt19937 rng(3);
-  for (double size : {kTwoInch, kOneInch}) {
+  // The bench rig at full resolution, and at the half resolution the sensor carves
+  // two-inch and one-inch voxels at.
+  for (const auto& [size, scale] : {std::pair{kTwoInch, 1}, std::pair{kOneInch, 1},
+                                    std::pair{kTwoInch, 2}, std::pair{kOneInch, 2}}) {
+    const Rig rig = scaleRig(makeBenchRig(4), scale);
     const VoxelLut lut(rig, VoxelGrid::benchVolume(size));
     detail::GpuCarveStage gpu(*ctx, lut);
     for (int frame = 0; frame < 3; ++frame) {
@@ -157,6 +163,37 @@ TEST(Carve, GpuListEqualsCpuTwin) {
       for (std::size_t i = 0; i < cpu_list.size(); ++i)
         ASSERT_EQ(gpu_list.positions[i], cpu_list.positions[i]) << i;  // bit for bit
     }
+  }
+  EXPECT_EQ(ctx->validationMessages(), 0u);
+}
+
+// The host runs only the invocations with a word that no camera's dilated silhouette
+// culls: on clean silhouettes of a few spheres, at the resolutions the sensor carves at
+// (two-inch and one-inch at half resolution, half-inch at full), 41 %, 11 % and 3.7 % of them,
+// and the list is still the CPU twin's; on empty masks, none.
+TEST(Carve, OnlyInvocationsNoCameraCullsRun) {
+  auto ctx = GpuContext::create({"", true});
+  std::mt19937 rng(5);
+  for (const auto& [size, scale] : {std::pair{kTwoInch, 2}, std::pair{kOneInch, 2},
+                                    std::pair{kHalfInch, 1}}) {
+    const Rig rig = scaleRig(makeBenchRig(4), scale);
+    const VoxelLut lut(rig, VoxelGrid::benchVolume(size));
+    detail::GpuCarveStage gpu(*ctx, lut);
+    const auto masks = sphereMasks(rig, rng, 0);
+    VoxelList cpu_list, gpu_list;
+    carveHull(lut, masks, cpu_list);
+    gpu.carve(masks, gpu_list);
+    ASSERT_GT(cpu_list.size(), 50u);
+    EXPECT_EQ(gpu_list.indices, cpu_list.indices) << size;
+    std::printf("%g m at 1/%d: %zu of %zu invocations run\n", size, scale, gpu.invocationsRun(),
+                gpu.invocationCount());
+    EXPECT_GT(gpu.invocationsRun(), 0u);
+    EXPECT_LT(gpu.invocationsRun(), gpu.invocationCount() / 2) << size;  // 41, 11, 3.7 %
+    std::vector<cv::Mat> empty;
+    for (const Camera& c : rig.cameras) empty.emplace_back(c.height, c.width, CV_8U, cv::Scalar(0));
+    gpu.carve(empty, gpu_list);
+    EXPECT_EQ(gpu_list.size(), 0u);
+    EXPECT_EQ(gpu.invocationsRun(), 0u) << size;
   }
   EXPECT_EQ(ctx->validationMessages(), 0u);
 }

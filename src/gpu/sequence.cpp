@@ -63,8 +63,8 @@ void Sequence::fill(const Buffer& dst, uint32_t value, std::size_t bytes, std::s
   vkCmdFillBuffer(commands_, dst.handle(), offset, bytes == 0 ? VK_WHOLE_SIZE : bytes, value);
 }
 
-void Sequence::dispatch(const Kernel& kernel, const Bindings& bindings, const void* push,
-                        std::size_t push_bytes, uint32_t gx, uint32_t gy, uint32_t gz) {
+void Sequence::bindForDispatch(const Kernel& kernel, const Bindings& bindings, const void* push,
+                               std::size_t push_bytes) {
   if (push_bytes != kernel.pushConstantBytes())
     throw Error("gpu::Sequence::dispatch: kernel takes " +
                 std::to_string(kernel.pushConstantBytes()) + " bytes of push constants, got " +
@@ -76,7 +76,20 @@ void Sequence::dispatch(const Kernel& kernel, const Bindings& bindings, const vo
   if (push_bytes)
     vkCmdPushConstants(commands_, kernel.layout(), VK_SHADER_STAGE_COMPUTE_BIT, 0,
                        uint32_t(push_bytes), push);
+}
+
+void Sequence::dispatch(const Kernel& kernel, const Bindings& bindings, const void* push,
+                        std::size_t push_bytes, uint32_t gx, uint32_t gy, uint32_t gz) {
+  bindForDispatch(kernel, bindings, push, push_bytes);
   if (gx && gy && gz) vkCmdDispatch(commands_, gx, gy, gz);
+}
+
+void Sequence::dispatchIndirect(const Kernel& kernel, const Bindings& bindings, const void* push,
+                                std::size_t push_bytes, const Buffer& groups, std::size_t offset) {
+  if (offset % 4 != 0 || offset + 12 > groups.size())
+    throw Error("gpu::Sequence::dispatchIndirect: the group counts lie outside the buffer");
+  bindForDispatch(kernel, bindings, push, push_bytes);
+  vkCmdDispatchIndirect(commands_, groups.handle(), offset);
 }
 
 void Sequence::barrier() {

@@ -27,6 +27,10 @@ class Sequence {
   void dispatch(const Kernel& kernel, const Bindings& bindings, const void* push,
                 std::size_t push_bytes, uint32_t groups_x, uint32_t groups_y = 1,
                 uint32_t groups_z = 1);
+  // The same with the group counts read when the work runs: three 32-bit words (x, y, z)
+  // at `offset` of `groups`, which the host may rewrite between runs.
+  void dispatchIndirect(const Kernel& kernel, const Bindings& bindings, const void* push,
+                        std::size_t push_bytes, const Buffer& groups, std::size_t offset = 0);
   // Makes every earlier transfer/compute write visible to every later transfer/compute
   // access and to the host.
   void barrier();
@@ -43,6 +47,8 @@ class Sequence {
   std::vector<Timing> timings() const;
 
  private:
+  void bindForDispatch(const Kernel& kernel, const Bindings& bindings, const void* push,
+                       std::size_t push_bytes);
   GpuContext::Impl& ctx_;
   VkCommandPool pool_ = VK_NULL_HANDLE;
   VkCommandBuffer commands_ = VK_NULL_HANDLE;

@@ -55,6 +55,7 @@ std::vector<gpu::Binding> carveBindings() {
       gpu::kStorageBuffer,  // occupancy_out
   };
   b.resize(b.size() + 2 * kPiecesPerDispatch, gpu::kUniformBuffer);
+  b.push_back(gpu::kTexelWords);  // to_run
   return b;
 }
 
@@ -186,6 +187,8 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
           gpu::makeDeviceBuffer(context, layout.candidates.data(), layout.candidates.size() * 4)),
       valid_(gpu::makeDeviceBuffer(context, layout.valid.data(), layout.valid.size() * 4)),
       corners_(gpu::makeDeviceBuffer(context, layout.corners.data(), layout.corners.size() * 4)),
+      valid_words_(layout.valid),
+      corner_pixels_(layout.corners),
       mask_bits_(context, totalPieces(sizes_) * kPieceBytes, gpu::MemoryUse::Upload),
       window_bits_(context, totalPieces(sizes_) * kPieceBytes, gpu::MemoryUse::Upload),
       occupancy_(context, padded_words_ * 4, gpu::MemoryUse::DeviceOnly),
@@ -196,6 +199,10 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
       // host-visible memory so that reading it back costs only the voxels there are.
       out_voxels_(context, std::max<std::size_t>(candidate_count_, 1) * 4,
                   gpu::MemoryUse::Readback),
+      listed_(context, (1 + std::size_t(padded_words_ / kWordsPerInvocation)) * 4,
+              gpu::MemoryUse::Upload),
+      dispatch_groups_(context, 3 * 4, gpu::MemoryUse::Upload),
+      windows_(camera_count_),
       carve_(context, carve_spv, carveBindings(), sizeof(CarveParams)) {
   const VkPhysicalDeviceLimits& limits = context_.impl().properties.limits;
   if (limits.maxUniformBufferRange < kPieceBytes)
@@ -222,8 +229,15 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
         const Piece& p = pieces_[first + k < pieces_.size() ? first + k : first];
         ranges.push_back({bits, p.offset, kPieceBytes});
       }
+    ranges.push_back({&listed_});
     carve_bindings_.push_back(std::make_unique<gpu::Bindings>(carve_, ranges));
   }
+  // Until the first masks, nothing to run.
+  std::memset(listed_.mapped(), 0, listed_.size());
+  listed_.flushHostWrites();
+  std::memset(dispatch_groups_.mapped(), 0, dispatch_groups_.size());
+  dispatch_groups_.as<uint32_t>()[1] = dispatch_groups_.as<uint32_t>()[2] = 1;
+  dispatch_groups_.flushHostWrites();
   std::memset(mask_bits_.mapped(), 0, mask_bits_.size());
   mask_bits_.flushHostWrites();
   std::memset(window_bits_.mapped(), 0, window_bits_.size());
@@ -239,11 +253,11 @@ void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
       throw Error("GpuCarveStage: mask of camera " + std::to_string(c) +
                   " is not a continuous 8-bit image of the camera's size");
   std::vector<uint32_t>& bits = scratch_bits_;
-  std::vector<uint32_t>& window = scratch_window_;
   for (std::size_t c = 0; c < masks.size(); ++c) {
     const std::size_t n = std::size_t(sizes_[c].area());
     bits.assign((n + 31) / 32, 0);
     packBits(masks[c].data, n, bits.data());
+    std::vector<uint32_t>& window = windows_[c];
     window = bits;
     dilateMaskBits(window, std::size_t(sizes_[c].width));
     for (const Piece& p : pieces_) {
@@ -255,6 +269,34 @@ void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
   }
   mask_bits_.flushHostWrites();
   window_bits_.flushHostWrites();
+  listInvocations();
+}
+
+void GpuCarveStage::listInvocations() {
+  // An invocation runs when one of its words holds a candidate that no camera culls: the
+  // shader's own cull (a word whose window corner is background in some camera), here
+  // on the host, once per word and camera.
+  listed_invocations_.clear();
+  const uint32_t invocations = padded_words_ / kWordsPerInvocation;
+  for (uint32_t i = 0; i < invocations; ++i)
+    for (uint32_t w = kWordsPerInvocation * i; w < kWordsPerInvocation * (i + 1); ++w) {
+      if (valid_words_[w] == 0) continue;
+      bool culled = false;
+      for (uint32_t c = 0; c < camera_count_ && !culled; ++c) {
+        const uint32_t corner = corner_pixels_[std::size_t(c) * padded_words_ + w];
+        culled = corner != kNoCull && !(windows_[c][corner / 32] >> (corner % 32) & 1u);
+      }
+      if (!culled) {
+        listed_invocations_.push_back(i);
+        break;
+      }
+    }
+  uint32_t* listed = listed_.as<uint32_t>();
+  listed[0] = uint32_t(listed_invocations_.size());
+  std::copy(listed_invocations_.begin(), listed_invocations_.end(), listed + 1);
+  listed_.flushHostWrites();
+  dispatch_groups_.as<uint32_t>()[0] = groups(uint32_t(listed_invocations_.size()), kCarveGroup);
+  dispatch_groups_.flushHostWrites();
 }
 
 void GpuCarveStage::record(gpu::Sequence& seq, bool timestamps) const {
@@ -278,11 +320,14 @@ void GpuCarveStage::record(gpu::Sequence& seq, bool timestamps) const {
       carve.piece_first[k] = p.first;
       carve.piece_pixels[k] = p.pixels;
     }
-    seq.dispatch(carve_, *carve_bindings_[d], &carve, sizeof carve,
-                 groups(invocations, kCarveGroup));
+    seq.dispatchIndirect(carve_, *carve_bindings_[d], &carve, sizeof carve, dispatch_groups_);
     seq.barrier();
     if (timestamps) seq.timestamp("carve");
   }
+}
+
+std::size_t GpuCarveStage::invocationCount() const {
+  return padded_words_ / kWordsPerInvocation;
 }
 
 std::size_t GpuCarveStage::occupiedCount() const {
@@ -301,7 +346,7 @@ void GpuCarveStage::read(VoxelList& out) const {
   const uint32_t* runs = placement_.as<uint32_t>() + kPlacementHeaderWords;
   const uint32_t* words = out_voxels_.as<uint32_t>();
   std::size_t listed = 0;
-  for (uint32_t i = 0; i < padded_words_ / kWordsPerInvocation; ++i) {
+  for (const uint32_t i : listed_invocations_) {
     const std::size_t at = runs[2 * i], length = runs[2 * i + 1];
     if (length == 0) continue;
     if (at + length > n || listed + length > n)

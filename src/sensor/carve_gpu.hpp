@@ -6,7 +6,10 @@
 // candidate order, adding each voxel's world centre (VoxelGrid::centreFloat, as the
 // twin). Carving first tests each block against the dilated silhouette at the corner of
 // the block's pixels, one bit for 32 voxels, and reads the voxels' own pixels only where
-// that bit is foreground. The CPU twin is carveHull() in hull.hpp; both give the same
+// that bit is foreground. The host makes that test first, once per block and camera, and
+// runs only the invocations with a block no camera rules out, through an indirect
+// dispatch (at half-inch a few per cent of them; on lavapipe the culls of the others had
+// been most of the stage). The CPU twin is carveHull() in hull.hpp; both give the same
 // list on the same masks.
 #include <memory>
 #include <vector>
@@ -40,13 +43,18 @@ class GpuCarveStage {
 
   // The masks to carve from (CV_8U, continuous, each camera's size; non-zero =
   // foreground), packed on the host into one bit per pixel in host-visible memory, which
-  // the carve passes read as uniform buffers (see shaders/carve.comp). Call before each
-  // replay of the recorded work.
+  // the carve passes read as uniform buffers (see shaders/carve.comp); and the
+  // invocations to run: those with a word that no camera's dilated silhouette culls.
+  // Call before each replay of the recorded work.
   void setMasks(const std::vector<cv::Mat>& masks);
   // Records the carve dispatches (one per four pieces of masks, the last listing the
   // occupied voxels), with barriers, into `seq`; with `timestamps`, a GPU timestamp
   // "carve" after each, so that Sequence::timings() times them (bench_sensor).
   void record(gpu::Sequence& seq, bool timestamps = false) const;
+  // The invocations the last setMasks() chose to run, of all the stage has (4 words of 32
+  // slots each).
+  std::size_t invocationsRun() const { return listed_invocations_.size(); }
+  std::size_t invocationCount() const;
   // After the recorded work has run: the occupied voxels.
   std::size_t occupiedCount() const;
   void read(VoxelList& out) const;
@@ -57,6 +65,8 @@ class GpuCarveStage {
 
  private:
   GpuCarveStage(GpuContext& context, const VoxelLut& lut, const CarveSlots& slots);
+  // setMasks()'s choice of invocations, from the dilated masks in windows_.
+  void listInvocations();
 
   GpuContext& context_;
   const VoxelGrid grid_;
@@ -71,14 +81,23 @@ class GpuCarveStage {
   };
   std::vector<Piece> pieces_;
   std::unique_ptr<gpu::Buffer> lut_, candidates_, valid_, corners_;
+  // The host's copies of the slots that hold a candidate and of the cull windows'
+  // corners (CarveSlots), for choosing the invocations to run.
+  std::vector<uint32_t> valid_words_, corner_pixels_;
   // Host-visible; each piece a whole uniform-buffer range: the masks' bits, and the
   // masks dilated over the cull window.
   gpu::Buffer mask_bits_, window_bits_;
   // The occupancy between dispatches; the list's length and each invocation's run in
   // it; the list.
   gpu::Buffer occupancy_, placement_, out_voxels_;
+  // Host-visible: the invocations this frame runs (their count, then their indices; see
+  // shaders/carve.comp) and the dispatch's group counts for them; the same list on the
+  // host, whose runs read() takes in order.
+  gpu::Buffer listed_, dispatch_groups_;
+  std::vector<uint32_t> listed_invocations_;
   // setMasks()'s per-camera bits and dilated bits, kept so that a frame allocates nothing.
-  std::vector<uint32_t> scratch_bits_, scratch_window_;
+  std::vector<uint32_t> scratch_bits_;
+  std::vector<std::vector<uint32_t>> windows_;
   gpu::Kernel carve_;
   std::vector<std::unique_ptr<gpu::Bindings>> carve_bindings_;  // per dispatch
   std::unique_ptr<gpu::Sequence> own_sequence_;  // for carve(), recorded on first use
