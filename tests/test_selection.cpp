@@ -133,7 +133,8 @@ TEST(SensorSelection, RadiusBoundsTheImageMotionOfAPointMovingTheMargin) {
   const VoxelGrid grid = VoxelGrid::benchVolume(kTwoInch);
   const double margin = SensorOptions{}.follow_margin;
   std::mt19937 rng(2);
-  for (const Camera& camera : distortedBenchRig().cameras) {
+  const Rig rig = distortedBenchRig();
+  for (const Camera& camera : rig.cameras) {
     const int r = detail::followRadius(camera, grid, margin);
     ASSERT_GT(r, 0) << camera.name;
     ASSERT_LT(r, 60) << camera.name;
@@ -144,7 +145,7 @@ TEST(SensorSelection, RadiusBoundsTheImageMotionOfAPointMovingTheMargin) {
     EXPECT_GT(largest, 0.5 * (r - 1)) << camera.name << ": the bound is loose";
   }
   // A box that reaches the camera has no useful bound.
-  const Camera& near = distortedBenchRig().cameras[0];
+  const Camera& near = rig.cameras[0];
   const Eigen::Vector3d c = near.centre();
   EXPECT_EQ(detail::followRadius(near,
                                  VoxelGrid::fromBox(c - Eigen::Vector3d::Constant(0.5),
@@ -159,7 +160,8 @@ TEST(SensorSelection, RadiusAtADepthBoundsThePointsBeyondIt) {
   const VoxelGrid grid = VoxelGrid::benchVolume(kTwoInch);
   const double margin = SensorOptions{}.follow_margin;
   std::mt19937 rng(3);
-  for (const Camera& camera : distortedBenchRig().cameras) {
+  const Rig rig = distortedBenchRig();
+  for (const Camera& camera : rig.cameras) {
     const detail::ImageMotionBound bound = detail::imageMotionBound(camera);
     const double depth = detail::nearestDepth(camera, grid) + 1.0;
     const int r = detail::followRadius(bound, depth, margin);
@@ -170,8 +172,7 @@ TEST(SensorSelection, RadiusAtADepthBoundsThePointsBeyondIt) {
     EXPECT_GT(largest, 0.5 * (r - 1)) << camera.name << ": the bound is loose";
     EXPECT_LT(r, detail::followRadius(camera, grid, margin)) << camera.name;
   }
-  EXPECT_EQ(detail::followRadius(detail::imageMotionBound(distortedBenchRig().cameras[0]), 0.3, margin),
-            -1);
+  EXPECT_EQ(detail::followRadius(detail::imageMotionBound(rig.cameras[0]), 0.3, margin), -1);
 }
 
 // nearestDepth() of a voxel list is the least depth of any point of the voxels' cubes:
@@ -187,7 +188,8 @@ TEST(SensorSelection, NearestDepthOfVoxelsIsTheirCubesNearestPoint) {
         (grid.origin + Eigen::Vector3d(unit(rng) * grid.nx, unit(rng) * grid.ny,
                                        unit(rng) * grid.nz) * s).cast<float>());
   voxels.indices.resize(voxels.positions.size());
-  for (const Camera& camera : distortedBenchRig().cameras) {
+  const Rig rig = distortedBenchRig();
+  for (const Camera& camera : rig.cameras) {
     const double z = detail::nearestDepth(camera, voxels, s);
     double corner = std::numeric_limits<double>::infinity();
     for (const Eigen::Vector3f& p : voxels.positions) {

@@ -149,7 +149,7 @@ struct Sensor::Impl {
   // a span of whole blocks gives the same pixels as reducing the whole image (each
   // reduced pixel is the mean of its own block, reduceImage's arithmetic).
   void reduceInto(std::size_t c, const cv::Mat& frame, cv::Mat& out) const {
-    const std::vector<RowSpan>& spans = follows ? selection_spans[c] : upload_spans[c];
+    const std::vector<RowSpan>& spans = classifiedSpans(c);
     for (std::size_t k = 0; k < spans.size(); ++k) {
       // (Here, not in a function of its own: GCC takes a function that only prefetches
       // for one without effects, and drops the calls.)
@@ -191,11 +191,15 @@ struct Sensor::Impl {
   // 1.70-1.74 -> 1.57-1.65 ms). A scratch loop over 192 cold frames: 0.082 -> 0.034 ms a
   // camera.
   static constexpr std::size_t kPrefetchSpans = 2;
+  // Camera c's pixels this frame reduces and classifies, as row spans.
+  const std::vector<RowSpan>& classifiedSpans(std::size_t c) const {
+    return follows ? selection_spans[c] : upload_spans[c];
+  }
   // The rectangle around the pixels camera c classifies this frame, which holds every
   // foreground pixel of its mask: cleanupSilhouette need search only there for the
   // foreground (on a followed frame, the window about the last silhouettes).
   cv::Rect classifiedBounds(std::size_t c) const {
-    const std::vector<RowSpan>& spans = follows ? selection_spans[c] : upload_spans[c];
+    const std::vector<RowSpan>& spans = classifiedSpans(c);
     if (spans.empty()) return cv::Rect();  // the whole mask
     int x0 = spans.front().x0, x1 = spans.front().x1, y0 = spans.front().y, y1 = y0;
     for (const RowSpan& span : spans) {
@@ -253,12 +257,12 @@ struct Sensor::Impl {
 
   // How far camera c's image of the person can move in a frame: that of a point of the
   // last frame's hull, which holds the person, when it has voxels; of a point of the
-  // volume otherwise (and never more). (A part of the person the hull lost, through a
-  // hole in some silhouette, and nearer a camera than the rest, is found again on the
-  // next update frame, like a limb that moved past the margin.) The person stands about the volume's middle, so
+  // volume otherwise (and never more). The person stands about the volume's middle, so
   // the hull's nearest point is farther from each camera than the volume's: on the
   // standard scene camera 1's radius is 17.7 px on average, the volume's 30
-  // (Sensor.FollowingTheSilhouettesKeepsTheStandardScenesHull).
+  // (Sensor.FollowingTheSilhouettesKeepsTheStandardScenesHull). A part of the person the
+  // hull lost, through a hole in some silhouette, and nearer a camera than the rest, is
+  // found again on the next update frame, like a limb that moved past the margin.
   int followRadius(std::size_t c) const {
     const int volume = follow_radius[c];
     if (volume < 0 || frame.voxels.size() == 0) return volume;
