@@ -3,8 +3,8 @@
 // of masks (a piece is one camera's mask, or a 64 KiB part of a larger one; a rig with
 // more pieces takes several dispatches). One invocation owns 4 words of 32 slots, a word
 // per block of voxels (VoxelLut: 4x4x2 voxels), and keeps their occupancy as bits in
-// registers across its pieces: the first dispatch starts from the slots that hold a
-// candidate, every piece clears the voxels whose pixel in it is background, and the
+// registers across its pieces: the first dispatch starts from the slots the host left
+// (below), every piece clears the voxels whose pixel in it is background, and the
 // last dispatch appends the invocation's occupied voxels to the list. A voxel is
 // occupied when its pixel is foreground in every camera that sees it (the paper's
 // Section 2), which does not depend on the order of the pieces.
@@ -15,12 +15,13 @@
 // every frame the same (and the CPU twin's). A scan of the counts and a compaction pass
 // cost lavapipe two more dispatches, the scan's barriers making it run as coroutines.
 //
-// Most blocks are nowhere near the person. The host runs only the invocations with a
-// word that no piece culls (to_run, below), and each piece first reads, per word, one bit of
-// the silhouette dilated over a window that holds all the block's pixels: background
-// there means all 32 voxels are background in that camera, and the word is cleared
-// without reading their pixels (at half-inch the first camera's pixel reads were most of
-// the stage's time).
+// Most blocks are nowhere near the person. The host culls them first (GpuCarveStage::
+// setMasks): per block and camera one bit of the silhouette dilated over a window that
+// holds all the block's pixels, background there meaning all 32 voxels are background in
+// that camera. It runs only the invocations with a word left, each starting from its
+// words' slots that hold a candidate and survived (start_bits). (Until 2026-12-22 each
+// piece made that test here, in every invocation: on lavapipe, with loops that run once
+// masked even with nothing to carve, that was most of the half-inch stage.)
 //
 // Why this shape, on lavapipe (llvmpipe): a storage-buffer load is a scalar loop over
 // the 8 SIMD lanes with a bounds test and a branch per component, while an image load is
@@ -43,7 +44,7 @@ layout(local_size_x = 64) in;
 // 16-byte texel holds 4 slots' pixels.
 layout(binding = 0, rgba32ui) uniform readonly uimageBuffer pixels;
 // Between dispatches (a rig of more than four pieces), each invocation's 128 slots: read
-// here, written through occupancy_out (the same buffer; binding 7).
+// here, written through occupancy_out (the same buffer; binding 6).
 layout(binding = 1, rgba32ui) uniform readonly uimageBuffer occupancy;
 // The list's length so far (zeroed before the first dispatch; the atomic counter), then
 // per invocation the first entry and the length of its run (written by the last
@@ -53,43 +54,31 @@ layout(std430, binding = 2) buffer Placement {
   uint unused;
   uvec2 runs[];
 };
-// Per invocation, its 4 words' slots that hold a candidate (where the first dispatch
-// starts).
-layout(binding = 3, rgba32ui) uniform readonly uimageBuffer valid;
-// [camera][invocation]: per word, the pixel at the corner of the window holding all its
-// voxels' pixels in that camera, or 0xFFFFFFFF (no cull: not all seen, or too spread).
-layout(binding = 4, rgba32ui) uniform readonly uimageBuffer corners;
+// Per entry of to_run, its invocation's 4 words' slots that hold a candidate and that no
+// camera's cull cleared (where the first dispatch starts).
+layout(binding = 3, rgba32ui) uniform readonly uimageBuffer start_bits;
 // Per slot the candidate's grid index (VoxelLut::candidates, padded like the slots).
-layout(binding = 5, r32ui) uniform readonly uimageBuffer candidates;
+layout(binding = 4, r32ui) uniform readonly uimageBuffer candidates;
 // Per voxel of the list: its grid index. (Its centre is the host's, from the index, as
 // the CPU twin computes it: here it would take three integer divisions per voxel, which
 // lavapipe runs lane by lane; listing the centres was a third of the half-inch carve.)
-layout(std430, binding = 6) writeonly buffer Voxels { uint voxels[]; };
-layout(std430, binding = 7) writeonly buffer OccupancyOut { uvec4 occupancy_out[]; };
-// Piece k's mask: bit i of word j is pixel piece_first[k] + 32 j + i (1 = foreground);
-// then the same piece of the mask dilated over the window (bit p = any foreground in
-// the window whose corner is p; sensor/carve_gpu.cpp).
-layout(std140, binding = 8) uniform MaskBits0 { uvec4 mask_bits0[4096]; };
-layout(std140, binding = 9) uniform MaskBits1 { uvec4 mask_bits1[4096]; };
-layout(std140, binding = 10) uniform MaskBits2 { uvec4 mask_bits2[4096]; };
-layout(std140, binding = 11) uniform MaskBits3 { uvec4 mask_bits3[4096]; };
-layout(std140, binding = 12) uniform WindowBits0 { uvec4 window_bits0[4096]; };
-layout(std140, binding = 13) uniform WindowBits1 { uvec4 window_bits1[4096]; };
-layout(std140, binding = 14) uniform WindowBits2 { uvec4 window_bits2[4096]; };
-layout(std140, binding = 15) uniform WindowBits3 { uvec4 window_bits3[4096]; };
-// The invocations to run, increasing: word 0 their count, then each one's index (the host
-// leaves out those whose every word some camera culls: on lavapipe running their culls
-// here was most of the half-inch stage, each a few gathers per piece and loops that run
-// once masked). The dispatch's group count, read when it runs, covers the count.
-layout(binding = 16, r32ui) uniform readonly uimageBuffer to_run;
+layout(std430, binding = 5) writeonly buffer Voxels { uint voxels[]; };
+layout(std430, binding = 6) writeonly buffer OccupancyOut { uvec4 occupancy_out[]; };
+// Piece k's mask: bit i of word j is pixel piece_first[k] + 32 j + i (1 = foreground).
+layout(std140, binding = 7) uniform MaskBits0 { uvec4 mask_bits0[4096]; };
+layout(std140, binding = 8) uniform MaskBits1 { uvec4 mask_bits1[4096]; };
+layout(std140, binding = 9) uniform MaskBits2 { uvec4 mask_bits2[4096]; };
+layout(std140, binding = 10) uniform MaskBits3 { uvec4 mask_bits3[4096]; };
+// The invocations to run, increasing: word 0 their count, then each one's index. The
+// dispatch's group count, read when it runs, covers the count.
+layout(binding = 11, r32ui) uniform readonly uimageBuffer to_run;
 
 layout(push_constant) uniform Params {
   uint invocation_count;  // words / 4 (the listed invocations are among them)
   uint piece_count;       // pieces in this dispatch, 1 to 4
-  uint first_dispatch;    // start from all candidates, not from occupancy
+  uint first_dispatch;    // start from start_bits, not from occupancy
   uint last_dispatch;     // write the counts too
   uvec4 lut_first;        // per piece: its camera's first uvec4 in pixels
-  uvec4 corner_first;     // per piece: its camera's first uvec4 in corners
   uvec4 piece_first;      // per piece: its first pixel
   uvec4 piece_pixels;     // per piece: its pixel count (at most 4096 * 128)
 };
@@ -102,9 +91,9 @@ layout(push_constant) uniform Params {
        (rel & 31u) &                                                                            \
    1u)
 
-// cullK(i, bits): clears invocation i's words whose window in piece K is background;
-// carveK(i, bits): clears the bits of its voxels whose pixel is in piece K and background.
-#define CARVE(K, MASK, WINDOW)                                                                  \
+// carveK(i, bits): clears the bits of invocation i's voxels whose pixel is in piece K and
+// background.
+#define CARVE(K, MASK)                                                                          \
   uint carveWord##K(uint w, uint bits) {                                                        \
     uint todo = bits;                                                                           \
     while (todo != 0u) {                                                                        \
@@ -119,22 +108,15 @@ layout(push_constant) uniform Params {
     }                                                                                           \
     return bits;                                                                                \
   }                                                                                             \
-  uvec4 cull##K(uint i, uvec4 bits) {                                                           \
-    const uvec4 rel = imageLoad(corners, int(corner_first[K] + i)) - piece_first[K];                            \
-    const uvec4 j = min(rel, uvec4(piece_pixels[K] - 1u)) >> 5u;                                \
-    const uvec4 culled = uvec4(lessThan(rel, uvec4(piece_pixels[K]))) &                        \
-                         (PIECE_BITS(WINDOW, j, rel) ^ 1u);                                     \
-    return bits & (culled - 1u); /* 0 where culled, all ones where not */                       \
-  }                                                                                             \
   uvec4 carve##K(uint i, uvec4 bits) {                                                          \
     const uint w = 4u * i;                                                                      \
     return uvec4(carveWord##K(w, bits.x), carveWord##K(w + 1u, bits.y),                         \
                  carveWord##K(w + 2u, bits.z), carveWord##K(w + 3u, bits.w));                   \
   }
-CARVE(0, mask_bits0, window_bits0)
-CARVE(1, mask_bits1, window_bits1)
-CARVE(2, mask_bits2, window_bits2)
-CARVE(3, mask_bits3, window_bits3)
+CARVE(0, mask_bits0)
+CARVE(1, mask_bits1)
+CARVE(2, mask_bits2)
+CARVE(3, mask_bits3)
 
 // Writes word w's occupied voxels into the list from entry `at` on; returns the entry
 // after them.
@@ -149,20 +131,16 @@ uint listWord(uint w, uint bits, uint at) {
 }
 
 void main() {
-  if (gl_GlobalInvocationID.x >= imageLoad(to_run, 0).x) return;
-  const uint i = imageLoad(to_run, int(gl_GlobalInvocationID.x) + 1).x;
+  const uint entry = gl_GlobalInvocationID.x;
+  if (entry >= imageLoad(to_run, 0).x) return;
+  const uint i = imageLoad(to_run, int(entry) + 1).x;
   if (i >= invocation_count) return;
+  // The voxel loops visit only the words that no camera ruled out, about the dilated hull.
   uvec4 bits;
   if (first_dispatch != 0u)
-    bits = imageLoad(valid, int(i));
+    bits = imageLoad(start_bits, int(entry));
   else
     bits = imageLoad(occupancy, int(i));
-  // All the pieces' culls first (a few loads and gathers each): the voxel loops then
-  // visit only the words that no camera rules out, about the dilated hull.
-  bits = cull0(i, bits);
-  if (piece_count > 1u) bits = cull1(i, bits);
-  if (piece_count > 2u) bits = cull2(i, bits);
-  if (piece_count > 3u) bits = cull3(i, bits);
   bits = carve0(i, bits);
   if (piece_count > 1u) bits = carve1(i, bits);
   if (piece_count > 2u) bits = carve2(i, bits);

@@ -28,10 +28,10 @@ namespace {
 constexpr uint32_t kPiecesPerDispatch = 4;  // uniform blocks of shaders/carve.comp
 struct CarveParams {
   uint32_t invocation_count, piece_count, first_dispatch, last_dispatch;
-  uint32_t lut_first[kPiecesPerDispatch], corner_first[kPiecesPerDispatch],
-      piece_first[kPiecesPerDispatch], piece_pixels[kPiecesPerDispatch];
+  uint32_t lut_first[kPiecesPerDispatch], piece_first[kPiecesPerDispatch],
+      piece_pixels[kPiecesPerDispatch];
 };
-static_assert(sizeof(CarveParams) == 80);    // within the 128 bytes every device allows
+static_assert(sizeof(CarveParams) == 64);    // within the 128 bytes every device allows
 constexpr uint32_t kWordsPerInvocation = 4;  // of 32 candidates each
 // shaders/carve.comp's placement: the list's length and a spare word, then per
 // invocation (first entry, length) of its run.
@@ -40,21 +40,20 @@ constexpr std::size_t kPlacementHeaderWords = 2;
 constexpr uint32_t kCarveGroup = 64;
 
 // shaders/carve.comp's bindings: the tables it reads through views of 16-byte texels or
-// 32-bit words (pixels, occupancy, valid, corners, candidates), what it writes as storage
-// buffers (placement, voxels, occupancy again), then the pieces' mask and window bits as
-// uniform buffers.
+// 32-bit words (pixels, occupancy, start bits, candidates), what it writes as storage
+// buffers (placement, voxels, occupancy again), the pieces' mask bits as uniform buffers,
+// then the invocations to run.
 std::vector<gpu::Binding> carveBindings() {
   std::vector<gpu::Binding> b{
       gpu::kTexelQuads,     // pixels
       gpu::kTexelQuads,     // occupancy
       gpu::kStorageBuffer,  // placement
-      gpu::kTexelQuads,     // valid
-      gpu::kTexelQuads,     // corners
+      gpu::kTexelQuads,     // start_bits
       gpu::kTexelWords,     // candidates
       gpu::kStorageBuffer,  // voxels
       gpu::kStorageBuffer,  // occupancy_out
   };
-  b.resize(b.size() + 2 * kPiecesPerDispatch, gpu::kUniformBuffer);
+  b.resize(b.size() + kPiecesPerDispatch, gpu::kUniformBuffer);
   b.push_back(gpu::kTexelWords);  // to_run
   return b;
 }
@@ -185,12 +184,9 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
       lut_(gpu::makeDeviceBuffer(context, layout.pixels.data(), layout.pixels.size() * 4)),
       candidates_(
           gpu::makeDeviceBuffer(context, layout.candidates.data(), layout.candidates.size() * 4)),
-      valid_(gpu::makeDeviceBuffer(context, layout.valid.data(), layout.valid.size() * 4)),
-      corners_(gpu::makeDeviceBuffer(context, layout.corners.data(), layout.corners.size() * 4)),
       valid_words_(layout.valid),
       corner_pixels_(layout.corners),
       mask_bits_(context, totalPieces(sizes_) * kPieceBytes, gpu::MemoryUse::Upload),
-      window_bits_(context, totalPieces(sizes_) * kPieceBytes, gpu::MemoryUse::Upload),
       occupancy_(context, padded_words_ * 4, gpu::MemoryUse::DeviceOnly),
       placement_(context,
                  (kPlacementHeaderWords + 2 * std::size_t(padded_words_ / kWordsPerInvocation)) * 4,
@@ -201,6 +197,7 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
                   gpu::MemoryUse::Readback),
       listed_(context, (1 + std::size_t(padded_words_ / kWordsPerInvocation)) * 4,
               gpu::MemoryUse::Upload),
+      start_bits_(context, std::size_t(padded_words_) * 4, gpu::MemoryUse::Upload),
       dispatch_groups_(context, 3 * 4, gpu::MemoryUse::Upload),
       windows_(camera_count_),
       carve_(context, carve_spv, carveBindings(), sizeof(CarveParams)) {
@@ -221,14 +218,13 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
   // Pieces in dispatches of kPiecesPerDispatch; a dispatch with fewer binds its first
   // piece to the unused blocks (never read: piece_count says how many there are).
   for (std::size_t first = 0; first < pieces_.size(); first += kPiecesPerDispatch) {
-    std::vector<gpu::BufferRange> ranges{{lut_.get()},   {&occupancy_},    {&placement_},
-                                         {valid_.get()}, {corners_.get()}, {candidates_.get()},
-                                         {&out_voxels_}, {&occupancy_}};
-    for (const gpu::Buffer* bits : {&mask_bits_, &window_bits_})
-      for (std::size_t k = 0; k < kPiecesPerDispatch; ++k) {
-        const Piece& p = pieces_[first + k < pieces_.size() ? first + k : first];
-        ranges.push_back({bits, p.offset, kPieceBytes});
-      }
+    std::vector<gpu::BufferRange> ranges{{lut_.get()},        {&occupancy_},   {&placement_},
+                                         {&start_bits_},      {candidates_.get()},
+                                         {&out_voxels_},      {&occupancy_}};
+    for (std::size_t k = 0; k < kPiecesPerDispatch; ++k) {
+      const Piece& p = pieces_[first + k < pieces_.size() ? first + k : first];
+      ranges.push_back({&mask_bits_, p.offset, kPieceBytes});
+    }
     ranges.push_back({&listed_});
     carve_bindings_.push_back(std::make_unique<gpu::Bindings>(carve_, ranges));
   }
@@ -240,8 +236,6 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
   dispatch_groups_.flushHostWrites();
   std::memset(mask_bits_.mapped(), 0, mask_bits_.size());
   mask_bits_.flushHostWrites();
-  std::memset(window_bits_.mapped(), 0, window_bits_.size());
-  window_bits_.flushHostWrites();
 }
 
 void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
@@ -264,33 +258,36 @@ void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
       if (p.camera != c) continue;
       const std::size_t words = (std::size_t(p.pixels) + 31) / 32;
       std::memcpy(mask_bits_.as<uint8_t>() + p.offset, bits.data() + p.first / 32, words * 4);
-      std::memcpy(window_bits_.as<uint8_t>() + p.offset, window.data() + p.first / 32, words * 4);
     }
   }
   mask_bits_.flushHostWrites();
-  window_bits_.flushHostWrites();
   listInvocations();
 }
 
 void GpuCarveStage::listInvocations() {
-  // An invocation runs when one of its words holds a candidate that no camera culls: the
-  // shader's own cull (a word whose window corner is background in some camera), here
-  // on the host, once per word and camera.
+  // A word is culled when its window corner is background in some camera (all its
+  // voxels' pixels are); an invocation runs when a word of it holds a candidate that no
+  // camera culls, and starts from those words' candidates.
   listed_invocations_.clear();
+  uint32_t* start = start_bits_.as<uint32_t>();
   const uint32_t invocations = padded_words_ / kWordsPerInvocation;
-  for (uint32_t i = 0; i < invocations; ++i)
-    for (uint32_t w = kWordsPerInvocation * i; w < kWordsPerInvocation * (i + 1); ++w) {
-      if (valid_words_[w] == 0) continue;
-      bool culled = false;
-      for (uint32_t c = 0; c < camera_count_ && !culled; ++c) {
+  for (uint32_t i = 0; i < invocations; ++i) {
+    uint32_t bits[kWordsPerInvocation], any = 0;
+    for (uint32_t k = 0; k < kWordsPerInvocation; ++k) {
+      const uint32_t w = kWordsPerInvocation * i + k;
+      bits[k] = valid_words_[w];
+      for (uint32_t c = 0; c < camera_count_ && bits[k] != 0; ++c) {
         const uint32_t corner = corner_pixels_[std::size_t(c) * padded_words_ + w];
-        culled = corner != kNoCull && !(windows_[c][corner / 32] >> (corner % 32) & 1u);
+        if (corner != kNoCull && !(windows_[c][corner / 32] >> (corner % 32) & 1u)) bits[k] = 0;
       }
-      if (!culled) {
-        listed_invocations_.push_back(i);
-        break;
-      }
+      any |= bits[k];
     }
+    if (any == 0) continue;
+    std::copy_n(bits, kWordsPerInvocation,
+                start + kWordsPerInvocation * listed_invocations_.size());
+    listed_invocations_.push_back(i);
+  }
+  start_bits_.flushHostWrites();
   uint32_t* listed = listed_.as<uint32_t>();
   listed[0] = uint32_t(listed_invocations_.size());
   std::copy(listed_invocations_.begin(), listed_invocations_.end(), listed + 1);
@@ -316,7 +313,6 @@ void GpuCarveStage::record(gpu::Sequence& seq, bool timestamps) const {
     for (std::size_t k = 0; k < count; ++k) {
       const Piece& p = pieces_[first + k];
       carve.lut_first[k] = p.camera * padded_words_ * 8;  // 32 slots = 8 uvec4 per word
-      carve.corner_first[k] = p.camera * invocations;     // a uvec4 per invocation
       carve.piece_first[k] = p.first;
       carve.piece_pixels[k] = p.pixels;
     }

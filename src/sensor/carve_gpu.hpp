@@ -4,13 +4,12 @@
 // dilates them over a window (setMasks), and the recorded carving turns them into the
 // compacted list of grid indices in host-visible memory, which read() puts in the LUT's
 // candidate order, adding each voxel's world centre (VoxelGrid::centreFloat, as the
-// twin). Carving first tests each block against the dilated silhouette at the corner of
-// the block's pixels, one bit for 32 voxels, and reads the voxels' own pixels only where
-// that bit is foreground. The host makes that test first, once per block and camera, and
-// runs only the invocations with a block no camera rules out, through an indirect
-// dispatch (at half-inch a few per cent of them; on lavapipe the culls of the others had
-// been most of the stage). The CPU twin is carveHull() in hull.hpp; both give the same
-// list on the same masks.
+// twin). The host first tests each block against the dilated silhouette at the corner of
+// the block's pixels, one bit for 32 voxels per camera, and the shader runs only the
+// invocations with a block no camera rules out (an indirect dispatch; at half-inch a few
+// per cent of them), reading the voxels' own pixels only in those blocks. (When the
+// shader made that test in every invocation, it was most of lavapipe's half-inch stage.)
+// The CPU twin is carveHull() in hull.hpp; both give the same list on the same masks.
 #include <memory>
 #include <vector>
 
@@ -74,28 +73,29 @@ class GpuCarveStage {
   const uint32_t padded_words_;  // one word per block, rounded up to whole invocations
   std::vector<cv::Size> sizes_;
   // The pieces of the masks (one uniform buffer each): camera, first pixel, pixel count,
-  // bytes into mask_bits_ and window_bits_.
+  // bytes into mask_bits_.
   struct Piece {
     uint32_t camera, first, pixels;
     std::size_t offset;
   };
   std::vector<Piece> pieces_;
-  std::unique_ptr<gpu::Buffer> lut_, candidates_, valid_, corners_;
-  // The host's copies of the slots that hold a candidate and of the cull windows'
-  // corners (CarveSlots), for choosing the invocations to run.
+  std::unique_ptr<gpu::Buffer> lut_, candidates_;
+  // Per word the slots that hold a candidate, and per camera and word the cull window's
+  // corner (CarveSlots): the host's cull.
   std::vector<uint32_t> valid_words_, corner_pixels_;
-  // Host-visible; each piece a whole uniform-buffer range: the masks' bits, and the
-  // masks dilated over the cull window.
-  gpu::Buffer mask_bits_, window_bits_;
+  // Host-visible; each piece a whole uniform-buffer range: the masks' bits.
+  gpu::Buffer mask_bits_;
   // The occupancy between dispatches; the list's length and each invocation's run in
   // it; the list.
   gpu::Buffer occupancy_, placement_, out_voxels_;
   // Host-visible: the invocations this frame runs (their count, then their indices; see
-  // shaders/carve.comp) and the dispatch's group counts for them; the same list on the
-  // host, whose runs read() takes in order.
-  gpu::Buffer listed_, dispatch_groups_;
+  // shaders/carve.comp), each one's starting bits (4 words, in the list's order), and
+  // the dispatch's group counts for them; the same list on the host, whose runs read()
+  // takes in order.
+  gpu::Buffer listed_, start_bits_, dispatch_groups_;
   std::vector<uint32_t> listed_invocations_;
-  // setMasks()'s per-camera bits and dilated bits, kept so that a frame allocates nothing.
+  // setMasks()'s bits, and per camera the dilated bits the cull reads, kept so that a
+  // frame allocates nothing.
   std::vector<uint32_t> scratch_bits_;
   std::vector<std::vector<uint32_t>> windows_;
   gpu::Kernel carve_;
