@@ -93,8 +93,10 @@ struct BackgroundOptions {
   // which on lavapipe saves about a third of the dispatch (bench_floor's
   // background_4px_classify_only), and the sensor classifies only the pixels near the
   // last silhouettes there (SensorOptions::follow_margin), so that the update frames,
-  // over the whole region, were most of its work at 4: 8 took the two-inch bench from
-  // 589 to 676 fps (three alternated pairs on lavapipe) and moved the realistic runs
+  // over the whole region, were most of its work at 4: on lavapipe, `hulltrack bench
+  // --voxels two-inch --image-scale 2 --no-full-resolution --no-cpu --passes 8
+  // --update-interval 4` against 8, three alternated pairs, took 1.31-1.71 CPU ms a frame
+  // against 1.22-1.49 (959-1396 fps against 1047-1399), and 8 moved the realistic runs
   // within the tracker's own noise (README, End to end). 1 updates every frame.
   int update_interval = 8;
   // Whether the `frame`-th frame classified since learning (from 0) updates the model.
