@@ -23,6 +23,7 @@
 #include "hulltrack/sensor.hpp"
 #include "hulltrack/synth.hpp"
 #include "sensor/carve_gpu.hpp"
+#include "sensor/reduce_blocks.hpp"
 
 namespace hulltrack {
 namespace {
@@ -125,6 +126,34 @@ void BM_CarvePasses(benchmark::State& state, double voxel_size) {
   state.counters["voxels"] = double(frame.voxels.size());
   state.SetLabel(gpu()->device().name + ", image scale " + std::to_string(sensor.imageScale()));
 }
+
+// The sensor's reduction (detail::reduceSpans at s = 2) of one camera's followed frame:
+// 160 rows of 75 reduced pixels, from 192 frames (48 frames of 4 cameras, 177 MB) taken in
+// turn, so that each comes from memory as in `hulltrack bench`; without prefetching the
+// spans ahead (0) and with the sensor's default.
+void BM_ReduceSpansOfColdFrames(benchmark::State& state) {
+  const std::size_t ahead = std::size_t(state.range(0));
+  std::vector<cv::Mat> frames(192);
+  cv::RNG rng(1);
+  for (cv::Mat& f : frames) {
+    f.create(480, 640, CV_8UC3);
+    rng.fill(f, cv::RNG::UNIFORM, 0, 256);
+  }
+  std::vector<detail::RowSpan> spans;
+  for (int y = 40; y < 200; ++y) spans.push_back({y, 100 + y % 7, 175 + y % 7});
+  cv::Mat out(240, 320, CV_8UC3);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    detail::reduceSpans(frames[k], spans, 2, out, ahead);
+    benchmark::DoNotOptimize(out.data);
+    k = (k + 1) % frames.size();
+  }
+}
+BENCHMARK(BM_ReduceSpansOfColdFrames)
+    ->Arg(0)
+    ->Arg(detail::kPrefetchSpans)
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 
 void BM_Mog2FourCameras(benchmark::State& state) {
   const BenchScene& s = scene();

@@ -1,6 +1,9 @@
 #include "sensor/reduce_blocks.hpp"
 
 #include <array>
+#include <cstring>
+
+#include "hulltrack/image_scale.hpp"
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <tmmintrin.h>
@@ -95,6 +98,40 @@ void reduceBgrBlocks2(const uint8_t* top, const uint8_t* bottom, std::size_t rea
   (void)readable;
 #endif
   reducePlain(top, bottom, done, count, out);
+}
+
+void reduceSpans(const cv::Mat& frame, const std::vector<RowSpan>& spans, int scale, cv::Mat& out,
+                 std::size_t prefetch_ahead) {
+  for (std::size_t k = 0; k < spans.size(); ++k) {
+    // (Here, not in a function of its own: GCC takes a function that only prefetches
+    // for one without effects, and drops the calls.)
+    if (prefetch_ahead > 0 && k + prefetch_ahead < spans.size()) {
+      const RowSpan& ahead = spans[k + prefetch_ahead];
+      const int first = ahead.x0 * 3 * scale, end = ahead.x1 * 3 * scale;
+      for (int r = 0; r < scale; ++r) {
+        const uint8_t* row = frame.ptr<uint8_t>(ahead.y * scale + r);
+        for (int b = first; b < end; b += 64) __builtin_prefetch(row + b);
+        __builtin_prefetch(row + end - 1);
+      }
+    }
+    const RowSpan& span = spans[k];
+    const int width = span.x1 - span.x0;
+    uint8_t* into = out.ptr<uint8_t>(span.y) + 3 * span.x0;
+    if (scale == 1) {
+      std::memcpy(into, frame.ptr<uint8_t>(span.y) + 3 * span.x0, std::size_t(width) * 3);
+    } else if (scale == 2) {
+      // Bounded by the input row's end, not the span's: the vector path reads a few
+      // bytes past a block.
+      const std::size_t first = std::size_t(span.x0) * 6;
+      reduceBgrBlocks2(frame.ptr<uint8_t>(2 * span.y) + first,
+                       frame.ptr<uint8_t>(2 * span.y + 1) + first,
+                       std::size_t(frame.cols) * 3 - first, width, into);
+    } else {
+      cv::Mat row(1, width, CV_8UC3, into);
+      reduceImage(frame(cv::Rect(span.x0 * scale, span.y * scale, width * scale, scale)), scale,
+                  row);
+    }
+  }
 }
 
 }  // namespace hulltrack::detail

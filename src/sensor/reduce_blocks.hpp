@@ -5,6 +5,10 @@
 // of 2, so the two give the same pixels (tests/test_image_scale.cpp).
 #include <cstddef>
 #include <cstdint>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "sensor/selection.hpp"
 
 namespace hulltrack::detail {
 
@@ -15,5 +19,19 @@ namespace hulltrack::detail {
 // Vectorised with SSSE3 where the CPU has it, plain C++ otherwise.
 void reduceBgrBlocks2(const uint8_t* top, const uint8_t* bottom, std::size_t readable, int count,
                       uint8_t* out);
+
+// The sensor's reduction of a frame: `frame` (BGR8, the input camera's size) reduced by
+// `scale` (1, 2 or 4) into `out` (BGR8 of the reduced size) at the pixels of `spans` (rows
+// of the reduced image) only, the others left as they are. Reducing a span of whole
+// blocks gives the same pixels as reducing the whole image (each reduced pixel is the
+// mean of its own block, reduceImage's arithmetic).
+//
+// The frames come from host memory, not from cache, and a span's input rows are short
+// runs a row apart, which the hardware's prefetchers do not see coming: each span waits
+// for memory, whatever its width. So the input rows of the span `prefetch_ahead` on (0:
+// none) are requested while one is reduced (bench_sensor's BM_ReduceSpansOfColdFrames).
+constexpr std::size_t kPrefetchSpans = 2;
+void reduceSpans(const cv::Mat& frame, const std::vector<RowSpan>& spans, int scale, cv::Mat& out,
+                 std::size_t prefetch_ahead = kPrefetchSpans);
 
 }  // namespace hulltrack::detail

@@ -145,52 +145,10 @@ struct Sensor::Impl {
   }
 
   // Camera c's frame reduced by the image scale into `out` (CV_8UC3 of the reduced
-  // size), on its upload spans only: the pixels outside are left as they are. Reducing
-  // a span of whole blocks gives the same pixels as reducing the whole image (each
-  // reduced pixel is the mean of its own block, reduceImage's arithmetic).
+  // size), on this frame's spans only (detail::reduceSpans).
   void reduceInto(std::size_t c, const cv::Mat& frame, cv::Mat& out) const {
-    const std::vector<RowSpan>& spans = classifiedSpans(c);
-    for (std::size_t k = 0; k < spans.size(); ++k) {
-      // (Here, not in a function of its own: GCC takes a function that only prefetches
-      // for one without effects, and drops the calls.)
-      if (k + kPrefetchSpans < spans.size()) {
-        const RowSpan& ahead = spans[k + kPrefetchSpans];
-        const int first = ahead.x0 * 3 * scale, end = ahead.x1 * 3 * scale;
-        for (int r = 0; r < scale; ++r) {
-          const uint8_t* row = frame.ptr<uint8_t>(ahead.y * scale + r);
-          for (int b = first; b < end; b += 64) __builtin_prefetch(row + b);
-          __builtin_prefetch(row + end - 1);
-        }
-      }
-      const RowSpan& span = spans[k];
-      const int width = span.x1 - span.x0;
-      uint8_t* into = out.ptr<uint8_t>(span.y) + 3 * span.x0;
-      if (scale == 1) {
-        std::memcpy(into, frame.ptr<uint8_t>(span.y) + 3 * span.x0, std::size_t(width) * 3);
-      } else if (scale == 2) {
-        // Bounded by the input row's end, not the span's: the vector path reads a few
-        // bytes past a block.
-        const std::size_t first = std::size_t(span.x0) * 6;
-        detail::reduceBgrBlocks2(frame.ptr<uint8_t>(2 * span.y) + first,
-                                 frame.ptr<uint8_t>(2 * span.y + 1) + first,
-                                 std::size_t(frame.cols) * 3 - first, width, into);
-      } else {
-        cv::Mat row(1, width, CV_8UC3, into);
-        reduceImage(frame(cv::Rect(span.x0 * scale, span.y * scale, width * scale, scale)), scale,
-                    row);
-      }
-    }
+    detail::reduceSpans(frame, classifiedSpans(c), scale, out);
   }
-  // The frames come from host memory, not from cache, and a span's input rows are short
-  // runs a row apart, which the hardware's prefetchers do not see coming: each span
-  // waited for memory, whatever its width. So the input rows of the span
-  // kPrefetchSpans on are requested while this one is reduced: the reduction of a
-  // camera's followed frame went from 0.063 to 0.043 ms and a two-inch frame's CPU time
-  // from 1.45-1.49 to 1.32-1.39 ms (lavapipe, three alternated runs of the bench; 4 on
-  // gave the same; four more pairs: the upload 0.28-0.29 -> 0.19-0.23 ms, the CPU time
-  // 1.70-1.74 -> 1.57-1.65 ms). A scratch loop over 192 cold frames: 0.082 -> 0.034 ms a
-  // camera.
-  static constexpr std::size_t kPrefetchSpans = 2;
   // Camera c's pixels this frame reduces and classifies, as row spans.
   const std::vector<RowSpan>& classifiedSpans(std::size_t c) const {
     return follows ? selection_spans[c] : upload_spans[c];
