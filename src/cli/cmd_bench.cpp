@@ -21,11 +21,9 @@ namespace {
 
 struct BenchArgs {
   std::string json, device, voxels = "two-inch,one-inch,half-inch", image_scale = "auto";
-  bool quick = false, no_cpu = false, quiet = false, no_overlap = false, no_coverage = false,
-       no_full_resolution = false;
+  bool quick = false, no_cpu = false, quiet = false, no_full_resolution = false;
   int passes = 0;  // 0: 1 with --quick, else 4
-  double follow_margin = SensorOptions{}.follow_margin;
-  int update_interval = BackgroundOptions{}.update_interval;
+  PipelineFlags pipeline;
 };
 
 // The machine's CPU time in clock ticks since boot, all CPUs (Linux's /proc/stat): in
@@ -145,11 +143,8 @@ void runBench(const BenchArgs& a) {
     PipelineOptions options;
     options.voxel_size = size;
     options.sensor.image_scale = scale;
-    options.sensor.follow_margin = a.follow_margin;
-    options.sensor.background.update_interval = a.update_interval;
     options.acquisition.facing = sceneFacing(*scene);
-    options.overlap_tracking = !a.no_overlap;
-    if (a.no_coverage) turnOffCoverage(options.tracker);
+    applyPipelineFlags(a.pipeline, options);
     BenchRow row{use_gpu ? "gpu" : "cpu", size, nullptr, 1, comparison, {}};
     row.runner = std::make_unique<Pipeline>(rig, options, use_gpu ? gpu : nullptr);
     row.runner->learnBackground(*source);
@@ -199,7 +194,7 @@ void runBench(const BenchArgs& a) {
       "of the short standard scene, passes interleaved over the rows\ndevice: {}; "
       "--image-scale {}; silhouette coverage {}\n\n",
       rig.size(), rig.cameras[0].width, rig.cameras[0].height, passes, scene->frameCount(),
-      gpu->device().name, a.image_scale, a.no_coverage ? "off (--no-coverage)" : "on");
+      gpu->device().name, a.image_scale, a.pipeline.no_coverage ? "off (--no-coverage)" : "on");
   fmt::print(
       "{:<10} {:<5} {:>5} {:>7} {:>8} {:>5} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7} {:>8} "
       "{:>6} {:>6}\n",
@@ -216,8 +211,7 @@ void runBench(const BenchArgs& a) {
   report["quick"] = a.quick;
   report["passes"] = passes;
   report["image_scale_option"] = a.image_scale;
-  report["follow_margin_m"] = a.follow_margin;
-  report["update_interval"] = a.update_interval;
+  recordPipelineFlags(a.pipeline, report);
   for (const BenchRow& row : rows) {
     const PipelineResult& r = row.result;
     const StageTimes s = r.meanTimes();
@@ -321,14 +315,7 @@ void addBenchCommand(CLI::App& app) {
   cmd->add_flag("--no-cpu", a->no_cpu, "Leave out the CPU-twin pipeline");
   cmd->add_flag("--no-full-resolution", a->no_full_resolution,
                 "Leave out the full-resolution rows beside a reduced image scale");
-  cmd->add_flag("--no-overlap", a->no_overlap, kNoOverlapHelp);
-  cmd->add_flag("--no-coverage", a->no_coverage, kNoCoverageHelp);
-  cmd->add_option("--follow-margin", a->follow_margin, kFollowMarginHelp)
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  cmd->add_option("--update-interval", a->update_interval, kUpdateIntervalHelp)
-      ->check(CLI::Range(1, 1000))
-      ->capture_default_str();
+  addPipelineFlags(*cmd, a->pipeline);
   cmd->add_flag("--quiet", a->quiet, "No progress bars");
   cmd->callback([a] { runBench(*a); });
 }

@@ -34,9 +34,7 @@ struct RunArgs {
   double noise = 0;
   int background_frames = 0;
   bool cpu = false, quick = false, quiet = false, shadows = false, rigid_torso = false;
-  bool no_overlap = false, no_coverage = false;
-  double follow_margin = SensorOptions{}.follow_margin;
-  int update_interval = BackgroundOptions{}.update_interval;
+  PipelineFlags pipeline;
 };
 
 // "all", or a comma-separated list of frame numbers and A:B ranges (B exclusive).
@@ -98,8 +96,7 @@ nlohmann::json reportJson(const PipelineResult& r, const std::string& source, co
   // The silhouettes followed between the model's update frames (0: off), every how many
   // frames those come, and the share of the volume's image classified per frame over the
   // steady state.
-  j["follow_margin_m"] = a.follow_margin;
-  j["update_interval"] = a.update_interval;
+  recordPipelineFlags(a.pipeline, j);
   j["classified_share"] = r.classifiedShare();
   j["acquisition_image_scale"] =
       r.acquisition_image_scale > 0 ? nlohmann::json(r.acquisition_image_scale) : nlohmann::json();
@@ -209,8 +206,6 @@ int runCommand(const RunArgs& a) {
   options.voxel_size = parseVoxelSize(a.voxel);
   options.background_frames = a.background_frames;
   options.sensor.image_scale = parseImageScale(a.image_scale);
-  options.sensor.follow_margin = a.follow_margin;
-  options.sensor.background.update_interval = a.update_interval;
 
   // The frames: a dataset, or the built-in standard scene rendered in memory.
   std::optional<Dataset> dataset;
@@ -258,8 +253,7 @@ int runCommand(const RunArgs& a) {
   if (!a.box.empty()) std::tie(options.volume_min, options.volume_max) = parseBox(a.box);
   if (!a.facing.empty()) options.acquisition.facing = parseDirection(a.facing);
   options.acquisition.rigidTorso = a.rigid_torso;
-  options.overlap_tracking = !a.no_overlap;
-  if (a.no_coverage) turnOffCoverage(options.tracker);
+  applyPipelineFlags(a.pipeline, options);
   if (a.solver == "force") {
     options.tracker.solver = TrackerOptions::Solver::ForceDynamics;
   } else if (a.solver != "lm") {
@@ -437,14 +431,7 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--box", a->box,
                   "Capture volume x0,y0,z0,x1,y1,z1 in metres (default: the dataset's, or the "
                   "bench box [-1,1]x[-1,1]x[0,2])");
-  cmd->add_flag("--no-overlap", a->no_overlap, kNoOverlapHelp);
-  cmd->add_flag("--no-coverage", a->no_coverage, kNoCoverageHelp);
-  cmd->add_option("--follow-margin", a->follow_margin, kFollowMarginHelp)
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  cmd->add_option("--update-interval", a->update_interval, kUpdateIntervalHelp)
-      ->check(CLI::Range(1, 1000))
-      ->capture_default_str();
+  addPipelineFlags(*cmd, a->pipeline);
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->callback([a] {
     const int code = runCommand(*a);

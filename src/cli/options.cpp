@@ -2,6 +2,7 @@
 
 #include <fmt/core.h>
 
+#include <CLI/CLI.hpp>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -93,6 +94,47 @@ std::string voxelSizeName(double m) {
 
 void turnOffCoverage(TrackerOptions& tracker) {
   tracker.silhouetteCoverageWeight = tracker.silhouetteCoverageLegWeight = 0;
+}
+
+PipelineFlags::PipelineFlags()
+    : follow_margin(SensorOptions{}.follow_margin),
+      update_interval(BackgroundOptions{}.update_interval) {}
+
+void addPipelineFlags(CLI::App& cmd, PipelineFlags& flags) {
+  cmd.add_flag("--no-overlap", flags.no_overlap,
+               "Track each frame before sensing the next (default: tracking runs on a second "
+               "thread beside the next frame's sensor; the results are the same)");
+  cmd.add_flag("--no-coverage", flags.no_coverage,
+               "Track on the voxels alone, without asking the model to cover each camera's "
+               "image of the hull (faster; an arm may bend in the wrong plane)");
+  cmd.add_option("--follow-margin", flags.follow_margin,
+                 "Between the background model's update frames, classify only the pixels "
+                 "within reach of the last frame's silhouettes, for a person moving up to this "
+                 "many metres a frame (0.15 m is 4.5 m/s at 30 fps, a walking foot's swing: "
+                 "raise it for fast motion; 0: every frame classifies the whole image of the "
+                 "volume)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  // The interval also sets how soon the sensor looks beyond the followed silhouettes.
+  cmd.add_option("--update-interval", flags.update_interval,
+                 "Update the background model on every N-th frame only, by N times the "
+                 "learning rate, and classify the whole image of the volume there, so that a "
+                 "person walking in is found within N frames (between them the sensor follows "
+                 "the silhouettes; 1 updates every frame)")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+}
+
+void applyPipelineFlags(const PipelineFlags& flags, PipelineOptions& options) {
+  options.sensor.follow_margin = flags.follow_margin;
+  options.sensor.background.update_interval = flags.update_interval;
+  options.overlap_tracking = !flags.no_overlap;
+  if (flags.no_coverage) turnOffCoverage(options.tracker);
+}
+
+void recordPipelineFlags(const PipelineFlags& flags, nlohmann::json& report) {
+  report["follow_margin_m"] = flags.follow_margin;
+  report["update_interval"] = flags.update_interval;
 }
 
 nlohmann::json stageJson(const StageTimes& s) {

@@ -5,7 +5,11 @@
 #include <optional>
 #include <string>
 
+namespace CLI {
+class App;
+}
 namespace hulltrack {
+struct PipelineOptions;
 struct Rig;
 struct StageTimes;
 struct SynthOptions;
@@ -14,30 +18,20 @@ struct TrackerOptions;
 
 namespace hulltrack::cli {
 
-// The help of --no-overlap (hulltrack run and bench: PipelineOptions::overlap_tracking).
-inline constexpr const char* kNoOverlapHelp =
-    "Track each frame before sensing the next (default: tracking runs on a second thread "
-    "beside the next frame's sensor; the results are the same)";
-
-// The help of --no-coverage (hulltrack run and bench: TrackerOptions' silhouette coverage).
-inline constexpr const char* kNoCoverageHelp =
-    "Track on the voxels alone, without asking the model to cover each camera's image of the "
-    "hull (faster; an arm may bend in the wrong plane)";
-
-// The help of --follow-margin (hulltrack run and bench: SensorOptions::follow_margin).
-inline constexpr const char* kFollowMarginHelp =
-    "Between the background model's update frames, classify only the pixels within reach "
-    "of the last frame's silhouettes, for a person moving up to this many metres a frame "
-    "(0.15 m is 4.5 m/s at 30 fps, a walking foot's swing: raise it for fast motion; 0: every "
-    "frame classifies the whole image of the volume)";
-
-// The help of --update-interval (hulltrack run and bench: BackgroundOptions::
-// update_interval, which also sets how soon the sensor looks beyond the followed
-// silhouettes).
-inline constexpr const char* kUpdateIntervalHelp =
-    "Update the background model on every N-th frame only, by N times the learning rate, and "
-    "classify the whole image of the volume there, so that a person walking in is found "
-    "within N frames (between them the sensor follows the silhouettes; 1 updates every frame)";
+// The pipeline's options that hulltrack run and bench both take, as parsed.
+struct PipelineFlags {
+  bool no_overlap = false;   // --no-overlap: PipelineOptions::overlap_tracking off
+  bool no_coverage = false;  // --no-coverage: turnOffCoverage()
+  double follow_margin;      // --follow-margin: SensorOptions::follow_margin
+  int update_interval;       // --update-interval: BackgroundOptions::update_interval
+  PipelineFlags();           // the library's defaults
+};
+// Adds --no-overlap, --no-coverage, --follow-margin and --update-interval to `cmd`.
+void addPipelineFlags(CLI::App& cmd, PipelineFlags& flags);
+// The flags into `options`.
+void applyPipelineFlags(const PipelineFlags& flags, PipelineOptions& options);
+// The flags that report.json and the bench JSON record (follow_margin_m, update_interval).
+void recordPipelineFlags(const PipelineFlags& flags, nlohmann::json& report);
 
 // What --no-coverage does: the tracker's silhouette coverage weights set to 0.
 void turnOffCoverage(TrackerOptions& tracker);
