@@ -50,9 +50,12 @@ void addQuadratic(const int* dofs, int n, const SegmentJacobian& local,
   for (int i = 0; i < n; ++i) chosen.col(i) = local.col(dofs[i]);
   Eigen::Matrix<double, kPoseDof, 6> left;  // rows 0..n-1: local^T m
   for (int i = 0; i < n; ++i) left.row(i) = chosen.col(i).transpose() * m;
+  // Only the first n rows of `left` hold a DOF: the columns are summed over those alone
+  // (each entry in the same order as over all 26, so the same to the bit).
+  Eigen::Matrix<double, kPoseDof, 1> column;
   for (int j = 0; j < n; ++j) {
-    Eigen::Matrix<double, kPoseDof, 1> column = left.col(0) * chosen(0, j);
-    for (int k = 1; k < 6; ++k) column += left.col(k) * chosen(k, j);
+    column.head(n) = left.col(0).head(n) * chosen(0, j);
+    for (int k = 1; k < 6; ++k) column.head(n) += left.col(k).head(n) * chosen(k, j);
     for (int i = 0; i < n; ++i) hessian(dofs[i], dofs[j]) += column(i);
   }
 }
