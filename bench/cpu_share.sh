@@ -50,9 +50,12 @@ mkdir "$group"
 trap 'rmdir "$group" 2>/dev/null || true' EXIT
 if [ -f "$group/cpu.max" ]; then
   echo "$quota $period" >"$group/cpu.max"
-else
+elif [ -f "$group/cpu.cfs_quota_us" ]; then
   echo "$period" >"$group/cpu.cfs_period_us"
   echo "$quota" >"$group/cpu.cfs_quota_us"
+else
+  echo "$0: the cgroup has no CPU quota (with cgroup v2: echo +cpu > $root/cgroup.subtree_control)" >&2
+  exit 1
 fi
 echo "$0: running on $share of $cores cores ($quota us of CPU time every $period us)" >&2
 # The command in a child shell moved into the group (a command of its own, so that the

@@ -29,3 +29,11 @@ set_tests_properties(Package.ConsumerBuildsAgainstInstalledLibrary PROPERTIES TI
 # Shaders that only the tests run (gpu::Kernel's bindings).
 hulltrack_embed_shaders(TARGET hulltrack_tests SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/texel_widen.comp)
+
+# bench/cpu_share.sh (a share of the machine, for the throughput targets in a slow
+# stretch): its refusals, and the quota its command runs under. Skipped without root.
+add_test(NAME BenchTools.CpuShareRunsTheCommandUnderTheQuota
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cpu_share_test.sh
+                 ${PROJECT_SOURCE_DIR}/bench/cpu_share.sh)
+set_tests_properties(BenchTools.CpuShareRunsTheCommandUnderTheQuota PROPERTIES
+                     SKIP_RETURN_CODE 77 TIMEOUT 60)
