@@ -67,8 +67,13 @@ TEST(CliHull, BadInputIsAClearErrorAndNonZeroExit) {
                    &log),
       1);
   EXPECT_NE(log.find("cameras"), std::string::npos) << log;
-  EXPECT_NE(test::runCli("hull " + (dir / "broken.json").string() + " --voxel huge --out x", &log),
-            0);
+  EXPECT_EQ(test::runCli("hull " + (dir / "broken.json").string() + " --voxel huge --out x", &log),
+            1);
+  EXPECT_EQ(test::runCli("hull " + (dir / "broken.json").string() +
+                             " --background-frames -1 --out " + (dir / "out").string(),
+                         &log),
+            1);
+  EXPECT_NE(log.find("--background-frames"), std::string::npos) << log;
 }
 
 TEST(CliRig, WritesTheBenchRig) {

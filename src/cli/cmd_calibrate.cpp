@@ -79,10 +79,14 @@ void addIntrinsics(CLI::App& parent) {
       ->required();
   cmd->add_option("--name", a->name, "Camera name")->capture_default_str();
   cmd->add_option("--step", a->step, "Examine every n-th frame (0: about 150 frames in all)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--max-views", a->max_views, "Most views given to the calibration")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_option("--min-views", a->min_views, "Fewest views accepted")->capture_default_str();
+  cmd->add_option("--min-views", a->min_views, "Fewest views accepted")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--max-rms", a->max_rms, "Warn above this RMS reprojection error (px)")
       ->capture_default_str();
   cmd->callback([a] {
@@ -153,6 +157,7 @@ void addExtrinsics(CLI::App& parent) {
                 "Write a Z-up world on the floor (the board frame itself has Z down)");
   cmd->add_option("--average", a->average,
                   "Average this many frames of each (static) board video before refining")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_option("--max-rms", a->max_rms, "Warn above this RMS reprojection error (px)")
       ->capture_default_str();

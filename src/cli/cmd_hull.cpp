@@ -137,6 +137,7 @@ void addHullCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--background-frames", a->background_frames,
                   "Empty-scene frames to learn from (0 = all)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--rig", a->rig,
                   "Calibration to use instead of the dataset's (any format of `calibrate "

@@ -411,6 +411,7 @@ void addRunCommand(CLI::App& app) {
                   "+x; the built-in scene knows its own)");
   cmd->add_option("--background-frames", a->background_frames,
                   "Empty-scene frames to learn the background from (0 = all)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--motion", a->motion, "Built-in scene: a BVH in metres instead of the excerpt")
       ->check(CLI::ExistingFile);

@@ -23,7 +23,9 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // CLI11 prints the message (or the help) and has a code of its own for each kind of
+    // error; bad arguments are bad input, exit code 1, like every other (README).
+    return app.exit(e) == 0 ? 0 : 1;
   } catch (const hulltrack::Error& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return 1;
