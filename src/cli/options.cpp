@@ -92,10 +92,6 @@ std::string voxelSizeName(double m) {
   return fmt::format("{:.4f} m", m);
 }
 
-void turnOffCoverage(TrackerOptions& tracker) {
-  tracker.silhouetteCoverageWeight = tracker.silhouetteCoverageLegWeight = 0;
-}
-
 PipelineFlags::PipelineFlags()
     : follow_margin(SensorOptions{}.follow_margin),
       update_interval(BackgroundOptions{}.update_interval) {}
@@ -129,7 +125,9 @@ void applyPipelineFlags(const PipelineFlags& flags, PipelineOptions& options) {
   options.sensor.follow_margin = flags.follow_margin;
   options.sensor.background.update_interval = flags.update_interval;
   options.overlap_tracking = !flags.no_overlap;
-  if (flags.no_coverage) turnOffCoverage(options.tracker);
+  // --no-coverage: the tracker's silhouette coverage weights at 0.
+  if (flags.no_coverage)
+    options.tracker.silhouetteCoverageWeight = options.tracker.silhouetteCoverageLegWeight = 0;
 }
 
 void recordPipelineFlags(const PipelineFlags& flags, nlohmann::json& report) {

@@ -13,7 +13,6 @@ struct PipelineOptions;
 struct Rig;
 struct StageTimes;
 struct SynthOptions;
-struct TrackerOptions;
 }  // namespace hulltrack
 
 namespace hulltrack::cli {
@@ -32,9 +31,6 @@ void addPipelineFlags(CLI::App& cmd, PipelineFlags& flags);
 void applyPipelineFlags(const PipelineFlags& flags, PipelineOptions& options);
 // The flags that report.json and the bench JSON record (follow_margin_m, update_interval).
 void recordPipelineFlags(const PipelineFlags& flags, nlohmann::json& report);
-
-// What --no-coverage does: the tracker's silhouette coverage weights set to 0.
-void turnOffCoverage(TrackerOptions& tracker);
 
 // "two-inch" | "2in" | "one-inch" | "1in" | "half-inch" | "0.5in" | metres ("0.03").
 double parseVoxelSize(const std::string& text);
