@@ -22,6 +22,8 @@ int main(int argc, char** argv) {
   hulltrack::cli::addBenchCommand(app);
   try {
     app.parse(argc, argv);
+  } catch (const CLI::RuntimeError& e) {
+    return e.get_exit_code();  // a command's own exit code (hulltrack run's 2 and 3)
   } catch (const CLI::ParseError& e) {
     // CLI11 prints the message (or the help) and has a code of its own for each kind of
     // error; bad arguments are bad input, exit code 1, like every other (README).
