@@ -286,6 +286,9 @@ TEST(Pipeline, InvalidOptionsAreRefusedUpFront) {
   options.first_frame = 10;
   options.end_frame = 5;
   EXPECT_THROW(Pipeline(makeBenchRig(4), options, nullptr), Error);
+  options = {};
+  options.background_frames = -1;  // 0 is every frame; a negative count is no count
+  EXPECT_THROW(Pipeline(makeBenchRig(4), options, nullptr), Error);
 }
 
 // Acquisition always classifies at full resolution: at one-inch, where auto tracks at

@@ -131,6 +131,8 @@ bool PipelineOptions::isValid(std::string* why) const {
       !(volume_min.array() < volume_max.array()).all())
     return fail("the capture volume's min corner must lie below its max corner");
   if (first_frame < 0) return fail("the first frame must not be negative");
+  if (background_frames < 0)
+    return fail(fmt::format("background frames {} is negative (0 = all)", background_frames));
   if (acquisition_voxel_size < 0) return fail("the acquisition voxel size must not be negative");
   if (end_frame >= 0 && end_frame <= first_frame)
     return fail(fmt::format("frame range {}:{} is empty", first_frame, end_frame));
