@@ -20,7 +20,7 @@ namespace hulltrack::cli {
 // The pipeline's options that hulltrack run and bench both take, as parsed.
 struct PipelineFlags {
   bool no_overlap = false;   // --no-overlap: PipelineOptions::overlap_tracking off
-  bool no_coverage = false;  // --no-coverage: turnOffCoverage()
+  bool no_coverage = false;  // --no-coverage: the silhouette coverage weights at 0
   double follow_margin;      // --follow-margin: SensorOptions::follow_margin
   int update_interval;       // --update-interval: BackgroundOptions::update_interval
   PipelineFlags();           // the library's defaults
