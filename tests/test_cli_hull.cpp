@@ -69,11 +69,9 @@ TEST(CliHull, BadInputIsAClearErrorAndNonZeroExit) {
   EXPECT_NE(log.find("cameras"), std::string::npos) << log;
   EXPECT_EQ(test::runCli("hull " + (dir / "broken.json").string() + " --voxel huge --out x", &log),
             1);
-  EXPECT_EQ(test::runCli("hull " + (dir / "broken.json").string() +
-                             " --background-frames -1 --out " + (dir / "out").string(),
-                         &log),
-            1);
-  EXPECT_NE(log.find("--background-frames"), std::string::npos) << log;
+  test::expectRefused("hull " + (dir / "broken.json").string() + " --background-frames -1 --out " +
+                          (dir / "out").string(),
+                      "--background-frames");
 }
 
 TEST(CliRig, WritesTheBenchRig) {

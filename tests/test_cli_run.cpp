@@ -262,20 +262,14 @@ TEST(CliRun, CameraDroppingOutExitsWith3AndKeepsTheFramesBefore) {
 }
 
 TEST(CliRun, BadArgumentsAreClearErrors) {
-  std::string log;
-  EXPECT_EQ(test::runCli("run --quick --bvh-units inches", &log), 1);
-  EXPECT_NE(log.find("--bvh-units"), std::string::npos) << log;
-  EXPECT_EQ(test::runCli("run --quick --voxel huge", &log), 1);
-  EXPECT_NE(log.find("voxel size"), std::string::npos) << log;
-  EXPECT_EQ(test::runCli("run --quick --image-scale 3", &log), 1);
-  EXPECT_NE(log.find("image scale '3'"), std::string::npos) << log;
+  test::expectRefused("run --quick --bvh-units inches", "--bvh-units");
+  test::expectRefused("run --quick --voxel huge", "voxel size");
+  test::expectRefused("run --quick --image-scale 3", "image scale '3'");
   // The arguments CLI11 itself refuses are bad input too: exit code 1, not its own codes.
-  EXPECT_EQ(test::runCli("run --quick --background-frames -3", &log), 1);
-  EXPECT_NE(log.find("--background-frames"), std::string::npos) << log;
-  EXPECT_EQ(test::runCli("run /no/such/dataset.json", &log), 1);
-  EXPECT_NE(log.find("/no/such/dataset.json"), std::string::npos) << log;
-  EXPECT_EQ(test::runCli("run --quick --no-such-flag", &log), 1);
-  EXPECT_NE(log.find("--no-such-flag"), std::string::npos) << log;
+  test::expectRefused("run --quick --background-frames -3", "--background-frames");
+  test::expectRefused("run /no/such/dataset.json", "/no/such/dataset.json");
+  test::expectRefused("run --quick --no-such-flag", "--no-such-flag");
+  std::string log;
   EXPECT_EQ(test::runCli("run --help", &log), 0);
   EXPECT_NE(log.find("--voxel"), std::string::npos) << log;
 }
@@ -353,10 +347,8 @@ TEST(CliBench, PassesAndRowsAsAsked) {
   // --follow-margin 0: every frame classifies the whole region.
   EXPECT_EQ(report["follow_margin_m"], 0.0);
   EXPECT_DOUBLE_EQ(row["classified_share"].get<double>(), 1.0);
-  EXPECT_EQ(test::runCli("bench --quick --passes 0", &log), 1);  // CLI11 refuses it
-  EXPECT_NE(log.find("--passes"), std::string::npos) << log;
-  EXPECT_EQ(test::runCli("bench --quick --follow-margin -0.1", &log), 1);
-  EXPECT_NE(log.find("--follow-margin"), std::string::npos) << log;
+  test::expectRefused("bench --quick --passes 0", "--passes");  // CLI11 refuses it
+  test::expectRefused("bench --quick --follow-margin -0.1", "--follow-margin");
   // --update-interval 1: every frame updates the models, so every frame classifies the
   // whole region, following or not.
   ASSERT_EQ(test::runCli("bench --quick --quiet --voxels two-inch --no-cpu --no-full-resolution "
@@ -368,10 +360,8 @@ TEST(CliBench, PassesAndRowsAsAsked) {
   const auto every = nlohmann::json::parse(std::ifstream(dir / "every.json"));
   EXPECT_EQ(every["update_interval"], 1);
   EXPECT_DOUBLE_EQ(every["results"][0]["classified_share"].get<double>(), 1.0);
-  EXPECT_EQ(test::runCli("bench --quick --update-interval 0", &log), 1);
-  EXPECT_NE(log.find("--update-interval"), std::string::npos) << log;
-  EXPECT_EQ(test::runCli("run --quick --update-interval 1001", &log), 1);
-  EXPECT_NE(log.find("--update-interval"), std::string::npos) << log;
+  test::expectRefused("bench --quick --update-interval 0", "--update-interval");
+  test::expectRefused("run --quick --update-interval 1001", "--update-interval");
 }
 
 }  // namespace

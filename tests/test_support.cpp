@@ -55,6 +55,12 @@ int runCli(const std::string& args, std::string* output) {
   return runCommand(std::string("\"") + HULLTRACK_CLI_PATH + "\" " + args, output);
 }
 
+void expectRefused(const std::string& args, const std::string& named) {
+  std::string log;
+  EXPECT_EQ(runCli(args, &log), 1) << args << "\n" << log;
+  EXPECT_NE(log.find(named), std::string::npos) << args << "\n" << log;
+}
+
 int runCommand(const std::string& command_line, std::string* output) {
   const std::string cmd = command_line + " 2>&1";
   FILE* pipe = popen(cmd.c_str(), "r");

@@ -27,6 +27,9 @@ std::filesystem::path tempDir();
 int runCommand(const std::string& command_line, std::string* output);
 // Runs the hulltrack command line with `args`, as runCommand.
 int runCli(const std::string& args, std::string* output);
+// Expects hulltrack `args` to be refused as bad input: exit code 1 and `named` (the
+// flag, value or file at fault) in its output.
+void expectRefused(const std::string& args, const std::string& named);
 
 // OpenCV's projection of world points through `cam` (cv::projectPoints with the camera's
 // K, distortion and Rodrigues of R): the reference hulltrack's camera model must match.
