@@ -67,6 +67,19 @@ TEST(CalibCli, BoardNeverFoundSaysWhatWasLookedFor) {
   EXPECT_NE(text.find("9x6 inner corners (54 corners)"), std::string::npos) << text;
 }
 
+TEST(CalibCli, CountsOutOfRangeAreRefused) {
+  const auto dir = test::tempDir();
+  const std::string intrinsics = "calibrate intrinsics --board chess:9x6:0.05 --input " +
+                                 dir.string() + " --out " + (dir / "c.yml").string();
+  test::expectRefused(intrinsics + " --step -1", "--step");
+  test::expectRefused(intrinsics + " --max-views 0", "--max-views");
+  test::expectRefused(intrinsics + " --min-views 0", "--min-views");
+  test::expectRefused("calibrate extrinsics --board chess:8x6:0.115 --rig " +
+                          (dir / "rig.yml").string() + " --input cam1=" + dir.string() + " --out " +
+                          (dir / "r.yml").string() + " --average 0",
+                      "--average");
+}
+
 TEST(CalibCli, TooFewViewsSaysHowManyAreNeeded) {
   const Camera cam = makeBenchRig(1).cameras[0];
   const BoardSpec board = BoardSpec::parse("chess:9x6:0.05");
