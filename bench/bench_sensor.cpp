@@ -7,7 +7,8 @@
 // the image scale the pipeline picks (auto: s = 2 at two-inch and one-inch on this rig, 1 at
 // half-inch); the *_full rows run two-inch and one-inch at full resolution (s = 1) beside it,
 // the *_update_every_frame rows update the background model on every frame instead of every
-// 4th, and BM_CarvePasses times the GPU carving's dispatches alone.
+// 8th (BackgroundOptions::update_interval), BM_CarvePasses times the GPU carving's
+// dispatches alone and BM_EmptySubmission what a submission costs with no work in it.
 // Compare them within one run with
 // --benchmark_enable_random_interleaving --benchmark_repetitions=N.
 //
@@ -15,8 +16,10 @@
 // the benchmark's own time is the whole sensor.
 #include <benchmark/benchmark.h>
 
+#include <atomic>
 #include <map>
 #include <opencv2/video/background_segm.hpp>
+#include <thread>
 
 #include "gpu/sequence.hpp"
 #include "hulltrack/pipeline.hpp"
@@ -127,6 +130,31 @@ void BM_CarvePasses(benchmark::State& state, double voxel_size) {
   state.SetLabel(gpu()->device().name + ", image scale " + std::to_string(sensor.imageScale()));
 }
 
+// What a submission costs with nothing in it: an empty recorded sequence submitted and
+// waited for (gpu::Sequence::run, as every stage's). Alone (0), the host's thread sleeps
+// on the fence and lavapipe's threads wake one another; beside a thread that keeps the
+// other core busy (1), nobody sleeps on an idle core. On a virtual machine an idle core's
+// wake-up is the dearer part: 47.6-47.7 us against 12.5 us on the development machine
+// (two runs), which is why spinning on the fence made an empty submission faster but the
+// pipeline slower (README, End to end: the spinner takes a core from lavapipe's threads).
+void BM_EmptySubmission(benchmark::State& state) {
+  gpu::Sequence seq(*gpu());
+  seq.begin();
+  seq.end();
+  seq.run();  // warm-up
+  std::atomic<bool> stop{false};
+  std::thread spinner;
+  if (state.range(0) != 0)
+    spinner = std::thread([&] {
+      while (!stop.load(std::memory_order_relaxed)) {
+      }
+    });
+  for (auto _ : state) seq.run();
+  stop = true;
+  if (spinner.joinable()) spinner.join();
+  state.SetLabel(gpu()->device().name + (state.range(0) ? ", a core kept busy beside" : ""));
+}
+
 // The sensor's reduction (detail::reduceSpans at s = 2) of one camera's followed frame:
 // 160 rows of 75 reduced pixels, from 192 frames (48 frames of 4 cameras, 177 MB) taken in
 // turn, so that each comes from memory as in `hulltrack bench`; without prefetching the
@@ -196,6 +224,7 @@ BENCHMARK_CAPTURE(BM_Sensor, cpu_two_inch_update_every_frame, false, kTwoInch, k
 BENCHMARK_CAPTURE(BM_CarvePasses, two_inch, kTwoInch)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_CarvePasses, one_inch, kOneInch)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_CarvePasses, half_inch, kHalfInch)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_EmptySubmission)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK(BM_Mog2FourCameras)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
