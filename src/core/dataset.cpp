@@ -18,7 +18,8 @@ using nlohmann::json;
 
 std::string requireString(const json& j, const char* key, const fs::path& manifest,
                           const std::string& where) {
-  if (!j.contains(key) || !j[key].is_string()) fail(manifest, where + key, "missing or not a string");
+  if (!j.contains(key) || !j[key].is_string())
+    fail(manifest, where + key, "missing or not a string");
   return j[key].get<std::string>();
 }
 
@@ -45,7 +46,8 @@ Dataset loadDataset(const fs::path& manifest) {
     throw Error(manifest.string() + ": not valid JSON: " + e.what());
   }
   if (!j.is_object() || !j.contains("hulltrack_dataset"))
-    throw Error(manifest.string() + ": not a hulltrack dataset manifest (no \"hulltrack_dataset\")");
+    throw Error(manifest.string() +
+                ": not a hulltrack dataset manifest (no \"hulltrack_dataset\")");
   if (j["hulltrack_dataset"] != 1) fail(manifest, "hulltrack_dataset", "unsupported version");
   const fs::path dir = manifest.parent_path();
   auto resolve = [&](const std::string& p) { return (dir / p).lexically_normal(); };
@@ -53,7 +55,8 @@ Dataset loadDataset(const fs::path& manifest) {
   Dataset d;
   d.manifest = manifest;
   if (j.contains("fps")) {
-    if (!j["fps"].is_number() || !(j["fps"].get<double>() > 0)) fail(manifest, "fps", "must be a positive number");
+    if (!j["fps"].is_number() || !(j["fps"].get<double>() > 0))
+      fail(manifest, "fps", "must be a positive number");
     d.fps = j["fps"].get<double>();
   }
   if (j.contains("volume")) {
@@ -77,16 +80,25 @@ Dataset loadDataset(const fs::path& manifest) {
     if (!c.is_object()) fail(manifest, where, "must be an object");
     DatasetCamera cam;
     cam.name = requireString(c, "name", manifest, where);
+    for (std::size_t k = 0; k < d.cameras.size(); ++k)
+      if (d.cameras[k].name == cam.name)
+        fail(manifest, where + "name",
+             "camera '" + cam.name + "' is listed twice (also cameras[" + std::to_string(k) + "])");
     cam.video = resolve(requireString(c, "video", manifest, where));
     cam.background = resolve(requireString(c, "background", manifest, where));
     if (c.contains("calibration")) {
       const json& cal = c["calibration"];
       if (!cal.is_object() || !cal.contains("utrecht_config"))
         fail(manifest, where + "calibration", "must be {\"utrecht_config\": FILE}");
-      const cv::Size size = FrameSource::open(cam.video.string())->size();
+      cv::Size size;
+      try {
+        size = FrameSource::open(cam.video.string())->size();
+      } catch (const Error& e) {
+        fail(manifest, where + "video", e.what());
+      }
       d.rig.cameras.push_back(loadUtrechtCamera(
-          resolve(requireString(cal, "utrecht_config", manifest, where + "calibration.")),
-          cam.name, size.width, size.height));
+          resolve(requireString(cal, "utrecht_config", manifest, where + "calibration.")), cam.name,
+          size.width, size.height));
     } else if (rig) {
       try {
         d.rig.cameras.push_back(rig->cameras[rig->indexOf(cam.name)]);
@@ -98,7 +110,11 @@ Dataset loadDataset(const fs::path& manifest) {
     }
     d.cameras.push_back(std::move(cam));
   }
-  d.rig.validate();
+  try {
+    d.rig.validate();
+  } catch (const Error& e) {
+    throw Error(manifest.string() + ": " + e.what());
+  }
   return d;
 }
 

@@ -14,10 +14,22 @@ void checkSize(const cv::Mat& f, const Camera& cam, const std::string& what) {
                 "x" + std::to_string(cam.height));
 }
 
+// The manifest's field of a camera's frame source, for errors: "MANIFEST: cameras[2].video: ".
+std::string sourceField(const Dataset& d, std::size_t camera, const char* key) {
+  return (d.manifest.empty() ? std::string() : d.manifest.string() + ": ") + "cameras[" +
+         std::to_string(camera) + "]." + key + " (camera '" + d.cameras[camera].name + "'): ";
+}
+
 }  // namespace
 
 DatasetReader::DatasetReader(const Dataset& dataset) : dataset_(dataset) {
-  for (const DatasetCamera& c : dataset.cameras) videos_.push_back(FrameSource::open(c.video));
+  for (std::size_t c = 0; c < dataset.cameras.size(); ++c) {
+    try {
+      videos_.push_back(FrameSource::open(dataset.cameras[c].video));
+    } catch (const Error& e) {
+      throw Error(sourceField(dataset, c, "video") + e.what());
+    }
+  }
 }
 
 int DatasetReader::frameCount() const {
@@ -50,7 +62,12 @@ bool DatasetReader::read(int index, std::vector<cv::Mat>& frames) {
 }
 
 std::vector<cv::Mat> DatasetReader::emptyScene(std::size_t camera, int max_frames) const {
-  auto source = FrameSource::open(dataset_.cameras.at(camera).background);
+  std::unique_ptr<FrameSource> source;
+  try {
+    source = FrameSource::open(dataset_.cameras.at(camera).background);
+  } catch (const Error& e) {
+    throw Error(sourceField(dataset_, camera, "background") + e.what());
+  }
   std::vector<cv::Mat> frames;
   cv::Mat f;
   for (int i = 0; (max_frames <= 0 || i < max_frames) && source->read(i, f); ++i) {

@@ -1,7 +1,8 @@
 #include "hulltrack/frame_source.hpp"
 
 #include <algorithm>
-#include <cstdio>
+#include <cctype>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -83,7 +84,9 @@ class VideoSource : public FrameSource {
  private:
   void reopen() {
     capture_.release();
-    if (!capture_.open(path_, cv::CAP_ANY) || !capture_.isOpened())
+    // FFmpeg alone: the other backends take a '%' in the name for an image pattern, and
+    // print lines of their own when they cannot open a file.
+    if (!capture_.open(path_, cv::CAP_FFMPEG) || !capture_.isOpened())
       throw Error(path_ + ": cannot be opened as a video");
     next_ = 0;
   }
@@ -96,23 +99,63 @@ class VideoSource : public FrameSource {
 
 }  // namespace
 
+std::optional<FramePattern> FramePattern::parse(const std::string& path) {
+  // The file name is what follows the last '/'; the directories before it are literal.
+  const std::size_t slash = path.rfind('/');
+  const std::size_t name = slash == std::string::npos ? 0 : slash + 1;
+  const std::size_t percent = path.find('%', name);
+  if (percent == std::string::npos || path.find('%', percent + 1) != std::string::npos)
+    return std::nullopt;
+  std::size_t k = percent + 1;
+  int width = 0;
+  if (k < path.size() && path[k] == '0') {
+    // %0Nd: N of 1 or 2 digits (a frame number has at most 10).
+    std::size_t digits = 0;
+    for (++k; k < path.size() && std::isdigit(static_cast<unsigned char>(path[k])); ++k)
+      width = width * 10 + (path[k] - '0'), ++digits;
+    if (digits == 0 || digits > 2 || width == 0) return std::nullopt;
+  }
+  if (k >= path.size() || path[k] != 'd') return std::nullopt;
+  FramePattern p;
+  p.prefix = path.substr(0, percent);
+  p.suffix = path.substr(k + 1);
+  p.width = width;
+  return p;
+}
+
+std::string FramePattern::name(int index) const {
+  std::string number = std::to_string(index);
+  if (int(number.size()) < width) number.insert(0, std::size_t(width) - number.size(), '0');
+  return prefix + number + suffix;
+}
+
 std::unique_ptr<FrameSource> FrameSource::open(const std::string& path) {
   namespace fs = std::filesystem;
-  if (path.find('%') != std::string::npos) {
+  if (path.empty()) throw Error("a frame source path is empty");
+  if (const std::optional<FramePattern> pattern = FramePattern::parse(path)) {
     std::vector<std::string> files;
-    for (int i = 0;; ++i) {
-      char name[4096];
-      std::snprintf(name, sizeof name, path.c_str(), i);
-      if (!fs::exists(name)) {
+    for (int i = 0; i < std::numeric_limits<int>::max(); ++i) {
+      std::string name = pattern->name(i);
+      if (!fs::is_regular_file(name)) {
         if (i == 0) continue;  // patterns may start at 0 or 1
         break;
       }
-      files.push_back(name);
+      files.push_back(std::move(name));
     }
-    if (files.empty()) throw Error(path + ": no image matches this pattern");
+    if (files.empty())
+      throw Error(path + ": no image matches this pattern (" + pattern->name(0) + " and " +
+                  pattern->name(1) + " do not exist)");
     return std::make_unique<ImageListSource>(path, std::move(files));
   }
-  if (!fs::exists(path)) throw Error(path + ": does not exist");
+  std::error_code ec;
+  if (!fs::exists(path, ec)) {
+    const std::size_t slash = path.rfind('/');
+    if (path.find('%', slash == std::string::npos ? 0 : slash + 1) != std::string::npos)
+      throw Error(path +
+                  ": does not exist (a frame pattern has one %d or %0Nd in the file name, "
+                  "e.g. frames/%06d.png; any other '%' is part of the name)");
+    throw Error(path + ": does not exist");
+  }
   if (fs::is_directory(path)) {
     std::vector<std::string> files;
     for (const auto& e : fs::directory_iterator(path))
