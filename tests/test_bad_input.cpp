@@ -99,5 +99,86 @@ TEST(BadInput, PercentInAPathIsNeverAFormat) {
   EXPECT_TRUE(fs::exists(dir / "take%s" / "run" / "report.json")) << log;
 }
 
+// --- Outputs: checked before the work, never mixed with an earlier command's.
+
+// Entries of `dir` whose name holds ".hulltrack-" (staging left behind).
+int stagingLeft(const fs::path& dir) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(dir))
+    n += e.path().filename().string().find(".hulltrack-") != std::string::npos;
+  return n;
+}
+
+TEST(BadInput, RunAndSynthNeverMixOldOutputsWithNew) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  const fs::path dir = test::tempDir();
+  const fs::path manifest = smallDataset(dir / "ds");
+  const std::string motion = q(test::dataRoot() / "mocap" / "cmu_131_01_metres.bvh");
+  // synth into an existing dataset: refused; with --force the old frames past the new end
+  // are gone.
+  const std::string synth = "synth --quiet --motion " + motion + " --empty-frames 5 --out " +
+                            q(dir / "ds") + " --hold 0.2 --blend 0.1 --frames 0:10";
+  expectRefused(synth, "is not empty");
+  std::string log;
+  ASSERT_EQ(test::runCli(synth + " --force", &log), 0) << log;
+  const auto truth = readJson(dir / "ds" / "truth" / "joints.json");
+  int pngs = 0;
+  for (const auto& e : fs::directory_iterator(dir / "ds" / "cam1")) pngs += e.is_regular_file();
+  EXPECT_EQ(std::size_t(pngs), truth["frames"].size());
+  EXPECT_LT(pngs, 14);
+
+  // run --out: a finished run's directory is refused; --force replaces it whole, so a
+  // new run without a skeleton (exit 2) leaves no motion.bvh, eval.json or truth.json.
+  const fs::path out = dir / "run";
+  ASSERT_EQ(test::runCli("run --quick --quiet --out " + q(out), &log), 0) << log;
+  ASSERT_TRUE(fs::exists(out / "motion.bvh"));
+  const std::string run = "run --quick --quiet --cpu " + q(manifest) + " --out " + q(out);
+  expectRefused(run, "--out " + out.string());
+  EXPECT_TRUE(fs::exists(out / "motion.bvh"));  // refused before anything was touched
+  EXPECT_EQ(test::runCli(run + " --force", &log), 2) << log;
+  for (const char* stale : {"motion.bvh", "eval.json", "truth.json"})
+    EXPECT_FALSE(fs::exists(out / stale)) << stale;
+  EXPECT_TRUE(fs::exists(out / "joints.json"));
+  // --force never deletes what hulltrack did not write.
+  std::ofstream(out / "notes.txt") << "mine";
+  expectRefused(run + " --force", "notes.txt");
+  EXPECT_TRUE(fs::exists(out / "notes.txt"));
+  EXPECT_EQ(stagingLeft(dir), 0);
+}
+
+TEST(BadInput, OutputPathsAreCheckedBeforeTheWork) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  const fs::path dir = test::tempDir();
+  const fs::path manifest = smallDataset(dir / "ds");
+  const fs::path file = dir / "existing_file";
+  std::ofstream(file) << "x";
+  const std::string motion = q(test::dataRoot() / "mocap" / "cmu_131_01_metres.bvh");
+  for (const std::string& command :
+       {std::string("run --quick --quiet --out "), "hull --cpu " + q(manifest) + " --out ",
+        "synth --quiet --motion " + motion + " --out ",
+        "silhouettes --cpu --background " + q(dir / "ds" / "cam1" / "background") + " --input " +
+            q(dir / "ds" / "cam1") + " --out ",
+        "eval " + q(dir / "ds" / "truth" / "joints.json") + " --truth " + q(dir / "ds") +
+            " --out "})
+    expectRefused(command + q(file), "is a file, not a directory");
+  expectRefused("bench --quick --quiet --json /proc/x", "--json /proc/x");
+  expectRefused("bench --quick --quiet --json " + q(dir), "is a directory");
+  expectRefused("rig --out /proc/nowhere/rig.yml", "/proc/nowhere/rig.yml");
+  expectRefused("calibrate convert --from " + q(dir / "ds" / "rig.yml") + " --to /proc/x.yml",
+                "--to /proc/x.yml");
+  expectRefused("hull --cpu " + q(manifest) + " --out /proc/hull", "--out /proc/hull");
+  // A command that fails after the check leaves neither the directory nor its staging.
+  expectRefused("hull --cpu " + q(manifest) + " --frame 999 --out " + q(dir / "h"), "frame 999");
+  EXPECT_FALSE(fs::exists(dir / "h"));
+  EXPECT_EQ(stagingLeft(dir), 0);
+  // eval's outputs too: a second eval into the same directory is refused.
+  const std::string eval = "eval " + q(dir / "ds" / "truth" / "joints.json") + " --truth " +
+                           q(dir / "ds") + " --no-plots --out " + q(dir / "e");
+  std::string log;
+  ASSERT_EQ(test::runCli(eval, &log), 0) << log;
+  expectRefused(eval, "is not empty");
+  EXPECT_EQ(test::runCli(eval + " --force", &log), 0) << log;
+}
+
 }  // namespace
 }  // namespace hulltrack

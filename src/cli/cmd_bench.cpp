@@ -12,6 +12,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
+#include "cli/output.hpp"
 #include "cli/progress.hpp"
 #include "hulltrack/error.hpp"
 #include "hulltrack/pipeline.hpp"
@@ -106,6 +107,8 @@ std::pair<std::string, double> largestStage(const StageTimes& s) {
 }
 
 void runBench(const BenchArgs& a) {
+  std::optional<OutputFile> json;  // checked before any work
+  if (!a.json.empty()) json.emplace(a.json, "--json");
   // Frames rendered up front so that the timed loop starts from frames in host memory. The
   // short standard scene: its walker stays inside the bench box from the T-pose on (the
   // full 4 s walk starts with an arm outside it, where nothing is acquired); the full
@@ -282,10 +285,12 @@ void runBench(const BenchArgs& a) {
         all.stealPercent(),
         all.stealPercent() >= 5 ? " (the figures read low: the machine was starved)" : "");
   }
-  if (!a.json.empty()) {
-    std::ofstream out(a.json);
-    if (!out) throw Error(a.json + ": cannot be written");
+  if (json) {
+    std::ofstream out(json->path());
     out << report.dump(2) << "\n";
+    out.close();
+    if (!out) throw Error("--json " + a.json + ": cannot be written");
+    json->commit();
     fmt::print("wrote {}\n", a.json);
   }
 }

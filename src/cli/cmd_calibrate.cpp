@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/output.hpp"
 #include "cli/progress.hpp"
 #include "hulltrack/calibration.hpp"
 #include "hulltrack/error.hpp"
@@ -91,6 +92,7 @@ void addIntrinsics(CLI::App& parent) {
       ->capture_default_str();
   cmd->callback([a] {
     const auto start = Clock::now();
+    checkOutputFile(a->out, "--out");  // before the minutes of detection
     const BoardSpec board = BoardSpec::parse(a->board);
     auto source = FrameSource::open(a->input);
     IntrinsicsOptions options;
@@ -163,6 +165,8 @@ void addExtrinsics(CLI::App& parent) {
       ->capture_default_str();
   cmd->callback([a] {
     const auto start = Clock::now();
+    // Before the work (an EasyMocap folder that exists takes intri.yml and extri.yml).
+    if (!std::filesystem::is_directory(a->out)) checkOutputFile(a->out, "--out");
     const BoardSpec board = BoardSpec::parse(a->board);
     const double units = tomlUnits(a->toml_units);
     Rig rig;
@@ -238,6 +242,7 @@ void addConvert(CLI::App& parent) {
       ->capture_default_str();
   cmd->callback([a] {
     const double units = tomlUnits(a->toml_units);
+    if (!std::filesystem::is_directory(a->to)) checkOutputFile(a->to, "--to");
     std::vector<std::string> warnings;
     const Rig rig =
         loadCalibration(a->from, parseCalibrationFormat(a->from_format), units, &warnings);

@@ -2,6 +2,7 @@
 #include <fmt/core.h>
 
 #include "cli/commands.hpp"
+#include "cli/output.hpp"
 #include "hulltrack/error.hpp"
 #include "hulltrack/evaluation.hpp"
 
@@ -13,7 +14,7 @@ void addEvalCommand(CLI::App& app) {
   struct Args {
     std::string result, truth, out, plot_joint = "right_shoulder", plot_axis = "y";
     double lost_threshold = 0.10;
-    bool motion_only = false, no_plots = false;
+    bool motion_only = false, no_plots = false, force = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("RESULT", a->result, "Tracked joint file (.json or .csv)")
@@ -24,7 +25,10 @@ void addEvalCommand(CLI::App& app) {
       ->required()
       ->check(CLI::ExistingPath);
   cmd->add_option("--out", a->out,
-                  "Directory for eval.json and the plots (default: beside RESULT)");
+                  "Directory for eval.json and the plots, new or empty (default: eval beside "
+                  "RESULT)");
+  cmd->add_flag("--force", a->force,
+                "Replace the outputs of an earlier hulltrack command in a non-empty --out");
   cmd->add_option("--plot-joint", a->plot_joint, "Joint of the coordinate plot")
       ->capture_default_str();
   cmd->add_option("--plot-axis", a->plot_axis, "Axis of the coordinate plot")
@@ -41,6 +45,10 @@ void addEvalCommand(CLI::App& app) {
     for (int j = 0; j < kJointCount; ++j)
       if (kJointNames[j] == a->plot_joint) joint = j;
     if (joint < 0) throw Error("--plot-joint '" + a->plot_joint + "' is not a joint name");
+    OutputDir output(a->out.empty()
+                         ? (std::filesystem::path(a->result).parent_path() / "eval").string()
+                         : a->out,
+                     a->force, "eval");
     const JointTrack result = readJointFile(a->result);
     const JointTrack truth = readTruth(a->truth);
     EvaluationOptions options;
@@ -48,15 +56,16 @@ void addEvalCommand(CLI::App& app) {
     options.motion_only = a->motion_only;
     const Evaluation e = evaluateJoints(result, truth, options);
     fmt::print("{}", formatEvaluationTable(e));
-    const std::filesystem::path out = a->out.empty()
-                                          ? std::filesystem::path(a->result).parent_path() / "eval"
-                                          : std::filesystem::path(a->out);
+    const std::filesystem::path& out = output.dir();
     writeEvaluationJson(e, out / "eval.json");
-    fmt::print("wrote {}\n", (out / "eval.json").string());
+    std::vector<std::string> files = {"eval.json"};
     if (!a->no_plots)
       for (const auto& f : writeEvaluationPlots(e, result, truth, static_cast<Joint>(joint),
                                                 a->plot_axis[0] - 'x', out))
-        fmt::print("wrote {}\n", f.string());
+        files.push_back(f.filename().string());
+    output.commit();
+    for (const std::string& f : files)
+      fmt::print("wrote {}\n", (std::filesystem::path(output.name()) / f).string());
   });
 }
 

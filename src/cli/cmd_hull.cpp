@@ -9,6 +9,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
+#include "cli/output.hpp"
 #include "hulltrack/calibration.hpp"
 #include "hulltrack/dataset_reader.hpp"
 #include "hulltrack/error.hpp"
@@ -23,10 +24,11 @@ struct HullArgs {
   int frame = 0;
   int min_cameras = 0;
   int background_frames = 0;
-  bool cpu = false;
+  bool cpu = false, force = false;
 };
 
 void runHull(const HullArgs& a) {
+  OutputDir output(a.out, a.force, "hull");  // checked before any work
   Dataset dataset = loadDataset(a.dataset);
   if (!a.rig.empty()) {
     // Another calibration of the same cameras (e.g. from `hulltrack calibrate
@@ -73,8 +75,7 @@ void runHull(const HullArgs& a) {
     throw Error(fmt::format("frame {} is past the end of the dataset's videos", a.frame));
   const SensorFrame& result = sensor.process(frames);
 
-  const std::filesystem::path out(a.out);
-  std::filesystem::create_directories(out);
+  const std::filesystem::path& out = output.dir();
   nlohmann::json report;
   report["dataset"] = a.dataset;
   if (!a.rig.empty()) report["rig"] = a.rig;
@@ -110,8 +111,9 @@ void runHull(const HullArgs& a) {
                           {"readback", t.readback_ms}, {"total", t.total_ms}};
   writePly(out / "voxels.ply", result.voxels.positions);
   std::ofstream(out / "hull.json") << report.dump(2) << "\n";
-  fmt::print("{} voxels, mean IoU {:.3f}; wrote {}\n", result.voxels.size(),
-             report["mean_iou"].get<double>(), (out / "hull.json").string());
+  output.commit();
+  fmt::print("{} voxels, mean IoU {:.3f}; wrote the masks, voxels.ply and hull.json to {}\n",
+             result.voxels.size(), report["mean_iou"].get<double>(), output.name());
 }
 
 }  // namespace
@@ -129,7 +131,9 @@ void addHullCommand(CLI::App& app) {
   cmd->add_option("--frame", a->frame, "Frame to carve")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--out", a->out, "Output directory")->required();
+  cmd->add_option("--out", a->out, "Output directory, new or empty")->required();
+  cmd->add_flag("--force", a->force,
+                "Replace the outputs of an earlier hulltrack command in a non-empty --out");
   cmd->add_option("--device", a->device, "Vulkan device: name substring or index");
   cmd->add_flag("--cpu", a->cpu, "Run the CPU twins instead of the GPU shaders");
   cmd->add_option("--min-cameras", a->min_cameras,

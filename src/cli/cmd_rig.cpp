@@ -2,6 +2,7 @@
 #include <fmt/core.h>
 
 #include "cli/commands.hpp"
+#include "cli/output.hpp"
 #include "hulltrack/rig.hpp"
 
 namespace hulltrack::cli {
@@ -15,6 +16,7 @@ void addRigCommand(CLI::App& app) {
       ->check(CLI::Range(1, 64));
   cmd->add_option("--out", *out, "Rig file to write (.yml, .xml or .json)")->required();
   cmd->callback([=] {
+    checkOutputFile(*out, "--out");
     const Rig rig = makeBenchRig(*cameras);
     saveRig(rig, *out);
     fmt::print("wrote {} cameras to {}\n", rig.size(), *out);

@@ -14,6 +14,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
+#include "cli/output.hpp"
 #include "cli/progress.hpp"
 #include "hulltrack/error.hpp"
 #include "hulltrack/pipeline.hpp"
@@ -34,6 +35,7 @@ struct RunArgs {
   double noise = 0;
   int background_frames = 0;
   bool cpu = false, quick = false, quiet = false, shadows = false, rigid_torso = false;
+  bool force = false;
   PipelineFlags pipeline;
 };
 
@@ -202,6 +204,10 @@ int runCommand(const RunArgs& a) {
   if (a.bvh_units != "m" && a.bvh_units != "cm")
     throw Error("--bvh-units '" + a.bvh_units + "': expected m or cm");
   const bool builtin = a.dataset.empty();
+  // The output directory, checked before any work; written whole or not at all.
+  const bool write = !builtin || !a.out.empty();
+  std::optional<OutputDir> output;
+  if (write) output.emplace(a.out.empty() ? "hulltrack_run" : a.out, a.force, "run");
   PipelineOptions options;
   options.voxel_size = parseVoxelSize(a.voxel);
   options.background_frames = a.background_frames;
@@ -282,13 +288,11 @@ int runCommand(const RunArgs& a) {
   }
   pipeline.learnBackground(*source);
 
-  const bool write = !builtin || !a.out.empty();
-  const fs::path out = a.out.empty() ? fs::path("hulltrack_run") : fs::path(a.out);
+  const fs::path out = output ? output->dir() : fs::path();
   const std::set<int> overlays = parseFrameList(a.overlays, count);
   const std::set<int> ply = parseFrameList(a.ply, count);
   if ((!overlays.empty() || !ply.empty()) && !write)
     throw Error("--overlays and --ply need --out with the built-in scene");
-  if (write) fs::create_directories(out);
   if (!overlays.empty()) fs::create_directories(out / "overlays");
 
   ProgressBar progress(!a.quiet, "run");
@@ -327,6 +331,10 @@ int runCommand(const RunArgs& a) {
   };
   const PipelineResult result = pipeline.run(*source, callbacks);
   progress.finish();
+  // Stopped at its first frame: nothing to keep, and the input is at fault (a frame the
+  // sensor refuses); no outputs are written.
+  if (!result.error.empty() && result.frames.empty())
+    throw Error("stopped at the first frame, " + result.error);
 
   std::optional<Evaluation> evaluation;
   if (truth && result.acquired()) evaluation = evaluate(result, *truth);
@@ -336,6 +344,7 @@ int runCommand(const RunArgs& a) {
     if (last_voxels_frame >= 0) writePly(out / "voxels.ply", last_voxels);
     // The built-in scene's truth, so that `hulltrack eval` can compare it again later.
     if (builtin) writeJointFile(*truth, out / "truth.json");
+    output->commit();
   }
   printSummary(result);
   fmt::print("{}\n", result.acquisitionReport());
@@ -346,12 +355,13 @@ int runCommand(const RunArgs& a) {
                100 * evaluation->lost_threshold_m);
   }
   if (write)
-    fmt::print(
-        "wrote joints.json, joints.csv{}, report.json{}{}{} and voxels.ply (frame {}) to {}\n",
-        result.acquired() ? ", motion.bvh" : "", evaluation ? ", eval.json" : "",
-        builtin ? ", truth.json" : "",
-        written.empty() ? "" : fmt::format(" and {} overlay/PLY files", written.size()),
-        last_voxels_frame, out.string());
+    fmt::print("wrote joints.json, joints.csv{}, report.json{}{}{}{} to {}\n",
+               result.acquired() ? ", motion.bvh" : "", evaluation ? ", eval.json" : "",
+               builtin ? ", truth.json" : "",
+               last_voxels_frame >= 0 ? fmt::format(", voxels.ply (frame {})", last_voxels_frame)
+                                      : std::string(),
+               written.empty() ? "" : fmt::format(" and {} overlay/PLY files", written.size()),
+               output->name());
   if (!result.error.empty()) {
     fmt::print(stderr, "error: stopped early at {}; the outputs hold the {} frames before it\n",
                result.error, result.frames.size());
@@ -393,8 +403,11 @@ void addRunCommand(CLI::App& app) {
                   "always uses the full resolution")
       ->capture_default_str();
   cmd->add_option("--out", a->out,
-                  "Output directory (default hulltrack_run for a dataset; the built-in "
-                  "scene writes nothing without it)");
+                  "Output directory, new or empty (default hulltrack_run for a dataset; the "
+                  "built-in scene writes nothing without it)");
+  cmd->add_flag("--force", a->force,
+                "Replace the outputs of an earlier hulltrack command in a non-empty --out "
+                "(refused when it holds anything else)");
   cmd->add_option("--device", a->device, "Vulkan device: name substring or index");
   cmd->add_flag("--cpu", a->cpu, "Run the sensor's CPU twins instead of the GPU shaders");
   cmd->add_flag("--quick", a->quick,

@@ -13,6 +13,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
+#include "cli/output.hpp"
 #include "hulltrack/background.hpp"
 #include "hulltrack/error.hpp"
 #include "hulltrack/frame_source.hpp"
@@ -24,7 +25,7 @@ namespace {
 
 struct SilhouetteArgs {
   std::string background, input, out, frames = "0:", background_frames = "0:", device;
-  bool cpu = false, no_cleanup = false;
+  bool cpu = false, no_cleanup = false, force = false;
   BackgroundOptions background_options;
   CleanupOptions cleanup;
 };
@@ -42,6 +43,7 @@ void runSilhouettes(const SilhouetteArgs& a) {
   std::string why;
   if (!a.background_options.isValid(&why)) throw Error(why);
   if (!a.cleanup.isValid(&why)) throw Error(why);
+  OutputDir output(a.out, a.force, "silhouettes");  // checked before any work
 
   auto background = FrameSource::open(a.background);
   auto input = FrameSource::open(a.input);
@@ -80,8 +82,7 @@ void runSilhouettes(const SilhouetteArgs& a) {
              bg_first + int(empty.size()) - 1, a.background, sizeText(background->size()));
   empty.clear();
 
-  const std::filesystem::path out(a.out);
-  std::filesystem::create_directories(out);
+  const std::filesystem::path& out = output.dir();
   using Clock = std::chrono::steady_clock;
   double stage_ms = 0, cleanup_ms = 0;
   int written = 0;
@@ -109,6 +110,7 @@ void runSilhouettes(const SilhouetteArgs& a) {
       fmt::print("frame {} ({}{}): {} foreground pixels\n", i, written,
                  total > 0 ? fmt::format("/{}", total) : std::string(), cv::countNonZero(mask));
   }
+  output.commit();
   fmt::print("wrote {} masks to {} ({:.2f} ms background + {:.2f} ms cleanup per frame)\n", written,
              a.out, stage_ms / written, cleanup_ms / written);
 }
@@ -124,7 +126,10 @@ void addSilhouettesCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--input", a->input, "Frames to segment: video, image folder or printf pattern")
       ->required();
-  cmd->add_option("--out", a->out, "Folder for the masks (000000.png, ...)")->required();
+  cmd->add_option("--out", a->out, "Folder for the masks (000000.png, ...), new or empty")
+      ->required();
+  cmd->add_flag("--force", a->force,
+                "Replace the outputs of an earlier hulltrack command in a non-empty --out");
   cmd->add_option("--frames", a->frames, "Input frames A:B (B exclusive; A: = to the end)")
       ->capture_default_str();
   cmd->add_option("--background-frames", a->background_frames,

@@ -7,6 +7,7 @@
 
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
+#include "cli/output.hpp"
 #include "cli/progress.hpp"
 #include "hulltrack/bvh.hpp"
 #include "hulltrack/dataset.hpp"
@@ -48,7 +49,7 @@ void addSynthCommand(CLI::App& app) {
     double bvh_scale = 1, fps = 30, noise = 0, hold = 1.0, blend = 0.5;
     int cameras = 4, empty_frames = 30;
     std::uint64_t seed = 1;
-    bool shadows = false, no_centre = false, quiet = false;
+    bool shadows = false, no_centre = false, quiet = false, force = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--motion", a->motion, "BVH motion file")->required()->check(CLI::ExistingFile);
@@ -87,7 +88,9 @@ void addSynthCommand(CLI::App& app) {
   cmd->add_flag("--no-centre", a->no_centre,
                 "Keep the BVH's own horizontal position instead of centring it on the rig");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
-  cmd->add_option("--out", a->out, "Dataset directory to write")->required();
+  cmd->add_option("--out", a->out, "Dataset directory to write, new or empty")->required();
+  cmd->add_flag("--force", a->force,
+                "Replace the dataset an earlier hulltrack command wrote in a non-empty --out");
   cmd->callback([a] {
     const Bvh bvh = readBvh(a->motion, a->bvh_scale);
     const JointRoles roles =
@@ -119,6 +122,7 @@ void addSynthCommand(CLI::App& app) {
     applySceneBackground(a->background, rig, options);
 
     const SyntheticScene scene(bvh, roles, rig, options);
+    OutputDir output(a->out, a->force, "synth");  // checked before the rendering
     DatasetWriteOptions write;
     // The capture volume: the bench box [-1,1] x [-1,1] x [0,2] (2 m up from the floor),
     // about the rig's focus, where the motion is centred.
@@ -128,8 +132,9 @@ void addSynthCommand(CLI::App& app) {
     write.volume_max = Eigen::Vector3d(focus.x() + 1, focus.y() + 1, z_down ? 0 : 2);
     ProgressBar progress(!a->quiet, "rendering");
     const auto start = std::chrono::steady_clock::now();
-    writeSyntheticDataset(scene, a->out, write, std::ref(progress));
+    writeSyntheticDataset(scene, output.dir(), write, std::ref(progress));
     progress.finish();
+    output.commit();
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     fmt::print(
