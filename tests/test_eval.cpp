@@ -1,4 +1,5 @@
 // Joint files and the ground-truth comparison.
+#include <fmt/core.h>
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -114,9 +115,16 @@ TEST(Eval, JointFilesRoundTripAsJsonAndCsv) {
     }
   }
   // Bad files name the file and the place.
-  std::ofstream(dir / "bad.csv")
-      << "frame,time,right_shoulder_x,right_shoulder_y,right_shoulder_z\n"
-         "0,0,1,2,3\n1,0.03,1,x,3\n";
+  // (Every joint has its columns: a file without them is refused before its numbers.)
+  {
+    std::string header = "frame,time", row0 = "0,0", row1 = "1,0.03";
+    for (auto n : kJointNames) {
+      header += fmt::format(",{0}_x,{0}_y,{0}_z", n);
+      row0 += ",1,2,3";
+      row1 += n == kJointNames[0] ? ",1,x,3" : ",1,2,3";
+    }
+    std::ofstream(dir / "bad.csv") << header << "\n" << row0 << "\n" << row1 << "\n";
+  }
   try {
     readJointFile(dir / "bad.csv");
     FAIL() << "no error";

@@ -17,7 +17,10 @@
 // Joint file, CSV: a header line, one line per frame:
 //   frame,time,right_shoulder_x,right_shoulder_y,right_shoulder_z,...,head_z[,<extra>_x,...]
 // Empty or "nan" fields mark a joint not tracked in that frame. Readers find the columns by
-// name, so columns may come in any order and unknown ones are ignored.
+// name, so columns may come in any order. Every joint above must be in a file (JSON:
+// once in "joints"; CSV: its _x, _y and _z); a name that is no joint, a joint listed
+// twice, a CSV column that is not frame, time, phase or one of an (extra) joint's three
+// coordinates, is refused, naming it.
 #include <Eigen/Core>
 #include <array>
 #include <filesystem>
@@ -39,6 +42,9 @@ struct JointFrame {
 
 struct JointTrack {
   double fps = 30;
+  // False when a file did not say its rate (JSON without "fps", CSV without two "time"s):
+  // `fps` is then the default, and evaluateJoints does not compare it.
+  bool fps_known = true;
   std::vector<std::string> extra_joint_names;
   std::vector<JointFrame> frames;  // increasing index
 };
@@ -80,7 +86,9 @@ struct EvaluationOptions {
   bool motion_only = false;
 };
 
-// Compares a result with the truth, frame by frame by index.
+// Compares a result with the truth, frame by frame by index. Throws hulltrack::Error when
+// both give their frame rate and the rates differ (index k would be another moment), or
+// when no frame matches.
 Evaluation evaluateJoints(const JointTrack& result, const JointTrack& truth,
                           const EvaluationOptions& options = {});
 // The table of the paper's Table 1 style, as printable text.

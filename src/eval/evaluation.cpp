@@ -15,6 +15,12 @@ namespace hulltrack {
 Evaluation evaluateJoints(const JointTrack& result, const JointTrack& truth,
                           const EvaluationOptions& options) {
   if (!(options.lost_threshold_m > 0)) throw Error("eval: the lost threshold must be positive");
+  if (result.fps_known && truth.fps_known &&
+      !(std::abs(result.fps - truth.fps) <= 1e-3 * std::max(result.fps, truth.fps)))
+    throw Error(fmt::format(
+        "eval: the result is at {:g} fps and the truth at {:g} fps; frames are matched by "
+        "index, so both must be at one rate",
+        result.fps, truth.fps));
   Evaluation e;
   e.lost_threshold_m = options.lost_threshold_m;
   std::map<int, const JointFrame*> by_index;

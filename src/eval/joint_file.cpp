@@ -1,6 +1,7 @@
 // Joint files: JSON and CSV (format in include/hulltrack/evaluation.hpp).
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -44,6 +45,19 @@ Eigen::Vector3d readPoint(const json& j, const fs::path& path, const std::string
   return p;
 }
 
+// "right_shoulder, left_shoulder, ..., head", for messages.
+std::string jointNameList() {
+  std::string s;
+  for (auto n : kJointNames) s += (s.empty() ? "" : ", ") + std::string(n);
+  return "the joints are " + s;
+}
+
+int jointIndex(const std::string& name) {
+  for (int r = 0; r < kJointCount; ++r)
+    if (kJointNames[r] == name) return r;
+  return -1;
+}
+
 JointTrack readJson(const fs::path& path) {
   std::ifstream in(path);
   if (!in) throw Error(path.string() + ": cannot be opened");
@@ -59,6 +73,7 @@ JointTrack readJson(const fs::path& path) {
   if (j.contains("units") && j["units"] != "metres")
     throw Error(path.string() + ": field 'units' must be \"metres\"");
   JointTrack track;
+  track.fps_known = j.contains("fps");
   if (j.contains("fps")) {
     if (!j["fps"].is_number() || !(j["fps"].get<double>() > 0))
       throw Error(path.string() + ": field 'fps' must be a positive number");
@@ -73,8 +88,24 @@ JointTrack readJson(const fs::path& path) {
     if (!j["joints"][k].is_string())
       throw Error(path.string() + ": field 'joints': names must be strings");
     const std::string name = j["joints"][k].get<std::string>();
+    const int r = jointIndex(name);
+    if (r < 0)
+      throw Error(
+          fmt::format("{}: field 'joints': '{}' is not a joint name ({}; other joints "
+                      "go in \"extra_joints\")",
+                      path.string(), name, jointNameList()));
+    if (column[r] >= 0)
+      throw Error(fmt::format("{}: field 'joints': '{}' is listed twice (entries {} and {})",
+                              path.string(), name, column[r], k));
+    column[r] = static_cast<int>(k);
+  }
+  {
+    std::string missing;
     for (int r = 0; r < kJointCount; ++r)
-      if (kJointNames[r] == name) column[r] = static_cast<int>(k);
+      if (column[r] < 0) missing += (missing.empty() ? "" : ", ") + std::string(kJointNames[r]);
+    if (!missing.empty())
+      throw Error(path.string() + ": field 'joints' lacks " + missing +
+                  " (a joint file lists every joint; one not tracked in a frame is null there)");
   }
   if (j.contains("extra_joints")) {
     for (const json& n : j["extra_joints"]) {
@@ -141,7 +172,10 @@ JointTrack readCsv(const fs::path& path) {
   if (!std::getline(in, line)) throw Error(path.string() + ": empty file (expected a header)");
   const std::vector<std::string> header = splitCsv(line);
   std::map<std::string, int> col;
-  for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = static_cast<int>(i);
+  for (std::size_t i = 0; i < header.size(); ++i)
+    if (!col.emplace(header[i], static_cast<int>(i)).second)
+      throw Error(fmt::format("{}:1: column '{}' appears twice (columns {} and {})", path.string(),
+                              header[i], col[header[i]] + 1, i + 1));
   if (!col.count("frame")) throw Error(path.string() + ":1: header needs a 'frame' column");
   std::array<std::array<int, 3>, kJointCount> joint_col;
   bool any = false;
@@ -164,6 +198,28 @@ JointTrack readCsv(const fs::path& path) {
     track.extra_joint_names.push_back(base);
     extra_col.push_back({col[h], col[base + "_y"], col[base + "_z"]});
   }
+  // Every other column is a mistake (a misspelt joint would otherwise be dropped unseen).
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    const std::string& h = header[i];
+    if (h == "frame" || h == "time" || h == "phase") continue;
+    bool used = false;
+    for (const auto& c : joint_col) used |= std::find(c.begin(), c.end(), int(i)) != c.end();
+    for (const auto& c : extra_col) used |= std::find(c.begin(), c.end(), int(i)) != c.end();
+    if (!used)
+      throw Error(
+          fmt::format("{}:1: column {} '{}' is not frame, time, phase or a joint's "
+                      "_x/_y/_z ({}; an extra joint needs all three)",
+                      path.string(), i + 1, h, jointNameList()));
+  }
+  std::string missing;
+  for (int r = 0; r < kJointCount; ++r)
+    for (int a = 0; a < 3; ++a)
+      if (joint_col[r][a] < 0)
+        missing += (missing.empty() ? "" : ", ") + std::string(kJointNames[r]) + "_" + "xyz"[a];
+  if (!missing.empty())
+    throw Error(path.string() + ":1: header lacks " + missing +
+                " (a joint file has every joint's _x, _y and _z; one not tracked in a frame is "
+                "empty there)");
   int number = 1;
   auto parse = [&](const std::string& text, bool* missing) {
     *missing = text.empty() || text == "nan" || text == "NaN";
@@ -209,7 +265,9 @@ JointTrack readCsv(const fs::path& path) {
     track.frames.push_back(std::move(jf));
   }
   // The frame rate from the time column when it has two frames.
+  track.fps_known = false;
   if (track.frames.size() >= 2 && col.count("time")) {
+    track.fps_known = true;
     const JointFrame& a = track.frames.front();
     const JointFrame& b = track.frames.back();
     if (b.time > a.time) track.fps = (b.index - a.index) / (b.time - a.time);
