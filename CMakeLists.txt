@@ -15,6 +15,7 @@ option(HULLTRACK_BUILD_BENCH "Build the Google Benchmark programs" ON)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(EmbedShaders)
+include(Sanitizers)  # HULLTRACK_SANITIZE, HULLTRACK_BUILD_FUZZERS
 
 find_package(Threads REQUIRED)
 find_package(Vulkan REQUIRED)
@@ -36,6 +37,9 @@ endif()
 if(HULLTRACK_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+if(HULLTRACK_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Package like a library: find_package(hulltrack) then link hulltrack::hulltrack.

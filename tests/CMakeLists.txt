@@ -12,10 +12,13 @@ add_dependencies(hulltrack_tests hulltrack_cli)
 
 include(GoogleTest)
 # Validation layer on in every test: the GPU context turns each validation message
-# into a test failure (see test_support.hpp).
+# into a test failure (see test_support.hpp). In a sanitizer build the run-times' options
+# and suppressions come with it (cmake/Sanitizers.cmake).
+set(HULLTRACK_TEST_ENV "HULLTRACK_VALIDATION=1" "HULLTRACK_DATA=${PROJECT_SOURCE_DIR}/../shared/data"
+    ${HULLTRACK_SANITIZER_ENV})
 gtest_discover_tests(hulltrack_tests
   DISCOVERY_TIMEOUT 60
-  PROPERTIES ENVIRONMENT "HULLTRACK_VALIDATION=1;HULLTRACK_DATA=${PROJECT_SOURCE_DIR}/../shared/data"
+  PROPERTIES ENVIRONMENT "${HULLTRACK_TEST_ENV}"
              TIMEOUT 600)
 
 # Package like a library: an outside project builds against the installed package.

@@ -7,11 +7,13 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 
 #include "calib/internal.hpp"
 #include "core/file_error.hpp"
+#include "core/file_storage.hpp"
 #include "hulltrack/calibration.hpp"
 #include "hulltrack/dataset.hpp"
 #include "hulltrack/error.hpp"
@@ -28,10 +30,11 @@ using detail::throwFileError;
 cv::FileStorage openStorage(const std::filesystem::path& path, int mode) {
   if (mode == cv::FileStorage::READ && !std::filesystem::exists(path))
     throwFileError(path, "", "", "file does not exist");
+  if (mode == cv::FileStorage::READ) detail::requireTextFile(path);
   cv::FileStorage fs;
   try {
     fs.open(path.string(), mode);
-  } catch (const cv::Exception& e) {
+  } catch (const std::exception& e) {  // cv::Exception, or std::length_error for some keys
     throwFileError(path, "", "",
                    std::string("cannot be opened as OpenCV FileStorage: ") + e.what());
   }
@@ -45,6 +48,7 @@ cv::Mat readMatrix(const cv::FileStorage& fs, const std::string& key,
                    std::initializer_list<int> expected_counts) {
   const cv::FileNode node = fs[key];
   if (node.empty() || node.isNone()) throwFileError(file, camera, key, "missing");
+  detail::requirePlausibleMatrixSize(node, file, camera, key);
   cv::Mat m;
   try {
     node >> m;
@@ -73,7 +77,8 @@ int readPositiveInt(const cv::FileStorage& fs, const std::string& key,
   if (node.empty() || !(node.isInt() || node.isReal()))
     throwFileError(file, camera, key, "missing or not a number");
   const double v = static_cast<double>(node);
-  if (v <= 0 || v != std::round(v)) throwFileError(file, camera, key, "must be a positive integer");
+  if (!(v > 0) || v != std::round(v) || v > std::numeric_limits<int>::max())
+    throwFileError(file, camera, key, "must be a positive integer");
   return static_cast<int>(v);
 }
 

@@ -96,7 +96,7 @@ class VideoSource : public FrameSource {
 
 }  // namespace
 
-std::unique_ptr<FrameSource> FrameSource::open(const std::string& path) {
+std::unique_ptr<FrameSource> FrameSource::open(const std::string& path) try {
   namespace fs = std::filesystem;
   if (path.find('%') != std::string::npos) {
     std::vector<std::string> files;
@@ -123,6 +123,9 @@ std::unique_ptr<FrameSource> FrameSource::open(const std::string& path) {
   }
   if (isImageFile(path)) return std::make_unique<ImageListSource>(path, std::vector{path});
   return std::make_unique<VideoSource>(path);
+} catch (const std::filesystem::filesystem_error& e) {
+  // A path the system refuses to look at (a name too long, a parent without permission).
+  throw Error(path + ": cannot be read (" + e.code().message() + ")");
 }
 
 }  // namespace hulltrack

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "core/file_error.hpp"
+#include "core/file_storage.hpp"
 #include "hulltrack/error.hpp"
 
 namespace hulltrack {
@@ -19,6 +20,7 @@ using detail::throwFileError;
 cv::Mat readMatrix(const cv::FileNode& node, const std::filesystem::path& file,
                    const std::string& camera, const std::string& field) {
   if (node.empty() || node.isNone()) throwFileError(file, camera, field, "missing");
+  detail::requirePlausibleMatrixSize(node, file, camera, field);
   cv::Mat m;
   try {
     node >> m;
@@ -78,10 +80,11 @@ void fillCamera(Camera& cam, const cv::Mat& K, const cv::Mat& dist, const cv::Ma
 
 cv::FileStorage openForRead(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path)) throwFileError(path, "", "", "file does not exist");
+  detail::requireTextFile(path);
   cv::FileStorage fs;
   try {
     fs.open(path.string(), cv::FileStorage::READ);
-  } catch (const cv::Exception& e) {
+  } catch (const std::exception& e) {  // cv::Exception, or std::length_error for some keys
     throwFileError(path, "", "", std::string("does not parse as OpenCV FileStorage: ") + e.what());
   }
   if (!fs.isOpened()) throwFileError(path, "", "", "cannot be opened as OpenCV FileStorage");

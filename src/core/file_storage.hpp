@@ -1,0 +1,48 @@
+#pragma once
+// Guards in front of OpenCV FileStorage, for the calibration-file loaders (rig.cpp,
+// calib/formats.cpp): OpenCV 4.6 crashes on some inputs a hostile or damaged file holds,
+// so these refuse them first, with the loaders' error ("FILE: camera ...: field ...").
+#include <fmt/core.h>
+
+#include <fstream>
+#include <iterator>
+#include <opencv2/core/persistence.hpp>
+#include <string>
+
+#include "core/file_error.hpp"
+
+namespace hulltrack::detail {
+
+// Throws unless `path` reads as text: FileStorage's parsers dereference a null pointer on
+// a NUL byte (its line reader stops there). Call before FileStorage::open for reading.
+inline void requireTextFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throwFileError(path, "", "", "cannot be opened");
+  const std::string bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const std::size_t nul = bytes.find('\0');
+  if (nul != std::string::npos)
+    throwFileError(path, "", "",
+                   fmt::format("holds a NUL byte at offset {}: not a text file", nul));
+}
+
+// The most entries a calibration matrix node may declare: the largest the loaders read
+// is 3x3, and reading allocates rows x cols before it checks the data against them.
+inline constexpr int kMaxMatrixEntries = 1024;
+
+// Throws when `node`, an "opencv-matrix" map, declares rows/cols that are not integers
+// or whose product exceeds kMaxMatrixEntries. Call before `node >> mat`.
+inline void requirePlausibleMatrixSize(const cv::FileNode& node, const std::filesystem::path& file,
+                                       const std::string& camera, const std::string& field) {
+  if (!node.isMap()) return;
+  const cv::FileNode rows = node["rows"], cols = node["cols"];
+  if (rows.empty() && cols.empty()) return;
+  if (!rows.isInt() || !cols.isInt())
+    throwFileError(file, camera, field, "'rows' and 'cols' must be integers");
+  const long long r = int(rows), c = int(cols);
+  if (r < 0 || c < 0 || r * c > kMaxMatrixEntries)
+    throwFileError(
+        file, camera, field,
+        fmt::format("declares a {}x{} matrix (at most {} entries)", r, c, kMaxMatrixEntries));
+}
+
+}  // namespace hulltrack::detail
