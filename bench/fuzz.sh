@@ -37,6 +37,8 @@ if [ ! -f "$build/build.ninja" ]; then
 fi
 cmake --build "$build" -j2 --target "fuzz_$name" fuzz_seeds
 
+# Scratch files (the fuzzed inputs, the sandbox) in memory when the machine has /dev/shm.
+[ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ] && export TMPDIR=/dev/shm
 work="$build/fuzz"
 rm -rf "$work/seeds/$name"
 "$build/tests/fuzz/fuzz_seeds" "$work/seeds" "$data" "$root/tests/data"

@@ -10,7 +10,9 @@
 
 #include "hulltrack/bvh.hpp"
 #include "hulltrack/calibration.hpp"
+#include "hulltrack/dataset.hpp"
 #include "hulltrack/error.hpp"
+#include "hulltrack/evaluation.hpp"
 #include "hulltrack/frame_source.hpp"
 #include "hulltrack/rig.hpp"
 #include "test_support.hpp"
@@ -141,6 +143,16 @@ TEST(FuzzFindings, FramePathTheSystemRefusesIsAnError) {
   expectError([&] { FrameSource::open(path); }, {path, "cannot be read", "File name too long"});
   expectError([&] { FrameSource::open(path.substr(0, path.size() - 11)); },
               {"cannot be read", "File name too long"});
+}
+
+// fuzz_joint_file: nlohmann json reports a number beyond double ("2002E1000") as
+// out_of_range, not parse_error, which escaped the readers' catch.
+TEST(FuzzFindings, JsonNumberBeyondADoubleIsInvalidJson) {
+  const auto joints = writeFile("joints.json", R"({"hulltrack_joints": 1, "fps": 2002E1000})");
+  expectError([&] { readJointFile(joints); }, {joints.string(), "not valid JSON", "2002E1000"});
+  expectError([&] { readTruth(joints); }, {joints.string(), "not valid JSON", "2002E1000"});
+  const auto manifest = writeFile("manifest.json", R"({"hulltrack_dataset": 1, "fps": 1e400})");
+  expectError([&] { loadDataset(manifest); }, {manifest.string(), "not valid JSON", "1e400"});
 }
 
 }  // namespace

@@ -41,7 +41,7 @@ Dataset loadDataset(const fs::path& manifest) {
   json j;
   try {
     j = json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for a number overflow
     throw Error(manifest.string() + ": not valid JSON: " + e.what());
   }
   if (!j.is_object() || !j.contains("hulltrack_dataset"))

@@ -50,7 +50,7 @@ JointTrack readJson(const fs::path& path) {
   json j;
   try {
     j = json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for a number overflow
     throw Error(path.string() + ": not valid JSON: " + e.what());
   }
   if (!j.is_object() || !j.contains("hulltrack_joints"))
@@ -285,7 +285,7 @@ JointTrack readTruth(const fs::path& path) {
     try {
       const json j = json::parse(in);
       if (j.is_object() && j.contains("hulltrack_dataset")) manifest = path;
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse_error, or out_of_range for a number overflow
       throw Error(path.string() + ": not valid JSON: " + e.what());
     }
   }
