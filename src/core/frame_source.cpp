@@ -129,7 +129,7 @@ std::string FramePattern::name(int index) const {
   return prefix + number + suffix;
 }
 
-std::unique_ptr<FrameSource> FrameSource::open(const std::string& path) {
+std::unique_ptr<FrameSource> FrameSource::open(const std::string& path) try {
   namespace fs = std::filesystem;
   if (path.empty()) throw Error("a frame source path is empty");
   if (const std::optional<FramePattern> pattern = FramePattern::parse(path)) {
@@ -166,6 +166,9 @@ std::unique_ptr<FrameSource> FrameSource::open(const std::string& path) {
   }
   if (isImageFile(path)) return std::make_unique<ImageListSource>(path, std::vector{path});
   return std::make_unique<VideoSource>(path);
+} catch (const std::filesystem::filesystem_error& e) {
+  // A path the system refuses to look at (a name too long, a parent without permission).
+  throw Error(path + ": cannot be read (" + e.code().message() + ")");
 }
 
 }  // namespace hulltrack
