@@ -7,7 +7,10 @@
 // (below), every piece clears the voxels whose pixel in it is background, and the
 // last dispatch appends the invocation's occupied voxels to the list. A voxel is
 // occupied when its pixel is foreground in every camera that sees it (the paper's
-// Section 2), which does not depend on the order of the pieces.
+// Section 2), which does not depend on the order of the pieces. A camera that has no
+// frame this time (it dropped out) sees no voxel: the host gives it all-foreground
+// pieces and culls nothing by it (GpuCarveStage::setMasks), so it clears nothing, as a
+// camera clears no voxel outside its image, and the recorded dispatches need no change.
 //
 // The list is compacted by one atomic add per invocation with voxels, which reserves its
 // run of entries; each invocation also records where its run went, so the host reads

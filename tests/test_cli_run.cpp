@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -238,21 +239,80 @@ TEST(CliRun, RealisticImageryOverARealRoomTracksEveryFrame) {
   EXPECT_LT(report["evaluation"]["mean_m"].get<double>(), 0.036);  // 3.18 cm measured
 }
 
-TEST(CliRun, CameraDroppingOutExitsWith3AndKeepsTheFramesBefore) {
+// The quick scene written out as a dataset, with the frame files of `cameras` deleted
+// over frames [from, to); the direction its walker faces, as --facing.
+std::string droppedDataset(const fs::path& dir, const std::vector<std::string>& cameras, int from,
+                           int to) {
+  const std::unique_ptr<SyntheticScene> scene = makeStandardScene(true);
+  writeSyntheticDataset(*scene, dir / "data", {});
+  for (const std::string& camera : cameras)
+    for (int f = from; f < to; ++f)
+      EXPECT_TRUE(fs::remove(dir / "data" / camera / fmt::format("{:06d}.png", f)));
+  const Eigen::Vector3d facing = sceneFacing(*scene);
+  return fmt::format(" --facing {},{},{}", facing.x(), facing.y(), facing.z());
+}
+
+// One camera of four without frames 24-35 of the walk (their files deleted): the run goes
+// on with the other three, says when the camera dropped out and came back, flags those
+// frames in joints.json and report.json, and keeps tracking them (the mean joint error
+// over them is printed; no frame lost: every frame's mean joint error under 10 cm).
+TEST(CliRun, OneCameraDroppingOutIsLeftOutOfThoseFramesAndTrackingHolds) {
   const fs::path dir = test::tempDir();
-  writeSyntheticDataset(*makeStandardScene(true), dir / "data", {});
-  // cam4 delivers nothing for frame 10.
-  ASSERT_TRUE(fs::remove(dir / "data" / "cam4" / "000010.png"));
-  const Eigen::Vector3d facing = sceneFacing(*makeStandardScene(true));
+  const std::string facing = droppedDataset(dir, {"cam3"}, 24, 36);
   std::string log;
-  const int rc =
-      test::runCli("run " + (dir / "data" / "manifest.json").string() +
-                       " --frames 0:15 --quiet --out " + (dir / "out").string() +
-                       fmt::format(" --facing {},{},{}", facing.x(), facing.y(), facing.z()),
-                   &log);
+  const int rc = test::runCli("run " + (dir / "data" / "manifest.json").string() +
+                                  " --quiet --out " + (dir / "out").string() + facing,
+                              &log);
+  ASSERT_EQ(rc, 0) << log;
+  EXPECT_NE(log.find("frame 24: camera 'cam3' dropped out"), std::string::npos) << log;
+  EXPECT_NE(log.find("000024.png: missing"), std::string::npos) << log;  // why
+  EXPECT_NE(log.find("frame 36: camera 'cam3' is back"), std::string::npos) << log;
+  const auto report = nlohmann::json::parse(std::ifstream(dir / "out" / "report.json"));
+  EXPECT_EQ(report["min_cameras"], 3);
+  EXPECT_EQ(report["frames"]["missing_cameras"], 12);
+  ASSERT_EQ(report["frames_missing_cameras"].size(), 12u);
+  EXPECT_EQ(report["frames_missing_cameras"][0]["frame"], 24);
+  EXPECT_EQ(report["frames_missing_cameras"][0]["cameras"], nlohmann::json({"cam3"}));
+  ASSERT_EQ(report["camera_events"].size(), 2u);
+  EXPECT_EQ(report["camera_events"][0]["event"], "dropped_out");
+  EXPECT_EQ(report["camera_events"][1]["event"], "back");
+  EXPECT_EQ(report["camera_events"][1]["frame"], 36);
+  EXPECT_EQ(report["error"], "");
+  EXPECT_EQ(report["evaluation"]["lost_frames"], 0);
+  const JointTrack joints = readJointFile(dir / "out" / "joints.json");
+  const JointTrack truth = readTruth(dir / "data");
+  ASSERT_EQ(joints.frames.size(), truth.frames.size());
+  double sum = 0;
+  int n = 0;
+  for (std::size_t f = 0; f < joints.frames.size(); ++f) {
+    const bool gone = f >= 24 && f < 36;
+    EXPECT_EQ(joints.frames[f].missing_cameras,
+              gone ? std::vector<std::string>{"cam3"} : std::vector<std::string>{})
+        << f;
+    ASSERT_TRUE(joints.frames[f].joints[0]) << "frame " << f << " not tracked";
+    double frame_sum = 0;
+    for (int j = 0; j < kJointCount; ++j)
+      frame_sum += (*joints.frames[f].joints[j] - *truth.frames[f].joints[j]).norm();
+    EXPECT_LT(frame_sum / kJointCount, 0.10) << "frame " << f << " lost";
+    if (gone) sum += frame_sum / kJointCount, ++n;
+  }
+  std::printf("mean joint error over the 12 frames without cam3: %.2f cm\n", 100 * sum / n);
+  EXPECT_EQ(readBvh(dir / "out" / "motion.bvh").frameCount(), int(truth.frames.size()));
+}
+
+// Two cameras of four gone from frame 10 with --min-cameras 3: the run stops there (exit
+// 3), and the 10 frames before are written (joints, BVH, report, the last hull).
+TEST(CliRun, TooFewCamerasExitWith3AndKeepTheFramesBefore) {
+  const fs::path dir = test::tempDir();
+  const std::string facing = droppedDataset(dir, {"cam3", "cam4"}, 10, 11);
+  std::string log;
+  const int rc = test::runCli("run " + (dir / "data" / "manifest.json").string() +
+                                  " --frames 0:15 --min-cameras 3 --quiet --out " +
+                                  (dir / "out").string() + facing,
+                              &log);
   EXPECT_EQ(rc, 3) << log;  // documented: stopped early
   EXPECT_NE(log.find("stopped early"), std::string::npos) << log;
-  EXPECT_NE(log.find("frame 10"), std::string::npos) << log;
+  EXPECT_NE(log.find("frame 10: only 2 of 4 cameras"), std::string::npos) << log;
   const auto report = nlohmann::json::parse(std::ifstream(dir / "out" / "report.json"));
   EXPECT_EQ(report["frames"]["processed"], 10);
   EXPECT_NE(report["error"].get<std::string>().find("frame 10"), std::string::npos);
@@ -269,6 +329,8 @@ TEST(CliRun, BadArgumentsAreClearErrors) {
   test::expectRefused("run --quick --background-frames -3", "--background-frames");
   test::expectRefused("run /no/such/dataset.json", "/no/such/dataset.json");
   test::expectRefused("run --quick --no-such-flag", "--no-such-flag");
+  for (const char* n : {"5", "1", "0", "-2"})  // the bench rig has 4 cameras
+    test::expectRefused(std::string("run --quick --min-cameras ") + n, "--min-cameras");
   std::string log;
   EXPECT_EQ(test::runCli("run --help", &log), 0);
   EXPECT_NE(log.find("--voxel"), std::string::npos) << log;

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <functional>
 #include <sstream>
 
 #include "hulltrack/error.hpp"
@@ -222,33 +224,115 @@ TEST_F(PipelineQuickScene, OverlayDrawsTheModelInsideTheSilhouette) {
   EXPECT_GT(cv::countNonZero(coloured & masks[0]), 0.6 * model_pixels);
 }
 
-TEST(Pipeline, CameraDroppingOutStopsTheRunAndKeepsTheFramesBefore) {
-  const std::unique_ptr<SyntheticScene> scene = makeStandardScene(true);
-  const Rig& rig = scene->rig();
+// The quick scene's frames in memory, with the cameras `gone(frame)` names left empty
+// (dropped out), and its empty scene.
+std::unique_ptr<PipelineSource> droppingSource(
+    const SyntheticScene& scene, int frame_count,
+    const std::function<std::vector<std::size_t>(int)>& gone) {
+  const Rig& rig = scene.rig();
   std::vector<std::vector<cv::Mat>> empty(rig.size()), frames;
   std::vector<cv::Mat> images;
   for (int i = 0; i < 4; ++i) {
-    scene->renderEmptyScene(i, images);
+    scene.renderEmptyScene(i, images);
     for (std::size_t c = 0; c < rig.size(); ++c) empty[c].push_back(images[c].clone());
   }
-  for (int f = 0; f < 3; ++f) {
-    scene->render(f, images);
+  for (int f = 0; f < frame_count; ++f) {
+    scene.render(f, images);
     frames.push_back(images);
     for (cv::Mat& m : frames.back()) m = m.clone();
+    for (std::size_t c : gone(f)) frames.back()[c] = cv::Mat();
   }
-  frames.push_back(frames.back());
-  frames.back().pop_back();  // frame 3: the last camera delivered nothing
-  auto source = makeMemorySource(rig, std::move(frames), std::move(empty), 30);
+  return makeMemorySource(rig, std::move(frames), std::move(empty), 30);
+}
+
+// Fewer cameras than min_cameras (all but one by default: 3 of the bench rig's 4) end the
+// run at that frame; the frames before are kept, tracked.
+TEST(Pipeline, TooFewCamerasStopTheRunAndKeepTheFramesBefore) {
+  const std::unique_ptr<SyntheticScene> scene = makeStandardScene(true);
+  auto source = droppingSource(*scene, 4, [](int f) {
+    return f == 3 ? std::vector<std::size_t>{2, 3} : std::vector<std::size_t>{};
+  });
   PipelineOptions options;
   options.acquisition.facing = sceneFacing(*scene);
-  Pipeline pipeline(rig, options, nullptr);
+  Pipeline pipeline(scene->rig(), options, nullptr);
   pipeline.learnBackground(*source);
   const PipelineResult r = pipeline.run(*source);
-  EXPECT_NE(r.error.find("frame 3"), std::string::npos) << r.error;
-  EXPECT_NE(r.error.find("dropped out"), std::string::npos) << r.error;
+  EXPECT_EQ(r.min_cameras, 3);
+  EXPECT_NE(r.error.find("frame 3: only 2 of 4 cameras"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("cam3"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("cam4"), std::string::npos) << r.error;
   ASSERT_EQ(r.frames.size(), 3u);
   EXPECT_TRUE(r.acquired());
   EXPECT_TRUE(r.frames[2].tracked);
+  EXPECT_EQ(r.framesMissingCameras(), 0);
+  // A frame set of the wrong size is no camera dropping out but a broken source.
+  std::vector<std::vector<cv::Mat>> frames(1), empty(scene->rig().size());
+  scene->render(0, frames[0]);
+  frames[0].pop_back();
+  auto broken = makeMemorySource(scene->rig(), std::move(frames), std::move(empty), 30);
+  const PipelineResult b = pipeline.run(*broken);
+  EXPECT_NE(b.error.find("3 images for 4 cameras"), std::string::npos) << b.error;
+  EXPECT_TRUE(b.frames.empty());
+}
+
+// One camera of four gone for 12 frames in the middle of the walk: the run goes on,
+// carving from three, the coverage without the missing camera; the frames say which
+// camera was missing, the events when it went and came back, and tracking holds (every
+// frame within the error bounds of the whole quick scene's run, none lost), in both twins
+// alike.
+TEST(Pipeline, OneCameraDroppingOutForAStretchKeepsTracking) {
+  const std::unique_ptr<SyntheticScene> scene = makeStandardScene(true);
+  const int frame_count = scene->frameCount();
+  ASSERT_GT(frame_count, 36);
+  auto gone = [](int f) {
+    return f >= 20 && f < 32 ? std::vector<std::size_t>{1} : std::vector<std::size_t>{};
+  };
+  PipelineOptions options;
+  options.acquisition.facing = sceneFacing(*scene);
+  const JointTrack truth = sceneTruth(*scene);
+  std::vector<std::array<Eigen::Vector3d, kJointCount>> joints[2];
+  for (int twin = 0; twin < 2; ++twin) {
+    auto source = droppingSource(*scene, frame_count, gone);
+    Pipeline pipeline(scene->rig(), options, twin == 0 ? GpuContext::create({"", true}) : nullptr);
+    pipeline.learnBackground(*source);
+    std::vector<CameraEvent> seen;
+    PipelineCallbacks callbacks;
+    callbacks.camera = [&](const CameraEvent& e) { seen.push_back(e); };
+    const PipelineResult r = pipeline.run(*source, callbacks);
+    ASSERT_TRUE(r.error.empty()) << r.error;
+    ASSERT_EQ(int(r.frames.size()), frame_count);
+    EXPECT_EQ(r.framesMissingCameras(), 12);
+    for (const PipelineFrame& f : r.frames)
+      EXPECT_EQ(f.missing_cameras, gone(f.index)) << "frame " << f.index;
+    ASSERT_EQ(r.camera_events.size(), 2u);
+    EXPECT_EQ(r.camera_events[0].frame, 20);
+    EXPECT_FALSE(r.camera_events[0].back);
+    EXPECT_EQ(r.camera_events[0].camera, 1u);
+    EXPECT_EQ(r.camera_events[0].reason, "no image in memory");
+    EXPECT_EQ(r.camera_events[1].frame, 32);
+    EXPECT_TRUE(r.camera_events[1].back);
+    EXPECT_EQ(seen.size(), 2u);
+    const JointTrack track = r.jointTrack();
+    EXPECT_EQ(track.frames[25].missing_cameras, std::vector<std::string>{"cam2"});
+    EXPECT_TRUE(track.frames[19].missing_cameras.empty());
+    double sum = 0;
+    for (const PipelineFrame& f : r.frames) {
+      ASSERT_TRUE(f.tracked) << f.index;
+      double frame_sum = 0;
+      for (int j = 0; j < kJointCount; ++j)
+        frame_sum += (f.joints[j] - *truth.frames[f.index].joints[j]).norm();
+      EXPECT_LT(frame_sum / kJointCount, 0.10) << "frame " << f.index << " lost";
+      if (!gone(f.index).empty()) sum += frame_sum / kJointCount;
+      joints[twin].push_back(f.joints);
+    }
+    std::printf("%s: mean joint error over the 12 frames without cam2: %.2f cm\n",
+                twin == 0 ? "gpu" : "cpu", 100 * sum / 12);
+    EXPECT_LT(sum / 12, kMeanBound * 1.5);
+  }
+  ASSERT_EQ(joints[0].size(), joints[1].size());
+  for (std::size_t f = 0; f < joints[0].size(); ++f)
+    for (int j = 0; j < kJointCount; ++j)
+      EXPECT_EQ(joints[0][f][j], joints[1][f][j]) << "frame " << f << " joint " << j;
 }
 
 TEST(Pipeline, EmptyScenesEndWithNoInitialisationPose) {
@@ -288,6 +372,11 @@ TEST(Pipeline, InvalidOptionsAreRefusedUpFront) {
   EXPECT_THROW(Pipeline(makeBenchRig(4), options, nullptr), Error);
   options = {};
   options.background_frames = -1;  // 0 is every frame; a negative count is no count
+  EXPECT_THROW(Pipeline(makeBenchRig(4), options, nullptr), Error);
+  options = {};
+  options.min_cameras = -1;
+  EXPECT_THROW(Pipeline(makeBenchRig(4), options, nullptr), Error);
+  options.min_cameras = 5;  // more than the rig has
   EXPECT_THROW(Pipeline(makeBenchRig(4), options, nullptr), Error);
 }
 

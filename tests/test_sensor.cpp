@@ -225,7 +225,9 @@ TEST(Sensor, BadFramesAreClearErrors) {
   cv::Mat small;
   cv::resize(empty[1], small, {320, 240});
   EXPECT_NE(message({empty[0], small}).find("320x240"), std::string::npos);
-  EXPECT_NE(message({empty[0], cv::Mat()}).find("cam2"), std::string::npos);
+  // An empty frame is a camera that dropped out (Sensor.MissingCamera...); none at all is
+  // an error.
+  EXPECT_NE(message({cv::Mat(), cv::Mat()}).find("no camera delivered a frame"), std::string::npos);
   EXPECT_THROW(sensor.learnBackground(1, {small, small}), Error);
   SensorOptions bad;
   bad.min_cameras = -1;
@@ -238,6 +240,70 @@ TEST(Sensor, BadFramesAreClearErrors) {
     EXPECT_FALSE(o.isValid(&why));
     EXPECT_NE(why.find("follow_margin"), std::string::npos);
     EXPECT_THROW(Sensor(rig, VoxelGrid::benchVolume(kTwoInch), o, nullptr), Error);
+  }
+}
+
+// A camera that drops out (an empty frame) sees no voxel: both twins carve the same hull
+// from the others, as carveHull does with that camera's mask empty, which is carving with
+// it all foreground; its mask is all background, its model is not updated (update frames
+// 2 and 4 fall in the gap: a twin that updated it from a stale image would part from the
+// other), and when it comes back it carves again with the silhouettes of a sensor that
+// never lost it. Validation layer on.
+TEST(Sensor, MissingCameraGpuEqualsCpuTwinAndComesBack) {
+  const Rig rig = makeBenchRig(4);
+  std::mt19937 rng(21);
+  const auto learning = learningFrames(rig, rng, 6);
+  constexpr std::size_t kGone = 1;
+  auto missing = [](int frame) { return frame >= 2 && frame <= 4; };
+  // Variants: defaults (following the silhouettes); whole images; half resolution.
+  for (int variant = 0; variant < 3; ++variant) {
+    SensorOptions options;
+    options.background.update_interval = 2;
+    options.background.learning_rate = 0.25;
+    options.restrict_to_volume = variant != 1;
+    options.image_scale = variant == 2 ? 2 : 1;
+    auto ctx = GpuContext::create({"", true});
+    const VoxelGrid grid = VoxelGrid::benchVolume(kTwoInch);
+    Sensor gpu(rig, grid, options, ctx), cpu(rig, grid, options, nullptr);
+    Sensor reference(rig, grid, options, nullptr);  // never loses the camera
+    learnAll({&gpu, &cpu, &reference}, learning);
+    for (int frame = 0; frame < 7; ++frame) {
+      const double s = 0.05 * frame;
+      const auto all =
+          sceneWithBalls(rig, emptyScene(rig, rng),
+                         {{s, 0, 1.4, 0.15}, {0, s, 0.8, 0.25}, {-0.3, 0.1, 0.3, 0.12}});
+      std::vector<cv::Mat> frames = all;
+      if (missing(frame)) frames[kGone] = cv::Mat();
+      const SensorFrame& g = gpu.process(frames);
+      const SensorFrame& c = cpu.process(frames);
+      const SensorFrame& r = reference.process(all);
+      const std::string where =
+          "frame " + std::to_string(frame) + " variant " + std::to_string(variant);
+      for (std::size_t k = 0; k < rig.size(); ++k)
+        ASSERT_EQ(cv::countNonZero(g.masks[k] != c.masks[k]), 0) << "camera " << k << " " << where;
+      ASSERT_GT(c.voxels.size(), 100u) << where;
+      ASSERT_EQ(g.voxels.indices, c.voxels.indices) << where;
+      if (missing(frame)) {
+        EXPECT_EQ(cv::countNonZero(c.masks[kGone]), 0) << where;
+        std::vector<cv::Mat> masks;
+        for (const cv::Mat& m : c.masks) masks.push_back(m.clone());
+        VoxelList empty_mask, full_mask;
+        masks[kGone] = cv::Mat();
+        carveHull(cpu.lut(), masks, empty_mask);
+        masks[kGone] = cv::Mat(c.masks[kGone].size(), CV_8U, cv::Scalar(255));
+        carveHull(cpu.lut(), masks, full_mask);
+        EXPECT_EQ(c.voxels.indices, empty_mask.indices) << where;
+        EXPECT_EQ(c.voxels.indices, full_mask.indices) << where;
+        // Carved from three cameras, the hull holds more than from four.
+        EXPECT_GT(c.voxels.size(), r.voxels.size()) << where;
+      } else {
+        // Back (frames 5, 6): its model was left alone, so its silhouette is the one a
+        // sensor that never lost it sees.
+        EXPECT_GT(maskIoU(c.masks[kGone], r.masks[kGone]), 0.99) << where;
+        EXPECT_GT(cv::countNonZero(c.masks[kGone]), 0) << where;
+      }
+    }
+    EXPECT_EQ(ctx->validationMessages(), 0u);
   }
 }
 
@@ -322,7 +388,7 @@ TEST(Sensor, WhatMovesPastTheMarginIsFoundOnTheNextUpdateFrame) {
   Sensor reference(rig, grid, whole, nullptr);
   learnAll({&gpu, &cpu, &reference}, learning);
   const Eigen::Vector4d staying(0, 0, 1.0, 0.2), before(-0.5, -0.5, 1.4, 0.12),
-      after(0.5, 0.5, 1.4, 0.12);  // 1.4 m in one frame
+      after(0.5, 0.5, 1.4, 0.12);                      // 1.4 m in one frame
   const int n = following.background.update_interval;  // frames 0 and n update
   for (int frame = 0; frame < n + 3; ++frame) {
     std::vector<Eigen::Vector4d> balls{staying, frame == 0 ? before : after};

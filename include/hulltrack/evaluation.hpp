@@ -35,6 +35,9 @@ struct JointFrame {
   std::string phase;  // "tpose", "blend", "motion" in a truth file; may be empty
   std::array<std::optional<Eigen::Vector3d>, kJointCount> joints;  // world metres
   std::vector<Eigen::Vector3d> extra_joints;  // one per JointTrack::extra_joint_names
+  // The cameras that had no frame (a run's frame tracked without them; JSON only, as
+  // "missing_cameras"); empty when every camera had it.
+  std::vector<std::string> missing_cameras;
 };
 
 struct JointTrack {

@@ -88,7 +88,8 @@ class VoxelLut {
 };
 
 // The CPU twin of the GPU carving: masks[c] is CV_8U of camera c's image size, non-zero =
-// foreground. Fills `out` in the LUT's candidate order.
+// foreground, or empty: camera c has no frame, and sees no voxel (it carves none, as a
+// voxel outside its image). Fills `out` in the LUT's candidate order.
 void carveHull(const VoxelLut& lut, const std::vector<cv::Mat>& masks, VoxelList& out);
 
 // Projection of the hull into a camera: each voxel's cube footprint (convex hull of its 8

@@ -46,16 +46,20 @@ class PipelineSource {
   virtual double fps() const = 0;
   // Up to `max_frames` empty-scene frames of a camera (all when max_frames <= 0).
   virtual std::vector<cv::Mat> emptyScene(std::size_t camera, int max_frames) = 0;
-  // Frame `index` of every camera, rig order. False past the end; throws hulltrack::Error
-  // naming the camera when only some cameras have the frame (a camera dropping out).
-  virtual bool read(int index, std::vector<cv::Mat>& frames) = 0;
+  // Frame `index` of every camera, rig order. A camera that has no usable frame there
+  // (it dropped out: a missing or unreadable file, an image of the wrong size, a video
+  // that ended early) gets an empty frames[c] and, in missing[c], one line saying why
+  // (without the camera's name); missing[c] is "" for every camera that has the frame. False past
+  // the end of every camera. Throws hulltrack::Error only for a source that cannot go on.
+  virtual bool read(int index, std::vector<cv::Mat>& frames, std::vector<std::string>& missing) = 0;
 };
 
 // Reads a dataset's videos (DatasetReader). Keeps its own copy of `dataset`.
 std::unique_ptr<PipelineSource> makeDatasetSource(const Dataset& dataset);
 // Renders `scene` frame by frame; `scene` must outlive the source.
 std::unique_ptr<PipelineSource> makeSceneSource(const SyntheticScene& scene);
-// Frames already in host memory: frames[f][camera], empty_scene[camera][k].
+// Frames already in host memory: frames[f][camera] (an empty Mat: that camera dropped
+// out of frame f), empty_scene[camera][k].
 std::unique_ptr<PipelineSource> makeMemorySource(Rig rig, std::vector<std::vector<cv::Mat>> frames,
                                                  std::vector<std::vector<cv::Mat>> empty_scene,
                                                  double fps);
@@ -71,6 +75,13 @@ struct PipelineOptions {
   int first_frame = 0;        // frames [first_frame, end_frame) are processed
   int end_frame = -1;         // -1: to the end of the source
   int background_frames = 0;  // empty-scene frames learnt per camera; 0 = all
+  // How many cameras must have a frame for it to be carved and tracked; 0 = all but one,
+  // and at least 2 (all of a rig of 2 or fewer). A frame that some cameras miss (they
+  // dropped out: PipelineSource::read) is carved from the cameras that have it, the
+  // missing ones neither carving nor vetoing a voxel, and tracked with the silhouette
+  // coverage of those cameras only; a frame with fewer ends the run (PipelineResult::
+  // error). At most the rig's cameras (the Pipeline refuses more).
+  int min_cameras = 0;
   // Until the body is acquired, frames are also carved at min(this, voxel_size) for
   // acquireBody(): at two-inch voxels a forearm is a line of a dozen voxels, too few to
   // measure a limb from, while tracking at two-inch works. 0 = acquire at voxel_size.
@@ -142,10 +153,23 @@ struct PipelineFrame {
   std::size_t classified_pixels = 0;  // SensorFrame::classified_pixels
   TrackSummary track;                 // zero for frames that were not tracked
   StageTimes times;
+  // The cameras (rig order) that had no frame: carved and tracked without them. Empty
+  // when every camera had it.
+  std::vector<std::size_t> missing_cameras;
+};
+
+// A camera dropping out (no frame from `frame` on) or coming back (frames again from
+// `frame` on, its background model as it was).
+struct CameraEvent {
+  int frame = 0;
+  std::size_t camera = 0;  // rig order
+  bool back = false;       // false: dropped out
+  std::string reason;      // why it has no frame (PipelineSource::read); "" when back
 };
 
 struct PipelineResult {
-  std::string device;  // Sensor::deviceName()
+  std::string device;                // Sensor::deviceName()
+  std::vector<std::string> cameras;  // the rig's camera names, rig order
   double voxel_size = 0;
   VoxelGrid grid;
   int image_scale = 1;                 // Sensor::imageScale() of the tracking sensor
@@ -156,9 +180,14 @@ struct PipelineResult {
   int acquisition_frame = -1;
   std::string acquisition_refusal;    // acquireBody's reason on the last frame refused
   std::vector<PipelineFrame> frames;  // every frame processed, increasing index
-  // Why the run stopped before the end of the range ("" when it did not): a camera
-  // dropping out, an unreadable frame. Frames before it are kept.
+  // Why the run stopped before the end of the range ("" when it did not): fewer cameras
+  // than PipelineOptions::min_cameras had a frame, or the sensor refused one. Frames
+  // before it are kept.
   std::string error;
+  int min_cameras = 0;                     // PipelineOptions::min_cameras as resolved
+  std::vector<CameraEvent> camera_events;  // in frame order
+  // The processed frames some camera missed (PipelineFrame::missing_cameras).
+  int framesMissingCameras() const;
   double wall_seconds = 0;  // the processing loop, reading included
   // The process's CPU time (every thread: the Vulkan driver's, OpenCV's, the tracker's)
   // and the wall time over the steady state, from the end of the acquisition frame (the
@@ -199,15 +228,19 @@ struct PipelineResult {
   // refusal: ...)".
   std::string acquisitionReport() const;
   // Joint centres of the tracked frames in the format of hulltrack eval (joint files);
-  // frames before the acquisition have every joint null.
+  // frames before the acquisition have every joint null; each frame names its missing
+  // cameras.
   JointTrack jointTrack() const;
 };
 
 struct PipelineCallbacks {
   std::function<void(int done, int total)> progress;  // total -1 when unknown
   // After each frame, with the sensor's output of that frame (its masks are valid only
-  // during the call).
+  // during the call; a missing camera's is all background).
   std::function<void(const PipelineFrame&, const SensorFrame&)> frame;
+  // When a camera drops out or comes back (also recorded in PipelineResult::
+  // camera_events), before that frame is processed.
+  std::function<void(const CameraEvent&)> camera;
 };
 
 // ---------------------------------------------------------------------------------
@@ -216,7 +249,7 @@ struct PipelineCallbacks {
 class Pipeline {
  public:
   // Builds the sensor (voxel LUT) for `rig`; `gpu` null runs the CPU twins. Throws
-  // hulltrack::Error for invalid options.
+  // hulltrack::Error for invalid options (min_cameras more than the rig's cameras).
   Pipeline(const Rig& rig, const PipelineOptions& options, std::shared_ptr<GpuContext> gpu);
   ~Pipeline();
   Pipeline(const Pipeline&) = delete;
@@ -224,9 +257,10 @@ class Pipeline {
 
   // Learns every camera's background from the source's empty-scene frames.
   void learnBackground(PipelineSource& source);
-  // Acquires and tracks over the options' frame range. Never throws for what a frame
-  // brings (a camera dropping out, a bad image, a non-finite pose): the result's
-  // `error` says what stopped the run and keeps the frames before it.
+  // Acquires and tracks over the options' frame range, going on without the cameras
+  // that drop out while min_cameras have each frame. Never throws for what a frame
+  // brings (too few cameras, a bad image, a non-finite pose): the result's `error` says
+  // what stopped the run and keeps the frames before it.
   PipelineResult run(PipelineSource& source, const PipelineCallbacks& callbacks = {});
 
   const Sensor& sensor() const;

@@ -98,8 +98,13 @@ class Sensor {
   // Processes one synchronised frame set, one BGR8 image per camera in rig order, of
   // the input rig's sizes: the next frame of the capture, since between the update frames
   // the sensor looks for the person near the last frame's silhouettes
-  // (SensorOptions::follow_margin; set it to 0 to process frames far apart). Throws
-  // hulltrack::Error for a missing camera or an image of the wrong size or type.
+  // (SensorOptions::follow_margin; set it to 0 to process frames far apart). An empty
+  // frames[c] is a camera that has no frame this time (it dropped out): it classifies
+  // nothing, its background model is left as it is, its mask is all background, and it
+  // sees no voxel, so the hull is carved from the other cameras alone (a voxel they see
+  // is a candidate as before: the LUT's min_cameras counts the whole rig). When it comes
+  // back it is used again, with its model. Throws hulltrack::Error when no camera has a
+  // frame, or for an image of the wrong size or type.
   const SensorFrame& process(const std::vector<cv::Mat>& frames);
 
   bool usesGpu() const;

@@ -193,6 +193,10 @@ class Tracker {
   // without them (the default) the term is off. Throws hulltrack::Error for an invalid
   // camera.
   void setCameras(const std::vector<Camera>& cameras);
+  // The cameras (indices into setCameras') that have no frame for the voxels of the next
+  // track() calls: they carved nothing, so the silhouette coverage leaves them out. Empty
+  // (the default): every camera.
+  void setMissingCameras(const std::vector<std::size_t>& missing);
   const BodyModel& model() const;
   const TrackerOptions& options() const;
 

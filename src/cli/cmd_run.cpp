@@ -33,6 +33,8 @@ struct RunArgs {
   std::string facing, motion, background = "grey", solver = "lm", box, image_scale = "auto";
   double noise = 0;
   int background_frames = 0;
+  int min_cameras = 0;  // --min-cameras, when given (min_cameras_given)
+  bool min_cameras_given = false;
   bool cpu = false, quick = false, quiet = false, shadows = false, rigid_torso = false;
   PipelineFlags pipeline;
 };
@@ -131,6 +133,27 @@ nlohmann::json reportJson(const PipelineResult& r, const std::string& source, co
   }
   j["flagged_frames"] = flagged;
   j["flag_counts"] = flag_counts;
+  // Cameras that dropped out: the frames carved and tracked without some camera (which
+  // ones), and when each camera dropped out and came back.
+  j["min_cameras"] = r.min_cameras;
+  j["frames"]["missing_cameras"] = r.framesMissingCameras();
+  nlohmann::json missing = nlohmann::json::array();
+  for (const PipelineFrame& f : r.frames) {
+    if (f.missing_cameras.empty()) continue;
+    nlohmann::json names = nlohmann::json::array();
+    for (std::size_t c : f.missing_cameras) names.push_back(r.cameras.at(c));
+    missing.push_back({{"frame", f.index}, {"cameras", names}});
+  }
+  j["frames_missing_cameras"] = missing;
+  nlohmann::json events = nlohmann::json::array();
+  for (const CameraEvent& e : r.camera_events) {
+    nlohmann::json event = {{"frame", e.frame},
+                            {"camera", r.cameras.at(e.camera)},
+                            {"event", e.back ? "back" : "dropped_out"}};
+    if (!e.back) event["reason"] = e.reason;
+    events.push_back(std::move(event));
+  }
+  j["camera_events"] = events;
   j["error"] = r.error;
   return j;
 }
@@ -254,6 +277,14 @@ int runCommand(const RunArgs& a) {
   if (!a.facing.empty()) options.acquisition.facing = parseDirection(a.facing);
   options.acquisition.rigidTorso = a.rigid_torso;
   applyPipelineFlags(a.pipeline, options);
+  if (a.min_cameras_given) {
+    const int cameras = int(source->rig().size());
+    const int least = std::min(2, cameras);
+    if (a.min_cameras < least || a.min_cameras > cameras)
+      throw Error(fmt::format("--min-cameras {}: must be between {} and {} (the rig's cameras)",
+                              a.min_cameras, least, cameras));
+    options.min_cameras = a.min_cameras;
+  }
   if (a.solver == "force") {
     options.tracker.solver = TrackerOptions::Solver::ForceDynamics;
   } else if (a.solver != "lm") {
@@ -294,6 +325,19 @@ int runCommand(const RunArgs& a) {
   ProgressBar progress(!a.quiet, "run");
   PipelineCallbacks callbacks;
   callbacks.progress = std::ref(progress);
+  // A camera dropping out or coming back is said as it happens, progress bar or not.
+  int cameras_missing = 0;
+  callbacks.camera = [&](const CameraEvent& e) {
+    cameras_missing += e.back ? -1 : 1;
+    const int with = int(source->rig().size()) - cameras_missing;
+    progress.finish();
+    if (e.back)
+      fmt::print(stderr, "frame {}: camera '{}' is back; carving from {} cameras\n", e.frame,
+                 source->rig().cameras[e.camera].name, with);
+    else
+      fmt::print(stderr, "frame {}: camera '{}' dropped out ({}); carving from {} cameras\n",
+                 e.frame, source->rig().cameras[e.camera].name, e.reason, with);
+  };
   // The cameras of the masks: the source's at the sensor's image scale.
   const Rig& rig = pipeline.sensor().rig();
   // The last frame's voxel centres, for voxels.ply (copied into the same storage each
@@ -338,6 +382,11 @@ int runCommand(const RunArgs& a) {
     if (builtin) writeJointFile(*truth, out / "truth.json");
   }
   printSummary(result);
+  if (const int n = result.framesMissingCameras(); n > 0)
+    fmt::print(
+        "{} of {} frames were carved without some camera (report.json: "
+        "frames_missing_cameras)\n",
+        n, result.frames.size());
   fmt::print("{}\n", result.acquisitionReport());
   if (evaluation) {
     fmt::print("\n{}", formatEvaluationTable(*evaluation));
@@ -378,8 +427,8 @@ void addRunCommand(CLI::App& app) {
       "overlays/CAM_N.png (--overlays), eval.json (when the dataset has a truth), truth.json (the "
       "built-in scene's truth).\n"
       "Exit codes: 0 tracked; 1 bad input; 2 no initialisation pose in the frames (voxel "
-      "outputs written, no skeleton); 3 stopped early (a camera dropped out; the frames "
-      "before are written).");
+      "outputs written, no skeleton); 3 stopped early (fewer than --min-cameras cameras had a "
+      "frame; the frames before are written).");
   auto a = std::make_shared<RunArgs>();
   cmd->add_option("dataset", a->dataset, "Dataset manifest (JSON); none = the built-in scene")
       ->check(CLI::ExistingFile);
@@ -413,6 +462,11 @@ void addRunCommand(CLI::App& app) {
                   "Empty-scene frames to learn the background from (0 = all)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  auto* min_cameras = cmd->add_option(
+      "--min-cameras", a->min_cameras,
+      "Cameras that must have a frame for it to be carved and tracked (default: all but one, "
+      "at least 2); a camera that drops out (a missing or unreadable frame, a video that "
+      "ends early) is left out of those frames, and a frame with fewer ends the run (exit 3)");
   cmd->add_option("--motion", a->motion, "Built-in scene: a BVH in metres instead of the excerpt")
       ->check(CLI::ExistingFile);
   cmd->add_option("--noise", a->noise, "Built-in scene: sensor noise sigma, grey levels")
@@ -434,7 +488,8 @@ void addRunCommand(CLI::App& app) {
                   "bench box [-1,1]x[-1,1]x[0,2])");
   addPipelineFlags(*cmd, a->pipeline);
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
-  cmd->callback([a] {
+  cmd->callback([a, min_cameras] {
+    a->min_cameras_given = min_cameras->count() > 0;
     const int code = runCommand(*a);
     if (code != 0) throw CLI::RuntimeError(code);
   });

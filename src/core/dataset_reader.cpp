@@ -7,17 +7,31 @@
 namespace hulltrack {
 namespace {
 
+// "WxH but its calibration says WxH" when `size` is not the camera's, else "".
+std::string sizeMismatch(cv::Size size, const Camera& cam) {
+  if (size.width == cam.width && size.height == cam.height) return "";
+  return std::to_string(size.width) + "x" + std::to_string(size.height) +
+         " but its calibration says " + std::to_string(cam.width) + "x" +
+         std::to_string(cam.height);
+}
+
 void checkSize(const cv::Mat& f, const Camera& cam, const std::string& what) {
-  if (f.cols != cam.width || f.rows != cam.height)
-    throw Error("camera '" + cam.name + "': " + what + " is " + std::to_string(f.cols) + "x" +
-                std::to_string(f.rows) + " but its calibration says " + std::to_string(cam.width) +
-                "x" + std::to_string(cam.height));
+  const std::string mismatch = sizeMismatch(f.size(), cam);
+  if (!mismatch.empty()) throw Error("camera '" + cam.name + "': " + what + " is " + mismatch);
 }
 
 }  // namespace
 
 DatasetReader::DatasetReader(const Dataset& dataset) : dataset_(dataset) {
-  for (const DatasetCamera& c : dataset.cameras) videos_.push_back(FrameSource::open(c.video));
+  for (std::size_t c = 0; c < dataset.cameras.size(); ++c) {
+    videos_.push_back(FrameSource::open(dataset.cameras[c].video));
+    // Every frame of a camera at the wrong size is a dataset that does not fit its rig.
+    const cv::Size size = videos_.back()->size();
+    const Camera& cam = dataset.rig.cameras[c];
+    if (size.width > 0 && size.height > 0 && !sizeMismatch(size, cam).empty())
+      throw Error("camera '" + cam.name + "': its video " + dataset.cameras[c].video.string() +
+                  " is " + sizeMismatch(size, cam));
+  }
 }
 
 int DatasetReader::frameCount() const {
@@ -29,23 +43,44 @@ int DatasetReader::frameCount() const {
   return n;
 }
 
-bool DatasetReader::read(int index, std::vector<cv::Mat>& frames) {
+bool DatasetReader::read(int index, std::vector<cv::Mat>& frames,
+                         std::vector<std::string>& missing) {
   frames.resize(videos_.size());
-  std::vector<std::string> missing;
+  missing.assign(videos_.size(), std::string());
+  std::size_t ended = 0;
   for (std::size_t c = 0; c < videos_.size(); ++c) {
-    if (!videos_[c]->read(index, frames[c])) {
-      missing.push_back(dataset_.cameras[c].name);
-      continue;
+    try {
+      if (!videos_[c]->read(index, frames[c])) {
+        frames[c].release();
+        missing[c] =
+            "its video " + videos_[c]->path() + " ended before frame " + std::to_string(index);
+        ++ended;
+        continue;
+      }
+      const std::string mismatch = sizeMismatch(frames[c].size(), dataset_.rig.cameras[c]);
+      if (!mismatch.empty()) {
+        frames[c].release();
+        missing[c] = "frame " + std::to_string(index) + " is " + mismatch;
+      }
+    } catch (const Error& e) {
+      // A missing or unreadable file: this frame only.
+      frames[c].release();
+      missing[c] = e.what();
     }
-    checkSize(frames[c], dataset_.rig.cameras[c], "frame " + std::to_string(index));
   }
-  if (missing.size() == videos_.size()) return false;
-  if (!missing.empty()) {
-    std::string names;
-    for (const auto& m : missing) names += (names.empty() ? "" : ", ") + m;
-    throw Error("frame " + std::to_string(index) + ": camera(s) " + names +
-                " delivered no frame while the others did (camera dropped out)");
-  }
+  return ended < videos_.size();
+}
+
+bool DatasetReader::read(int index, std::vector<cv::Mat>& frames) {
+  std::vector<std::string> missing;
+  if (!read(index, frames, missing)) return false;
+  std::string why;
+  for (std::size_t c = 0; c < missing.size(); ++c)
+    if (!missing[c].empty())
+      why +=
+          (why.empty() ? "camera '" : "; camera '") + dataset_.cameras[c].name + "': " + missing[c];
+  if (!why.empty())
+    throw Error("frame " + std::to_string(index) + ": " + why + " (camera dropped out)");
   return true;
 }
 

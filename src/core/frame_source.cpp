@@ -1,10 +1,12 @@
 #include "hulltrack/frame_source.hpp"
 
 #include <algorithm>
-#include <cstdio>
+#include <cctype>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <optional>
 #include <vector>
 
 #include "hulltrack/error.hpp"
@@ -27,11 +29,79 @@ cv::Mat toBgr(const cv::Mat& img) {
   return out;
 }
 
+// A numbered image sequence: a file name (not a directory's) with one %d or %0Nd and no
+// other '%'. Returns nullopt for any other path. Otherwise its files by frame: frame k is
+// number start + k, start 0 when number 0 exists and 1 otherwise; the sequence runs to
+// the highest number in the directory, and a number without a file in between keeps the
+// name its file would have (a gap: the camera delivered no frame there). The names come
+// from the directory listing and the pattern's parts, never from the path used as a
+// format string.
+std::optional<std::vector<std::string>> patternFiles(const std::string& path) {
+  namespace fs = std::filesystem;
+  const fs::path p(path);
+  const std::string name = p.filename().string();
+  const std::size_t percent = name.find('%');
+  if (percent == std::string::npos || name.find('%', percent + 1) != std::string::npos)
+    return std::nullopt;
+  std::size_t at = percent + 1;
+  const bool padded = at < name.size() && name[at] == '0';
+  std::size_t width = 0;
+  while (at < name.size() && std::isdigit(static_cast<unsigned char>(name[at])))
+    width = width * 10 + std::size_t(name[at++] - '0');
+  if (at >= name.size() || name[at] != 'd' || (padded && width == 0) || width > 9)
+    return std::nullopt;
+  const std::string prefix = name.substr(0, percent), suffix = name.substr(at + 1);
+  const fs::path dir = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  std::map<long, std::string> numbered;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string file = it->path().filename().string();
+    if (file.size() <= prefix.size() + suffix.size() || file.compare(0, prefix.size(), prefix) ||
+        file.compare(file.size() - suffix.size(), suffix.size(), suffix))
+      continue;
+    const std::string digits =
+        file.substr(prefix.size(), file.size() - prefix.size() - suffix.size());
+    if (digits.size() > 9 || !std::all_of(digits.begin(), digits.end(),
+                                          [](unsigned char ch) { return std::isdigit(ch) != 0; }))
+      continue;
+    // What printf would have written: at least `width` digits, zero- or space-padded
+    // (a space never is a digit: %Nd sequences match from width digits on), no other
+    // leading zeros.
+    const bool leading_zero = digits.size() > 1 && digits[0] == '0';
+    if (padded ? (digits.size() < width || (digits.size() > width && leading_zero))
+               : (leading_zero || digits.size() < width))
+      continue;
+    if (!it->is_regular_file(ec)) continue;
+    numbered[std::stol(digits)] = (dir / file).string();
+  }
+  std::vector<std::string> files;
+  if (numbered.empty()) return files;
+  const long start = numbered.count(0) ? 0 : 1;       // patterns may start at 0 or 1
+  if (numbered.begin()->first > start) return files;  // as before: nothing at 0 or 1
+  // Gaps are frames a camera missed, not most of the sequence: a stray high number (a
+  // file of another take) would otherwise make a sequence of mostly gaps.
+  const long span = numbered.rbegin()->first - start + 1;
+  if (span > 2 * long(numbered.size()) + 1000)
+    throw Error(path + ": its numbers run from " + std::to_string(start) + " to " +
+                std::to_string(numbered.rbegin()->first) + " over only " +
+                std::to_string(numbered.size()) + " files");
+  files.resize(std::size_t(span));
+  for (auto& [number, file] : numbered)
+    if (number >= start) files[std::size_t(number - start)] = std::move(file);
+  for (long k = 0; k < span; ++k) {
+    if (!files[std::size_t(k)].empty()) continue;
+    std::string digits = std::to_string(start + k);
+    if (digits.size() < width) digits.insert(0, width - digits.size(), padded ? '0' : ' ');
+    files[std::size_t(k)] = (dir / (prefix + digits + suffix)).string();
+  }
+  return files;
+}
+
 class ImageListSource : public FrameSource {
  public:
   ImageListSource(std::string path, std::vector<std::string> files)
       : path_(std::move(path)), files_(std::move(files)) {
-    cv::Mat first;
+    cv::Mat first;  // a pattern's first file exists (patternFiles)
     read(0, first);
     size_ = first.size();
   }
@@ -39,7 +109,10 @@ class ImageListSource : public FrameSource {
   bool read(int index, cv::Mat& bgr) override {
     if (index < 0 || index >= int(files_.size())) return false;
     cv::Mat img = cv::imread(files_[index], cv::IMREAD_COLOR);
-    if (img.empty()) throw Error(files_[index] + ": not a readable image");
+    if (img.empty())
+      throw Error(files_[index] + (std::filesystem::exists(files_[index])
+                                       ? ": not a readable image"
+                                       : ": missing from the sequence"));
     if (!size_.empty() && img.size() != size_)
       throw Error(files_[index] + ": image is " + std::to_string(img.cols) + "x" +
                   std::to_string(img.rows) + " but the sequence's first image is " +
@@ -98,19 +171,9 @@ class VideoSource : public FrameSource {
 
 std::unique_ptr<FrameSource> FrameSource::open(const std::string& path) {
   namespace fs = std::filesystem;
-  if (path.find('%') != std::string::npos) {
-    std::vector<std::string> files;
-    for (int i = 0;; ++i) {
-      char name[4096];
-      std::snprintf(name, sizeof name, path.c_str(), i);
-      if (!fs::exists(name)) {
-        if (i == 0) continue;  // patterns may start at 0 or 1
-        break;
-      }
-      files.push_back(name);
-    }
-    if (files.empty()) throw Error(path + ": no image matches this pattern");
-    return std::make_unique<ImageListSource>(path, std::move(files));
+  if (const std::optional<std::vector<std::string>> files = patternFiles(path)) {
+    if (files->empty()) throw Error(path + ": no image matches this pattern");
+    return std::make_unique<ImageListSource>(path, *files);
   }
   if (!fs::exists(path)) throw Error(path + ": does not exist");
   if (fs::is_directory(path)) {

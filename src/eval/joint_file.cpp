@@ -114,6 +114,15 @@ JointTrack readJson(const fs::path& path) {
       for (std::size_t k = 0; k < fr["extra_joints"].size(); ++k)
         jf.extra_joints.push_back(readPoint(fr["extra_joints"][k], path, where + ".extra_joints"));
     }
+    if (fr.contains("missing_cameras")) {
+      if (!fr["missing_cameras"].is_array())
+        throw Error(path.string() + ": " + where + ".missing_cameras: must be a list of names");
+      for (const json& n : fr["missing_cameras"]) {
+        if (!n.is_string())
+          throw Error(path.string() + ": " + where + ".missing_cameras: names must be strings");
+        jf.missing_cameras.push_back(n.get<std::string>());
+      }
+    }
     if (!track.frames.empty() && jf.index <= track.frames.back().index)
       throw Error(path.string() + ": " + where + ": frame indices must increase");
     track.frames.push_back(std::move(jf));
@@ -254,6 +263,7 @@ void writeJointFile(const JointTrack& track, const fs::path& path) {
         fr["extra_joints"] = json::array();
         for (const auto& p : f.extra_joints) fr["extra_joints"].push_back(point(p));
       }
+      if (!f.missing_cameras.empty()) fr["missing_cameras"] = f.missing_cameras;
       j["frames"].push_back(std::move(fr));
     }
     out << j.dump(1) << "\n";

@@ -30,8 +30,8 @@ class DatasetSource final : public PipelineSource {
   std::vector<cv::Mat> emptyScene(std::size_t camera, int max_frames) override {
     return reader_.emptyScene(camera, max_frames);
   }
-  bool read(int index, std::vector<cv::Mat>& frames) override {
-    return reader_.read(index, frames);
+  bool read(int index, std::vector<cv::Mat>& frames, std::vector<std::string>& missing) override {
+    return reader_.read(index, frames, missing);
   }
 
  private:
@@ -58,9 +58,10 @@ class SceneSource final : public PipelineSource {
     for (int i = 0; i < n; ++i) out.push_back(empty_[i].at(camera).clone());
     return out;
   }
-  bool read(int index, std::vector<cv::Mat>& frames) override {
+  bool read(int index, std::vector<cv::Mat>& frames, std::vector<std::string>& missing) override {
     if (index < 0 || index >= scene_.frameCount()) return false;
     scene_.render(index, frames);
+    missing.assign(frames.size(), std::string());
     return true;
   }
 
@@ -83,13 +84,16 @@ class MemorySource final : public PipelineSource {
         max_frames <= 0 ? all.size() : std::min(all.size(), std::size_t(max_frames));
     return {all.begin(), all.begin() + std::ptrdiff_t(n)};
   }
-  bool read(int index, std::vector<cv::Mat>& frames) override {
+  bool read(int index, std::vector<cv::Mat>& frames, std::vector<std::string>& missing) override {
     if (index < 0 || index >= int(frames_.size())) return false;
     if (frames_[index].size() != rig_.size())
-      throw Error(fmt::format("frame {}: {} images for {} cameras (camera dropped out)", index,
-                              frames_[index].size(), rig_.size()));
+      throw Error(fmt::format("frame {}: {} images for {} cameras", index, frames_[index].size(),
+                              rig_.size()));
     // Shallow copies: the images stay in the source's memory.
     frames = frames_[index];
+    missing.assign(frames.size(), std::string());
+    for (std::size_t c = 0; c < frames.size(); ++c)
+      if (frames[c].empty()) missing[c] = "no image in memory";
     return true;
   }
 
@@ -134,6 +138,8 @@ bool PipelineOptions::isValid(std::string* why) const {
   if (background_frames < 0)
     return fail(fmt::format("background frames {} is negative (0 = all)", background_frames));
   if (acquisition_voxel_size < 0) return fail("the acquisition voxel size must not be negative");
+  if (min_cameras < 0)
+    return fail(fmt::format("min_cameras {} is negative (0 = all but one)", min_cameras));
   if (end_frame >= 0 && end_frame <= first_frame)
     return fail(fmt::format("frame range {}:{} is empty", first_frame, end_frame));
   std::string inner;
@@ -172,6 +178,11 @@ int forEachSteadyFrame(const std::vector<PipelineFrame>& frames, F&& f) {
   return n;
 }
 }  // namespace
+
+int PipelineResult::framesMissingCameras() const {
+  return int(std::count_if(frames.begin(), frames.end(),
+                           [](const PipelineFrame& f) { return !f.missing_cameras.empty(); }));
+}
 
 int PipelineResult::steadyFrameCount() const {
   return forEachSteadyFrame(frames, [](const PipelineFrame&) {});
@@ -234,6 +245,8 @@ JointTrack PipelineResult::jointTrack() const {
     jf.time = f.time;
     if (f.tracked)
       for (int j = 0; j < kJointCount; ++j) jf.joints[j] = f.joints[j];
+    for (std::size_t c : f.missing_cameras)
+      jf.missing_cameras.push_back(c < cameras.size() ? cameras[c] : std::to_string(c));
     track.frames.push_back(std::move(jf));
   }
   return track;
@@ -246,13 +259,27 @@ struct Pipeline::Impl {
   double acquisition_voxel_size = 0;
   VoxelGrid grid;
   std::optional<BodyModel> model;  // of the run in progress or the last run
+  int min_cameras = 0;             // options.min_cameras resolved for the rig
 };
+
+namespace {
+// PipelineOptions::min_cameras for a rig of `cameras`: 0 is all but one, at least 2.
+int resolveMinCameras(int option, std::size_t cameras) {
+  const int n = int(cameras);
+  if (option > 0) return option;
+  return std::max(std::min(2, n), n - 1);
+}
+}  // namespace
 
 Pipeline::Pipeline(const Rig& rig, const PipelineOptions& options, std::shared_ptr<GpuContext> gpu)
     : impl_(std::make_unique<Impl>()) {
   std::string why;
   if (!options.isValid(&why)) throw Error("pipeline: " + why);
   impl_->options = options;
+  impl_->min_cameras = resolveMinCameras(options.min_cameras, rig.size());
+  if (impl_->min_cameras > int(rig.size()))
+    throw Error(fmt::format("pipeline: min_cameras {} is more than the rig's {} cameras",
+                            options.min_cameras, rig.size()));
   impl_->grid = VoxelGrid::fromBox(options.volume_min, options.volume_max, options.voxel_size);
   impl_->sensor = std::make_unique<Sensor>(rig, impl_->grid, options.sensor, gpu);
   // Acquisition measures the body, so it carves from full-resolution silhouettes: a
@@ -294,6 +321,7 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
   const PipelineOptions& o = impl_->options;
   PipelineResult result;
   result.device = impl_->sensor->deviceName();
+  for (const Camera& camera : impl_->sensor->rig().cameras) result.cameras.push_back(camera.name);
   result.voxel_size = o.voxel_size;
   result.grid = impl_->grid;
   result.image_scale = impl_->sensor->imageScale();
@@ -308,14 +336,23 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
   const int total = result.end_frame >= 0 ? result.end_frame - o.first_frame : -1;
 
   std::unique_ptr<Tracker> tracker;
+  bool missing_before = false;  // the tracker was last told of missing cameras
   impl_->model.reset();
   BodyData body;
   std::vector<cv::Mat> images;
+  std::vector<std::string> missing;  // per camera, why it has no frame ("" when it has)
+  result.min_cameras = impl_->min_cameras;
+  // Per camera whether its last frame was missing, for the drop-out and come-back events.
+  std::vector<bool> was_missing(impl_->sensor->rig().size(), false);
 
   // Tracks `frame` on `voxels` (the body is acquired); total_ms holds the sensor's time.
   auto track = [&](PipelineFrame& frame, const std::vector<Eigen::Vector3f>& voxels) {
     const auto track_start = Clock::now();
     const Pose previous = tracker->pose();
+    if (!frame.missing_cameras.empty() || missing_before) {
+      tracker->setMissingCameras(frame.missing_cameras);
+      missing_before = !frame.missing_cameras.empty();
+    }
     frame.track = tracker->track(voxels, o.voxel_size);
     frame.pose = tracker->pose();
     frame.tracked = true;
@@ -381,8 +418,34 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
     Clock::time_point sensor_start;
     try {
       const auto read_start = Clock::now();
-      if (!source.read(index, images)) break;
+      if (!source.read(index, images, missing)) break;
       frame.times.read_ms = msSince(read_start);
+      if (images.size() != was_missing.size())
+        throw Error(fmt::format("the source gave {} images for {} cameras", images.size(),
+                                was_missing.size()));
+      if (missing.size() != images.size()) missing.resize(images.size());
+      std::string why;  // the missing cameras' reasons
+      for (std::size_t c = 0; c < images.size(); ++c) {
+        const bool gone = images[c].empty();
+        if (gone) {
+          frame.missing_cameras.push_back(c);
+          why += fmt::format("{}camera '{}': {}", why.empty() ? "" : "; ",
+                             impl_->sensor->rig().cameras[c].name, missing[c]);
+        }
+        if (gone != was_missing[c]) {
+          CameraEvent event{index, c, !gone, gone ? missing[c] : std::string()};
+          if (callbacks.camera) callbacks.camera(event);
+          result.camera_events.push_back(std::move(event));
+          was_missing[c] = gone;
+        }
+      }
+      const int present = int(images.size() - frame.missing_cameras.size());
+      if (present < impl_->min_cameras) {
+        result.error =
+            fmt::format("frame {}: only {} of {} cameras have it, fewer than the {} needed ({})",
+                        index, present, images.size(), impl_->min_cameras, why);
+        break;
+      }
       sensor_start = Clock::now();
       if (pending.waiting) {
         pending.started = true;

@@ -238,7 +238,8 @@ void GpuBackgroundStage::record(gpu::Sequence& seq, const gpu::Buffer& frames, g
 
 void GpuBackgroundStage::recordSelected(gpu::Sequence& seq, const gpu::Buffer& frames,
                                         gpu::Buffer& masks,
-                                        const std::vector<std::vector<GroupRun>>& runs) {
+                                        const std::vector<std::vector<GroupRun>>& runs,
+                                        bool update) {
   checkRecordable("recordSelected", frames, masks);
   if (runs.size() != sizes_.size())
     throw Error("GpuBackgroundStage::recordSelected: runs for " + std::to_string(runs.size()) +
@@ -261,7 +262,8 @@ void GpuBackgroundStage::recordSelected(gpu::Sequence& seq, const gpu::Buffer& f
     }
   }
   selected_->flushHostWrites();
-  recordDispatch(seq, classify_kernel_, frames, masks, *selected_, std::size_t(out - list));
+  recordDispatch(seq, update ? update_kernel_ : classify_kernel_, frames, masks, *selected_,
+                 std::size_t(out - list));
 }
 
 std::vector<cv::Mat> GpuBackgroundStage::classify(const std::vector<cv::Mat>& frames) {

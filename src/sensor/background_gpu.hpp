@@ -62,14 +62,15 @@ class GpuBackgroundStage {
   void record(gpu::Sequence& seq, const gpu::Buffer& frames, gpu::Buffer& masks,
               bool update = true);
 
-  // Records into `seq` the classification, without the update, of only the groups in
-  // `runs` (per camera, increasing, not overlapping, each group one that holds a pixel
-  // of the camera's region); every other pixel of the masks is left as it is. The list
+  // Records into `seq` the classification of only the groups in `runs` (per camera,
+  // increasing, not overlapping, each group one that holds a pixel of the camera's
+  // region), updating their models when `update`; every other pixel of the masks and
+  // models is left as it is (a camera without runs: its whole mask and model). The list
   // is written to host-visible memory now, for this recording: record again before a
   // replay whose runs differ (the Sensor does, on each frame that follows its
   // silhouettes). Throws as record() does, or for runs past a camera's groups.
   void recordSelected(gpu::Sequence& seq, const gpu::Buffer& frames, gpu::Buffer& masks,
-                      const std::vector<std::vector<GroupRun>>& runs);
+                      const std::vector<std::vector<GroupRun>>& runs, bool update = false);
 
   // Byte offsets (multiples of 4) and total sizes of the frame and mask layouts: every
   // camera padded to whole groups of 4 pixels (12 frame bytes, 4 mask bytes).

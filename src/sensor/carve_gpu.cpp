@@ -218,9 +218,9 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
   // Pieces in dispatches of kPiecesPerDispatch; a dispatch with fewer binds its first
   // piece to the unused blocks (never read: piece_count says how many there are).
   for (std::size_t first = 0; first < pieces_.size(); first += kPiecesPerDispatch) {
-    std::vector<gpu::BufferRange> ranges{{lut_.get()},        {&occupancy_},   {&placement_},
-                                         {&start_bits_},      {candidates_.get()},
-                                         {&out_voxels_},      {&occupancy_}};
+    std::vector<gpu::BufferRange> ranges{{lut_.get()},   {&occupancy_},       {&placement_},
+                                         {&start_bits_}, {candidates_.get()}, {&out_voxels_},
+                                         {&occupancy_}};
     for (std::size_t k = 0; k < kPiecesPerDispatch; ++k) {
       const Piece& p = pieces_[first + k < pieces_.size() ? first + k : first];
       ranges.push_back({&mask_bits_, p.offset, kPieceBytes});
@@ -243,11 +243,24 @@ void GpuCarveStage::setMasks(const std::vector<cv::Mat>& masks) {
     throw Error("GpuCarveStage: " + std::to_string(masks.size()) + " masks for " +
                 std::to_string(camera_count_) + " cameras");
   for (std::size_t c = 0; c < masks.size(); ++c)
-    if (masks[c].type() != CV_8UC1 || masks[c].size() != sizes_[c] || !masks[c].isContinuous())
+    if (!masks[c].empty() &&
+        (masks[c].type() != CV_8UC1 || masks[c].size() != sizes_[c] || !masks[c].isContinuous()))
       throw Error("GpuCarveStage: mask of camera " + std::to_string(c) +
                   " is not a continuous 8-bit image of the camera's size");
   std::vector<uint32_t>& bits = scratch_bits_;
+  culling_.clear();
   for (std::size_t c = 0; c < masks.size(); ++c) {
+    // A camera without a frame sees no voxel: its pieces are all foreground, which clears
+    // no voxel (as a pixel outside its image), and it culls no block. The recorded
+    // dispatches stay as they are.
+    if (masks[c].empty()) {
+      for (const Piece& p : pieces_)
+        if (p.camera == c)
+          std::memset(mask_bits_.as<uint8_t>() + p.offset, 0xFF,
+                      (std::size_t(p.pixels) + 31) / 32 * 4);
+      continue;
+    }
+    culling_.push_back(uint32_t(c));
     const std::size_t n = std::size_t(sizes_[c].area());
     bits.assign((n + 31) / 32, 0);
     packBits(masks[c].data, n, bits.data());
@@ -276,7 +289,8 @@ void GpuCarveStage::listInvocations() {
     for (uint32_t k = 0; k < kWordsPerInvocation; ++k) {
       const uint32_t w = kWordsPerInvocation * i + k;
       bits[k] = valid_words_[w];
-      for (uint32_t c = 0; c < camera_count_ && bits[k] != 0; ++c) {
+      for (const uint32_t c : culling_) {
+        if (bits[k] == 0) break;
         const uint32_t corner = corner_pixels_[std::size_t(c) * padded_words_ + w];
         if (corner != kNoCull && !(windows_[c][corner / 32] >> (corner % 32) & 1u)) bits[k] = 0;
       }
@@ -322,9 +336,7 @@ void GpuCarveStage::record(gpu::Sequence& seq, bool timestamps) const {
   }
 }
 
-std::size_t GpuCarveStage::invocationCount() const {
-  return padded_words_ / kWordsPerInvocation;
-}
+std::size_t GpuCarveStage::invocationCount() const { return padded_words_ / kWordsPerInvocation; }
 
 std::size_t GpuCarveStage::occupiedCount() const {
   placement_.invalidateForHostReads();

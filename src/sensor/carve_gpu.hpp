@@ -41,7 +41,8 @@ class GpuCarveStage {
   GpuCarveStage(GpuContext& context, const VoxelLut& lut);
 
   // The masks to carve from (CV_8U, continuous, each camera's size; non-zero =
-  // foreground), packed on the host into one bit per pixel in host-visible memory, which
+  // foreground; an empty Mat: the camera has no frame and sees no voxel, as carveHull()),
+  // packed on the host into one bit per pixel in host-visible memory, which
   // the carve passes read as uniform buffers (see shaders/carve.comp); and the
   // invocations to run: those with a word that no camera's dilated silhouette culls.
   // Call before each replay of the recorded work.
@@ -98,6 +99,7 @@ class GpuCarveStage {
   // frame allocates nothing.
   std::vector<uint32_t> scratch_bits_;
   std::vector<std::vector<uint32_t>> windows_;
+  std::vector<uint32_t> culling_;  // the cameras setMasks() got a mask of (a frame), increasing
   gpu::Kernel carve_;
   std::vector<std::unique_ptr<gpu::Bindings>> carve_bindings_;  // per dispatch
   std::unique_ptr<gpu::Sequence> own_sequence_;  // for carve(), recorded on first use

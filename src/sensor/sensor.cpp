@@ -110,16 +110,19 @@ struct Sensor::Impl {
       const cv::Size size(rig.cameras[c].width, rig.cameras[c].height);
       upload_spans.push_back(detail::regionRowSpans(region(c), size));
       region_runs.push_back(detail::groupRuns(region(c), size));
-      region_pixels +=
-          regions.empty() ? std::size_t(size.area()) : std::size_t(cv::countNonZero(regions[c]));
+      camera_region_pixels.push_back(regions.empty() ? std::size_t(size.area())
+                                                     : std::size_t(cv::countNonZero(regions[c])));
+      region_pixels += camera_region_pixels.back();
       if (options.follow_margin > 0) {
         motion_bounds.push_back(detail::imageMotionBound(rig.cameras[c]));
-        follow_radius.push_back(detail::followRadius(
-            motion_bounds.back(), detail::nearestDepth(rig.cameras[c], grid), options.follow_margin));
+        follow_radius.push_back(detail::followRadius(motion_bounds.back(),
+                                                     detail::nearestDepth(rig.cameras[c], grid),
+                                                     options.follow_margin));
       }
     }
     selection.resize(rig.size());
     selection_spans.resize(rig.size());
+    has_frame.assign(rig.size(), true);
   }
   // Camera c's region, or an empty Mat (every pixel) when the option is off.
   cv::Mat region(std::size_t c) const { return regions.empty() ? cv::Mat() : regions[c]; }
@@ -131,17 +134,42 @@ struct Sensor::Impl {
     if (frames.size() != input.size())
       throw Error("sensor: got " + std::to_string(frames.size()) + " frames for a rig of " +
                   std::to_string(input.size()) + " cameras");
+    std::size_t present = 0;
     for (std::size_t c = 0; c < frames.size(); ++c) {
       const Camera& cam = input.cameras[c];
-      if (frames[c].empty()) throw Error("sensor: camera '" + cam.name + "' delivered no frame");
+      if (!learnt[c]) throw Error("sensor: camera '" + cam.name + "' has no background model yet");
+      if (frames[c].empty()) continue;  // dropped out: checked below that some camera is not
+      ++present;
       if (frames[c].type() != CV_8UC3)
         throw Error("sensor: camera '" + cam.name + "' frame is not 8-bit BGR");
       if (frames[c].cols != cam.width || frames[c].rows != cam.height)
         throw Error("sensor: camera '" + cam.name + "' frame is " + std::to_string(frames[c].cols) +
                     "x" + std::to_string(frames[c].rows) + ", calibration says " +
                     std::to_string(cam.width) + "x" + std::to_string(cam.height));
-      if (!learnt[c]) throw Error("sensor: camera '" + cam.name + "' has no background model yet");
     }
+    if (present == 0) throw Error("sensor: no camera delivered a frame");
+  }
+  // This frame's cameras with a frame (process() sets them from the frames).
+  void noteFrames(const std::vector<cv::Mat>& frames) {
+    missing_any = false;
+    for (std::size_t c = 0; c < frames.size(); ++c) {
+      has_frame[c] = !frames[c].empty();
+      missing_any |= !has_frame[c];
+    }
+  }
+  // Camera c's mask all background: a camera without a frame this time.
+  void clearMask(std::size_t c) {
+    cv::Mat& mask = frame.masks[c];
+    if (mask.empty()) mask.create(rig.cameras[c].height, rig.cameras[c].width, CV_8U);
+    mask.setTo(0);
+  }
+  // The masks to carve from: a camera without a frame has none (it sees no voxel).
+  const std::vector<cv::Mat>& carveMasks() {
+    if (!missing_any) return frame.masks;
+    carve_masks.resize(rig.size());
+    for (std::size_t c = 0; c < rig.size(); ++c)
+      carve_masks[c] = has_frame[c] ? frame.masks[c] : cv::Mat();
+    return carve_masks;
   }
 
   // Camera c's frame reduced by the image scale into `out` (CV_8UC3 of the reduced
@@ -172,6 +200,7 @@ struct Sensor::Impl {
   const std::vector<cv::Mat>& reduce(const std::vector<cv::Mat>& frames) {
     if (scale == 1) return frames;
     forEachCamera(frames.size(), [&](std::size_t c) {
+      if (!has_frame[c]) return;
       reduced[c].create(rig.cameras[c].height, rig.cameras[c].width, CV_8UC3);
       reduceInto(c, frames[c], reduced[c]);
     });
@@ -193,12 +222,22 @@ struct Sensor::Impl {
   // bound holds for it, the whole region (follows = false); otherwise, per camera, each
   // row's region pixels from its first foreground pixel in the rows within the radius to
   // its last, widened by the radius. frame.masks still hold the last frame's silhouettes.
+  // A camera without a frame classifies nothing (its selection is empty); one whose last
+  // frame was missing has an empty last silhouette, so it is classified whole.
   void chooseSelection() {
     follows = false;
     frame.classified_pixels = region_pixels;
+    if (missing_any)
+      for (std::size_t c = 0; c < rig.size(); ++c)
+        if (!has_frame[c]) frame.classified_pixels -= camera_region_pixels[c];
     if (follow_radius.empty() || !have_previous || updatesModels()) return;
     std::size_t pixels = 0;
     for (std::size_t c = 0; c < rig.size(); ++c) {
+      if (!has_frame[c]) {
+        selection[c].clear();
+        selection_spans[c].clear();
+        continue;
+      }
       const int r = followRadius(c);
       if (r < 0) return;
       const cv::Mat& mask = frame.masks[c];
@@ -225,8 +264,7 @@ struct Sensor::Impl {
     const int volume = follow_radius[c];
     if (volume < 0 || frame.voxels.size() == 0) return volume;
     const int hull = detail::followRadius(
-        motion_bounds[c],
-        detail::nearestDepth(rig.cameras[c], frame.voxels, lut.grid().voxel_size),
+        motion_bounds[c], detail::nearestDepth(rig.cameras[c], frame.voxels, lut.grid().voxel_size),
         options.follow_margin);
     return hull < 0 ? volume : std::min(volume, hull);
   }
@@ -249,6 +287,7 @@ struct Sensor::Impl {
   // pixels they hold over all cameras.
   std::vector<std::vector<GroupRun>> region_runs;
   std::size_t region_pixels = 0;
+  std::vector<std::size_t> camera_region_pixels;  // per camera, its share of region_pixels
   // Per camera detail::followRadius() over the volume (-1: no bound) and the bound it
   // comes from; empty when follow_margin is 0.
   std::vector<int> follow_radius;
@@ -261,6 +300,10 @@ struct Sensor::Impl {
   std::vector<std::vector<RowSpan>> selection_spans;
   detail::FollowScratch follow_scratch;
   std::vector<cv::Mat> reduced;  // per camera, the last frame reduced
+  // This frame's cameras with a frame, and whether any has none (noteFrames).
+  std::vector<bool> has_frame;
+  bool missing_any = false;
+  std::vector<cv::Mat> carve_masks;  // carveMasks()' headers, where a camera has no frame
   SensorFrame frame;
 };
 
@@ -283,15 +326,21 @@ struct CpuSensor final : Sensor::Impl {
     times.upload_ms = msSince(t);
     frame.masks.resize(rig.size());
     const bool update = updatesModels();
-    for (std::size_t c = 0; c < rig.size(); ++c)
-      models[c].classify(frames[c], frame.masks[c], follows ? selectionMask(c) : region(c), update);
+    for (std::size_t c = 0; c < rig.size(); ++c) {
+      if (has_frame[c])
+        models[c].classify(frames[c], frame.masks[c], follows ? selectionMask(c) : region(c),
+                           update);
+      else
+        clearMask(c);  // the model is left as it is
+    }
     times.background_ms = msSince(t);
     if (options.cleanup_enabled)
       forEachCamera(rig.size(), [&](std::size_t c) {
-        cleanupSilhouette(frame.masks[c], options.cleanup, region(c), classifiedBounds(c));
+        if (has_frame[c])
+          cleanupSilhouette(frame.masks[c], options.cleanup, region(c), classifiedBounds(c));
       });
     times.cleanup_ms = msSince(t);
-    carveHull(lut, frame.masks, frame.voxels);
+    carveHull(lut, carveMasks(), frame.voxels);
     times.carve_ms = msSince(t);
     times.readback_ms = 0;
     times.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
@@ -377,6 +426,7 @@ struct GpuSensor final : Sensor::Impl {
     chooseSelection();
     // Straight into the upload memory: reduced there, or copied at full resolution.
     forEachCamera(rig.size(), [&](std::size_t c) {
+      if (!has_frame[c]) return;
       cv::Mat into(rig.cameras[c].height, rig.cameras[c].width, CV_8UC3,
                    upload.as<uint8_t>() + background.frameOffset(c));
       reduceInto(c, input_frames[c], into);
@@ -384,31 +434,46 @@ struct GpuSensor final : Sensor::Impl {
     upload.flushHostWrites();
     times.upload_ms = msSince(t);
     if (!recorded) recordSequences();
-    if (follows) {
-      // The masks still hold the last frame's silhouettes, whose every foreground pixel
-      // (the holes cleanup filled included) lies in this selection: it is rewritten.
+    if (follows || missing_any) {
+      // Following: the masks still hold the last frame's silhouettes, whose every
+      // foreground pixel (the holes cleanup filled included) lies in this selection: it
+      // is rewritten. A camera without a frame has no groups here, so its model is not
+      // updated (an update frame updates the others' over their whole regions).
+      if (!follows)
+        for (std::size_t c = 0; c < rig.size(); ++c) {
+          if (has_frame[c])
+            selection[c] = region_runs[c];
+          else
+            selection[c].clear();
+        }
       selected.begin();
       if (device_frames) {
         selected.copy(upload, *device_frames, upload.size());
         selected.barrier();
       }
-      background.recordSelected(selected, device_frames ? *device_frames : upload, masks,
-                                selection);
+      background.recordSelected(selected, device_frames ? *device_frames : upload, masks, selection,
+                                !follows && updatesModels());
       selected.end();
       selected.run();
     } else {
       (updatesModels() ? first : first_classify_only).run();
     }
     masks.invalidateForHostReads();
+    if (missing_any) {
+      for (std::size_t c = 0; c < rig.size(); ++c)
+        if (!has_frame[c]) clearMask(c);
+      masks.flushHostWrites();
+    }
     times.background_ms = msSince(t);
     if (options.cleanup_enabled) {
       forEachCamera(rig.size(), [&](std::size_t c) {
-        cleanupSilhouette(frame.masks[c], options.cleanup, region(c), classifiedBounds(c));
+        if (has_frame[c])
+          cleanupSilhouette(frame.masks[c], options.cleanup, region(c), classifiedBounds(c));
       });
       masks.flushHostWrites();
     }
     times.cleanup_ms = msSince(t);
-    carve.setMasks(frame.masks);
+    carve.setMasks(carveMasks());
     second.run();
     times.carve_ms = msSince(t);
     carve.read(frame.voxels);
@@ -463,6 +528,7 @@ void Sensor::learnBackground(std::size_t camera, const std::vector<cv::Mat>& emp
 
 const SensorFrame& Sensor::process(const std::vector<cv::Mat>& frames) {
   impl_->checkFrames(frames);
+  impl_->noteFrames(frames);
   impl_->process(frames);
   impl_->have_previous = true;
   ++impl_->frames_since_learn;

@@ -114,8 +114,8 @@ void carveHull(const VoxelLut& lut, const std::vector<cv::Mat>& masks, VoxelList
     throw Error("carveHull: " + std::to_string(masks.size()) + " masks for " +
                 std::to_string(lut.cameraCount()) + " cameras");
   for (std::size_t c = 0; c < masks.size(); ++c)
-    if (masks[c].type() != CV_8UC1 || masks[c].size() != lut.imageSizes()[c] ||
-        !masks[c].isContinuous())
+    if (!masks[c].empty() && (masks[c].type() != CV_8UC1 ||
+                              masks[c].size() != lut.imageSizes()[c] || !masks[c].isContinuous()))
       throw Error("carveHull: mask of camera " + std::to_string(c) +
                   " is not a continuous 8-bit image of the camera's size");
   out.indices.clear();
@@ -125,6 +125,7 @@ void carveHull(const VoxelLut& lut, const std::vector<cv::Mat>& masks, VoxelList
   for (std::size_t j = 0; j < k; ++j) {
     bool occupied = true;
     for (std::size_t c = 0; c < cams && occupied; ++c) {
+      if (masks[c].empty()) continue;  // no frame: sees no voxel
       const uint32_t p = pixels[c * k + j];
       if (p != VoxelLut::kNotSeen && masks[c].data[p] == 0) occupied = false;
     }

@@ -34,6 +34,12 @@ void CoverageTerm::setCameras(const std::vector<Camera>& cameras) {
   }
 }
 
+void CoverageTerm::setMissing(const std::vector<std::size_t>& missing) {
+  for (View& view : views_) view.missing = false;
+  for (std::size_t c : missing)
+    if (c < views_.size()) views_[c].missing = true;
+}
+
 void CoverageTerm::prepare(const VoxelFrame& frame, double min_cell) {
   const int n = frame.size();
   voxels_ = n;
@@ -53,6 +59,7 @@ void CoverageTerm::prepare(const VoxelFrame& frame, double min_cell) {
   auto x = x_.head(n), y = y_.head(n), z = z_.head(n);
   cell_.resize(n);
   for (View& view : views_) {
+    if (view.missing) continue;
     const Eigen::Matrix3f& r = view.rotation;
     const Eigen::Vector3f& t = view.translation;
     const float depth = (r.row(2) * centroid).value() + t.z();

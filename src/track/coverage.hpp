@@ -33,6 +33,9 @@ class CoverageTerm {
   // hulltrack::Error for an invalid camera.
   void setCameras(const std::vector<Camera>& cameras);
   bool empty() const { return views_.empty(); }
+  // The cameras (setCameras' order) to leave out from the next prepare() on: those that
+  // have no frame, whose silhouettes the hull does not show. Empty: none.
+  void setMissing(const std::vector<std::size_t>& missing);
   // Each frame, after frame.prepare(): the cell of every boundary voxel in every camera.
   // Cells are the image of a voxel, or of min_cell (m) where that is larger.
   void prepare(const VoxelFrame& frame, double min_cell);
@@ -55,6 +58,7 @@ class CoverageTerm {
     // than the association itself.
     std::vector<int> order;
     std::vector<int> runs;
+    bool missing = false;  // setMissing(): no cells this frame
   };
   std::vector<View> views_;
   std::vector<int> cell_;     // per voxel, its cell in the camera being sorted, or -1

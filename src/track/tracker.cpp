@@ -96,6 +96,9 @@ void Tracker::setPose(const Pose& pose) { impl_->pose = pose; }
 void Tracker::setCameras(const std::vector<Camera>& cameras) {
   impl_->coverage.setCameras(cameras);
 }
+void Tracker::setMissingCameras(const std::vector<std::size_t>& missing) {
+  impl_->coverage.setMissing(missing);
+}
 const BodyModel& Tracker::model() const { return impl_->model; }
 const TrackerOptions& Tracker::options() const { return impl_->options; }
 
