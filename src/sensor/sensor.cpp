@@ -138,7 +138,7 @@ struct Sensor::Impl {
     for (std::size_t c = 0; c < frames.size(); ++c) {
       const Camera& cam = input.cameras[c];
       if (!learnt[c]) throw Error("sensor: camera '" + cam.name + "' has no background model yet");
-      if (frames[c].empty()) continue;  // dropped out: checked below that some camera is not
+      if (frames[c].empty()) continue;  // dropped out (process()); some camera must have one
       ++present;
       if (frames[c].type() != CV_8UC3)
         throw Error("sensor: camera '" + cam.name + "' frame is not 8-bit BGR");

@@ -120,14 +120,25 @@ void carveHull(const VoxelLut& lut, const std::vector<cv::Mat>& masks, VoxelList
                   " is not a continuous 8-bit image of the camera's size");
   out.indices.clear();
   out.positions.clear();
-  const std::size_t k = lut.candidates().size(), cams = lut.cameraCount();
-  const uint32_t* pixels = lut.pixels().data();
+  const std::size_t k = lut.candidates().size();
+  // The cameras that carve (a camera without a mask sees no voxel): each one's LUT column
+  // and mask pixels.
+  struct View {
+    const uint32_t* pixels;
+    const uint8_t* mask;
+  };
+  std::vector<View> views;
+  views.reserve(masks.size());
+  for (std::size_t c = 0; c < masks.size(); ++c)
+    if (!masks[c].empty()) views.push_back({lut.pixels().data() + c * k, masks[c].data});
   for (std::size_t j = 0; j < k; ++j) {
     bool occupied = true;
-    for (std::size_t c = 0; c < cams && occupied; ++c) {
-      if (masks[c].empty()) continue;  // no frame: sees no voxel
-      const uint32_t p = pixels[c * k + j];
-      if (p != VoxelLut::kNotSeen && masks[c].data[p] == 0) occupied = false;
+    for (const View& view : views) {
+      const uint32_t p = view.pixels[j];
+      if (p != VoxelLut::kNotSeen && view.mask[p] == 0) {
+        occupied = false;
+        break;
+      }
     }
     if (!occupied) continue;
     const uint32_t index = lut.candidates()[j];
