@@ -1,8 +1,9 @@
 #pragma once
 // Reads the frames of one camera from a video file (anything OpenCV's FFmpeg backend
 // reads), a directory of images (sorted by file name; .png .jpg .jpeg .bmp .tif .tiff .ppm
-// .pgm), or an image pattern ("frames/%06d.png", FramePattern). Frames come out as
-// 8-bit BGR cv::Mat. Reading is sequential; seeking to a frame reads up to it.
+// .pgm), or an image pattern ("frames/%06d.png", FramePattern) whose numbers may have
+// gaps (a frame a camera missed: read() refuses that frame and goes on after it). Frames
+// come out as 8-bit BGR cv::Mat. Reading is sequential; seeking to a frame reads up to it.
 // A path is never a format string: any '%' other than a pattern's one is part of a name.
 #include <filesystem>
 #include <memory>
@@ -32,7 +33,8 @@ class FrameSource {
   // Number of frames, or -1 when the container does not say.
   virtual int count() const = 0;
   // Reads frame `index` (>= the last index read, or any index for image folders).
-  // Returns false past the end. Throws hulltrack::Error for an unreadable image.
+  // Returns false past the end. Throws hulltrack::Error for an unreadable image or a
+  // gap in a numbered pattern.
   virtual bool read(int index, cv::Mat& bgr) = 0;
   virtual cv::Size size() const = 0;
   virtual const std::string& path() const = 0;

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
-#include <limits>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -28,11 +28,64 @@ cv::Mat toBgr(const cv::Mat& img) {
   return out;
 }
 
+// A numbered image sequence (FramePattern) by frame: frame k is number start + k, start 0
+// when number 0 exists and 1 otherwise; the sequence runs to the highest number in the
+// directory, and a number without a file in between keeps the name its file would have (a
+// gap: the camera delivered no frame there). Nullopt when `path` is no pattern. The names
+// come from the directory listing and the pattern's parts, never from the path used as a
+// format string.
+std::optional<std::vector<std::string>> patternFiles(const std::string& path) {
+  namespace fs = std::filesystem;
+  const std::optional<FramePattern> pattern = FramePattern::parse(path);
+  if (!pattern) return std::nullopt;
+  const std::size_t slash = pattern->prefix.rfind('/');
+  const std::string dir_part =
+      slash == std::string::npos ? std::string() : pattern->prefix.substr(0, slash + 1);
+  const std::string prefix = pattern->prefix.substr(dir_part.size());
+  const std::string& suffix = pattern->suffix;
+  std::map<long, std::string> numbered;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir_part.empty() ? fs::path(".") : fs::path(dir_part), ec), end;
+       !ec && it != end; it.increment(ec)) {
+    const std::string file = it->path().filename().string();
+    if (file.size() <= prefix.size() + suffix.size() || file.compare(0, prefix.size(), prefix) ||
+        file.compare(file.size() - suffix.size(), suffix.size(), suffix))
+      continue;
+    const std::string digits =
+        file.substr(prefix.size(), file.size() - prefix.size() - suffix.size());
+    if (digits.size() > 9 || !std::all_of(digits.begin(), digits.end(),
+                                          [](unsigned char ch) { return std::isdigit(ch) != 0; }))
+      continue;
+    // Only the name the pattern gives that number (its padding, no other leading zeros).
+    const long number = std::stol(digits);
+    if (pattern->name(int(number)) != dir_part + file) continue;
+    if (!it->is_regular_file(ec)) continue;
+    numbered[number] = dir_part + file;
+  }
+  std::vector<std::string> files;
+  if (numbered.empty()) return files;
+  const long start = numbered.count(0) ? 0 : 1;       // patterns may start at 0 or 1
+  if (numbered.begin()->first > start) return files;  // nothing at 0 or 1
+  // Gaps are frames a camera missed, not most of the sequence: a stray high number (a
+  // file of another take) would otherwise make a sequence of mostly gaps.
+  const long span = numbered.rbegin()->first - start + 1;
+  if (span > 2 * long(numbered.size()) + 1000)
+    throw Error(path + ": its numbers run from " + std::to_string(start) + " to " +
+                std::to_string(numbered.rbegin()->first) + " over only " +
+                std::to_string(numbered.size()) + " files");
+  files.resize(std::size_t(span));
+  for (auto& [number, file] : numbered)
+    if (number >= start) files[std::size_t(number - start)] = std::move(file);
+  for (long k = 0; k < span; ++k)
+    if (files[std::size_t(k)].empty()) files[std::size_t(k)] = pattern->name(int(start + k));
+  return files;
+}
+
 class ImageListSource : public FrameSource {
  public:
   ImageListSource(std::string path, std::vector<std::string> files)
       : path_(std::move(path)), files_(std::move(files)) {
-    cv::Mat first;
+    cv::Mat first;  // a pattern's first file exists (patternFiles)
     read(0, first);
     size_ = first.size();
   }
@@ -40,7 +93,10 @@ class ImageListSource : public FrameSource {
   bool read(int index, cv::Mat& bgr) override {
     if (index < 0 || index >= int(files_.size())) return false;
     cv::Mat img = cv::imread(files_[index], cv::IMREAD_COLOR);
-    if (img.empty()) throw Error(files_[index] + ": not a readable image");
+    if (img.empty())
+      throw Error(files_[index] + (std::filesystem::exists(files_[index])
+                                       ? ": not a readable image"
+                                       : ": missing from the sequence"));
     if (!size_.empty() && img.size() != size_)
       throw Error(files_[index] + ": image is " + std::to_string(img.cols) + "x" +
                   std::to_string(img.rows) + " but the sequence's first image is " +
@@ -132,20 +188,13 @@ std::string FramePattern::name(int index) const {
 std::unique_ptr<FrameSource> FrameSource::open(const std::string& path) try {
   namespace fs = std::filesystem;
   if (path.empty()) throw Error("a frame source path is empty");
-  if (const std::optional<FramePattern> pattern = FramePattern::parse(path)) {
-    std::vector<std::string> files;
-    for (int i = 0; i < std::numeric_limits<int>::max(); ++i) {
-      std::string name = pattern->name(i);
-      if (!fs::is_regular_file(name)) {
-        if (i == 0) continue;  // patterns may start at 0 or 1
-        break;
-      }
-      files.push_back(std::move(name));
+  if (const std::optional<std::vector<std::string>> files = patternFiles(path)) {
+    if (files->empty()) {
+      const FramePattern pattern = *FramePattern::parse(path);
+      throw Error(path + ": no image matches this pattern (" + pattern.name(0) + " and " +
+                  pattern.name(1) + " do not exist)");
     }
-    if (files.empty())
-      throw Error(path + ": no image matches this pattern (" + pattern->name(0) + " and " +
-                  pattern->name(1) + " do not exist)");
-    return std::make_unique<ImageListSource>(path, std::move(files));
+    return std::make_unique<ImageListSource>(path, *files);
   }
   std::error_code ec;
   if (!fs::exists(path, ec)) {
