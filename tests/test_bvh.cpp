@@ -174,7 +174,7 @@ TEST(Bvh, MalformedFilesGiveTheLineNumber) {
                 .find("test.bvh:20: motion row has 8 values, the HIERARCHY declares 9"),
             std::string::npos);
   EXPECT_NE(parseError(replaced("1 2 3 30 -20 10 40 50 -60", "1 2 3 30 -20 abc 40 50 -60"))
-                .find("test.bvh:20: expected a number, found 'abc'"),
+                .find("test.bvh:20: column 6 (Hips Xrotation): expected a number, found 'abc'"),
             std::string::npos);
   EXPECT_NE(
       parseError(replaced("OFFSET 1 2 3", "OFFSET 1 two 3")).find("test.bvh:8: expected a number"),

@@ -324,8 +324,10 @@ TEST(Synth, CommandWritesADatasetThatLoadDatasetReads) {
   EXPECT_EQ(
       test::runCli("synth --motion " + motion + " --frames 50:10 --out " + dir.string(), &out), 1);
   EXPECT_NE(out.find("error:"), std::string::npos) << out;
-  EXPECT_EQ(test::runCli("synth --motion " + motion + " --out " + dir.string(), &out), 1);
-  EXPECT_NE(out.find("--bvh-scale"), std::string::npos) << out;  // CMU units without scale
+  // CMU units read as metres (the scale given wrong; without it the units are guessed).
+  EXPECT_EQ(test::runCli("synth --motion " + motion + " --bvh-scale 1 --out " + dir.string(), &out),
+            1);
+  EXPECT_NE(out.find("--bvh-scale"), std::string::npos) << out;
 }
 
 }  // namespace
@@ -414,8 +416,7 @@ TEST(Synth, LargerRealBackgroundsAreCentreCroppedSmallerRefused) {
     const SyntheticScene refused(bvh, recogniseJointRoles(bvh), big, o);
     FAIL() << "a 644x486 background behind an 800x600 camera was accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("smaller than camera 'cam1' (800x600)"),
-              std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("smaller than camera 'cam1' (800x600)"), std::string::npos)
         << e.what();
   }
 }

@@ -41,10 +41,11 @@ struct Dataset {
   std::optional<std::filesystem::path> truth;             // absolute path when given
 };
 
-// Loads a manifest. Image sizes of a camera come from its rig entry; for utrecht
+// Loads a manifest, given as its path or as the dataset directory that holds it
+// ("manifest.json"). Image sizes of a camera come from its rig entry; for utrecht
 // calibration files (which lack them) they come from the first frame of the video.
 // Errors name the manifest and the field.
-Dataset loadDataset(const std::filesystem::path& manifest);
+Dataset loadDataset(const std::filesystem::path& manifest_or_directory);
 // Writes `dataset` as a manifest at `manifest` with a rig file "rig.yml" beside it;
 // paths are stored relative to the manifest's directory.
 void saveDataset(const Dataset& dataset, const std::filesystem::path& manifest);

@@ -121,9 +121,9 @@ void addHullCommand(CLI::App& app) {
       "hull",
       "Silhouettes and visual hull of one frame of a dataset (masks, voxels.ply, hull.json)");
   auto a = std::make_shared<HullArgs>();
-  cmd->add_option("dataset", a->dataset, "Dataset manifest (JSON)")
+  cmd->add_option("dataset", a->dataset, "Dataset directory or its manifest (JSON)")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(CLI::ExistingPath);
   cmd->add_option("--voxel", a->voxel, "Voxel size: two-inch, one-inch, half-inch or metres")
       ->capture_default_str();
   cmd->add_option("--frame", a->frame, "Frame to carve")

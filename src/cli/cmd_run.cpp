@@ -35,6 +35,7 @@ struct RunArgs {
   int background_frames = 0;
   bool cpu = false, quick = false, quiet = false, shadows = false, rigid_torso = false;
   PipelineFlags pipeline;
+  MotionFlags motion_flags;  // --bvh-scale, --bvh-up of --motion
 };
 
 // "all", or a comma-separated list of frame numbers and A:B ranges (B exclusive).
@@ -218,7 +219,10 @@ int runCommand(const RunArgs& a) {
     render.noise_sigma = a.noise;
     render.shadows = a.shadows;
     std::optional<Bvh> motion;
-    if (!a.motion.empty()) motion = readBvh(a.motion);
+    if (!a.motion.empty()) {
+      JointRoles roles;
+      motion = readMotion(a.motion, a.motion_flags, "", roles);
+    }
     scene = makeStandardScene(a.quick, render, motion ? &*motion : nullptr,
                               [&](SynthOptions& synth, const Rig& rig) {
                                 applySceneBackground(a.background, rig, synth);
@@ -381,8 +385,9 @@ void addRunCommand(CLI::App& app) {
       "outputs written, no skeleton); 3 stopped early (a camera dropped out; the frames "
       "before are written).");
   auto a = std::make_shared<RunArgs>();
-  cmd->add_option("dataset", a->dataset, "Dataset manifest (JSON); none = the built-in scene")
-      ->check(CLI::ExistingFile);
+  cmd->add_option("dataset", a->dataset,
+                  "Dataset directory or its manifest (JSON); none = the built-in scene")
+      ->check(CLI::ExistingPath);
   cmd->add_option("--voxel", a->voxel, "Voxel size: two-inch, one-inch, half-inch or metres")
       ->capture_default_str();
   cmd->add_option("--frames", a->frames, "Frames A:B to process (B exclusive; default all)");
@@ -413,8 +418,9 @@ void addRunCommand(CLI::App& app) {
                   "Empty-scene frames to learn the background from (0 = all)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  cmd->add_option("--motion", a->motion, "Built-in scene: a BVH in metres instead of the excerpt")
+  cmd->add_option("--motion", a->motion, "Built-in scene: a BVH instead of the excerpt")
       ->check(CLI::ExistingFile);
+  addMotionFlags(*cmd, a->motion_flags);
   cmd->add_option("--noise", a->noise, "Built-in scene: sensor noise sigma, grey levels")
       ->capture_default_str();
   cmd->add_flag("--shadows", a->shadows, "Built-in scene: cast the body's shadow on the floor");

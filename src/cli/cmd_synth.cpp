@@ -45,15 +45,15 @@ void addSynthCommand(CLI::App& app) {
       "synth", "Render a BVH motion into calibrated cameras: a dataset with ground truth");
   struct Args {
     std::string motion, joint_map, rig, frames, background = "grey", camouflage, out;
-    double bvh_scale = 1, fps = 30, noise = 0, hold = 1.0, blend = 0.5;
+    MotionFlags motion_flags;
+    double fps = 30, noise = 0, hold = 1.0, blend = 0.5;
     int cameras = 4, empty_frames = 30;
     std::uint64_t seed = 1;
     bool shadows = false, no_centre = false, quiet = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--motion", a->motion, "BVH motion file")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--bvh-scale", a->bvh_scale, "Metres per BVH length unit (CMU units: 0.05644)")
-      ->capture_default_str();
+  addMotionFlags(*cmd, a->motion_flags);
   cmd->add_option("--joint-map", a->joint_map,
                   "Joint role mapping file for skeletons with other joint names")
       ->check(CLI::ExistingFile);
@@ -89,9 +89,8 @@ void addSynthCommand(CLI::App& app) {
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->add_option("--out", a->out, "Dataset directory to write")->required();
   cmd->callback([a] {
-    const Bvh bvh = readBvh(a->motion, a->bvh_scale);
-    const JointRoles roles =
-        a->joint_map.empty() ? recogniseJointRoles(bvh) : loadJointRoles(a->joint_map, bvh);
+    JointRoles roles;
+    const Bvh bvh = readMotion(a->motion, a->motion_flags, a->joint_map, roles);
     Rig rig;
     bool bench = false;
     if (!a->rig.empty()) {

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <vector>
 
+#include "hulltrack/bvh.hpp"
 #include "hulltrack/error.hpp"
 #include "hulltrack/hull.hpp"
 #include "hulltrack/image_scale.hpp"
@@ -165,6 +166,50 @@ void applySceneBackground(const std::string& spec, const Rig& rig, SynthOptions&
                   "': expected grey, black, white, R,G,B (0-255) or a path with {camera}");
     options.background_colour = cv::Scalar(b, g, r);
   }
+}
+
+void addMotionFlags(CLI::App& cmd, MotionFlags& flags) {
+  cmd.add_option("--bvh-scale", flags.bvh_scale,
+                 "Metres per BVH length unit (default: guessed from the skeleton's legs; CMU "
+                 "units: 0.05644, inches: 0.0254, centimetres: 0.01)")
+      ->check(CLI::PositiveNumber);
+  cmd.add_option("--bvh-up", flags.bvh_up, "The BVH's up axis: y (the BVH convention) or z")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"y", "z", "Y", "Z"}));
+}
+
+Bvh readMotion(const std::string& path, const MotionFlags& flags, const std::string& joint_map,
+               JointRoles& roles) {
+  BvhUp up = BvhUp::Y;
+  if (flags.bvh_up == "z" || flags.bvh_up == "Z") {
+    up = BvhUp::Z;
+  } else if (flags.bvh_up != "y" && flags.bvh_up != "Y") {
+    throw Error("--bvh-up '" + flags.bvh_up + "': expected y or z");
+  }
+  Bvh bvh = readBvh(path, 1.0, up);
+  roles = joint_map.empty() ? recogniseJointRoles(bvh) : loadJointRoles(joint_map, bvh);
+  // A skeleton whose rest pose reaches farther along the file's other vertical candidate
+  // than along its up axis was probably written with that one up.
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (const Eigen::Vector3d& p : forwardKinematics(bvh, restPose(bvh)))
+    lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  if (hi.z() - lo.z() > hi.y() - lo.y())
+    fmt::print(
+        "{}: note: the skeleton stands along the file's {} axis, not its {}: a {}-up file? "
+        "(--bvh-up {})\n",
+        path, up == BvhUp::Y ? "Z" : "Y", up == BvhUp::Y ? "Y" : "Z", up == BvhUp::Y ? "Z" : "Y",
+        up == BvhUp::Y ? "z" : "y");
+  if (flags.bvh_scale > 0) {
+    fmt::print("{}: units: {:g} m per unit (--bvh-scale)\n", path, flags.bvh_scale);
+    scaleBvh(bvh, flags.bvh_scale);
+    return bvh;
+  }
+  const BvhUnitGuess guess = guessBvhUnits(bvh, roles);
+  fmt::print(
+      "{}: units: {}, guessed from its legs: {:.3g} units, {:.2f} m; --bvh-scale overrides\n", path,
+      guess.name, guess.leg_length, guess.leg_length * guess.metres_per_unit);
+  scaleBvh(bvh, guess.metres_per_unit);
+  return bvh;
 }
 
 }  // namespace hulltrack::cli

@@ -9,6 +9,8 @@ namespace CLI {
 class App;
 }
 namespace hulltrack {
+struct Bvh;
+struct JointRoles;
 struct PipelineOptions;
 struct Rig;
 struct StageTimes;
@@ -51,5 +53,19 @@ std::string voxelSizeName(double metres);
 void applySceneBackground(const std::string& spec, const Rig& rig, SynthOptions& options);
 // Milliseconds per frame per stage as report.json and the bench JSON write them.
 nlohmann::json stageJson(const StageTimes& per_frame);
+
+// How to read a BVH motion given on the command line (synth --motion, run --motion).
+struct MotionFlags {
+  double bvh_scale = 0;      // --bvh-scale: metres per file unit; 0 = guess (guessBvhUnits)
+  std::string bvh_up = "y";  // --bvh-up: the file's up axis, y or z
+};
+// Adds --bvh-scale and --bvh-up to `cmd`.
+void addMotionFlags(CLI::App& cmd, MotionFlags& flags);
+// Reads the BVH at `path` into metres and Y-up axes, and its joint roles: from the mapping
+// file `joint_map` when not empty, else recognised by name. Prints the units it read the
+// file in and why ("units: centimetres (guessed from ...); --bvh-scale overrides").
+// Throws hulltrack::Error for a bad file or flag.
+Bvh readMotion(const std::string& path, const MotionFlags& flags, const std::string& joint_map,
+               JointRoles& roles);
 
 }  // namespace hulltrack::cli

@@ -35,7 +35,13 @@ Eigen::Vector3d requireVector3(const json& j, const fs::path& manifest, const st
 
 }  // namespace
 
-Dataset loadDataset(const fs::path& manifest) {
+Dataset loadDataset(const fs::path& path) {
+  fs::path manifest = path;
+  if (fs::is_directory(path)) {
+    manifest = path / "manifest.json";
+    if (!fs::is_regular_file(manifest))
+      throw Error(path.string() + ": a directory without a manifest.json (not a dataset?)");
+  }
   std::ifstream in(manifest);
   if (!in) throw Error(manifest.string() + ": cannot be opened");
   json j;

@@ -6,6 +6,8 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
+#include <map>
 #include <sstream>
 
 #include "hulltrack/error.hpp"
@@ -14,6 +16,18 @@ namespace hulltrack {
 namespace {
 
 constexpr double kDegrees = M_PI / 180.0;
+// Hip joint centre to ankle of an adult of about 1.75 m, for the unit guess.
+constexpr double kHumanLegLength = 0.84;
+
+std::string lowerCase(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// Keywords compare without case, as Blender's importer reads them ("End site", "Hierarchy").
+bool isKeyword(const std::string& word, const char* keyword) {
+  return lowerCase(word) == lowerCase(keyword);
+}
 
 struct Token {
   std::string text;
@@ -38,7 +52,7 @@ class BvhLexer {
       std::string word;
       while (words >> word) {
         tokens_.push_back({word, number});
-        if (word == "MOTION") {
+        if (isKeyword(word, "MOTION")) {
           in_motion = true;
           break;
         }
@@ -62,17 +76,31 @@ class BvhLexer {
   }
   Token expect(const std::string& word) {
     Token t = take();
-    if (t.text != word) fail(t.line, "expected '" + word + "', found '" + t.text + "'");
+    if (!isKeyword(t.text, word.c_str()))
+      fail(t.line, "expected '" + word + "', found '" + t.text + "'");
     return t;
   }
-  double number(const Token& t) const {
+  // A joint's name: the words after ROOT/JOINT on its line up to a '{', joined by '_' as
+  // Blender's importer joins them ("Left Hip" -> "Left_Hip").
+  std::string name(const Token& keyword) {
+    std::string joined;
+    while (!done() && peek().line == keyword.line && peek().text != "{") {
+      if (!joined.empty()) joined += '_';
+      joined += take().text;
+    }
+    if (joined.empty()) fail(keyword.line, keyword.text + " without a name");
+    return joined;
+  }
+  // `where` (e.g. "Hips Xposition: ") prefixes the message of a bad number.
+  double number(const Token& t, const std::string& where = "") const {
     double v = 0;
     const char* begin = t.text.data();
     const char* end = begin + t.text.size();
-    if (*begin == '+') ++begin;
+    if (begin != end && *begin == '+') ++begin;
     const auto [ptr, ec] = std::from_chars(begin, end, v);
-    if (ec != std::errc() || ptr != end || !std::isfinite(v))
-      fail(t.line, "expected a number, found '" + t.text + "'");
+    if (ec != std::errc() || ptr != end)
+      fail(t.line, where + "expected a number, found '" + t.text + "'");
+    if (!std::isfinite(v)) fail(t.line, where + "expected a finite number, found '" + t.text + "'");
     return v;
   }
   const std::vector<Token>& motionLines() const { return motion_lines_; }
@@ -90,7 +118,7 @@ BvhChannel parseChannel(const BvhLexer& lex, const Token& t) {
   static const std::array<const char*, 6> names = {"Xposition", "Yposition", "Zposition",
                                                    "Xrotation", "Yrotation", "Zrotation"};
   for (int i = 0; i < 6; ++i)
-    if (t.text == names[i]) return static_cast<BvhChannel>(i);
+    if (isKeyword(t.text, names[i])) return static_cast<BvhChannel>(i);
   lex.fail(t.line, "unknown channel '" + t.text + "' (expected X/Y/Z position or rotation)");
 }
 
@@ -103,13 +131,33 @@ const char* channelName(BvhChannel c) {
 bool isRotation(BvhChannel c) { return static_cast<int>(c) >= 3; }
 int axisOf(BvhChannel c) { return static_cast<int>(c) % 3; }
 
+// "column 7 (Arm Zrotation)" for a 0-based motion column.
+std::string columnName(const Bvh& bvh, int column) {
+  for (const BvhJoint& j : bvh.joints)
+    if (column >= j.first_channel && column < j.first_channel + int(j.channels.size()))
+      return fmt::format("column {} ({} {})", column + 1, j.name,
+                         channelName(j.channels[column - j.first_channel]));
+  return fmt::format("column {}", column + 1);
+}
+
+// Joint names already taken, with the line each was declared on.
+using NameLines = std::map<std::string, int>;
+
+void claimName(const BvhLexer& lex, NameLines& names, const std::string& name, int line) {
+  const auto [it, fresh] = names.emplace(name, line);
+  if (!fresh)
+    lex.fail(line, fmt::format("joint name '{}' is used twice (first on line {}); every joint "
+                               "needs its own name",
+                               name, it->second));
+}
+
 // Parses "{ OFFSET ... [CHANNELS ...] (JOINT ... | End Site ...)* }" after a joint's name.
-void parseJointBody(BvhLexer& lex, Bvh& bvh, int index, int depth) {
+void parseJointBody(BvhLexer& lex, Bvh& bvh, NameLines& names, int index, int depth) {
   if (depth > 256) lex.fail(lex.peek().line, "hierarchy nested deeper than 256 joints");
   lex.expect("{");
   lex.expect("OFFSET");
   for (int i = 0; i < 3; ++i) bvh.joints[index].offset[i] = lex.number(lex.take());
-  if (lex.peek().text == "CHANNELS") {
+  if (isKeyword(lex.peek().text, "CHANNELS")) {
     const Token keyword = lex.take();
     const Token count_token = lex.take();
     const double count = lex.number(count_token);
@@ -143,21 +191,30 @@ void parseJointBody(BvhLexer& lex, Bvh& bvh, int index, int depth) {
   while (true) {
     const Token t = lex.take();
     if (t.text == "}") return;
-    if (t.text == "JOINT" || t.text == "End") {
+    const bool joint = isKeyword(t.text, "JOINT");
+    if (joint || isKeyword(t.text, "End")) {
       if (bvh.joints[index].end_site) lex.fail(t.line, "an End Site cannot have children");
       BvhJoint child;
       child.parent = index;
-      if (t.text == "JOINT") {
-        const Token name = lex.take();
-        if (name.text == "{") lex.fail(name.line, "JOINT without a name");
-        child.name = name.text;
+      if (joint) {
+        child.name = lex.name(t);
+        claimName(lex, names, child.name, t.line);
       } else {
         lex.expect("Site");
+        // Some exporters name their End Sites ("End Site LeftToe"); the name is not kept.
+        while (!lex.done() && lex.peek().line == t.line && lex.peek().text != "{") lex.take();
+        // "<parent>_End", made unique should a joint of that name exist.
         child.name = bvh.joints[index].name + "_End";
+        for (int k = 2; names.count(child.name); ++k)
+          child.name = fmt::format("{}_End{}", bvh.joints[index].name, k);
+        names.emplace(child.name, t.line);
         child.end_site = true;
       }
       bvh.joints.push_back(child);
-      parseJointBody(lex, bvh, static_cast<int>(bvh.joints.size()) - 1, depth + 1);
+      parseJointBody(lex, bvh, names, static_cast<int>(bvh.joints.size()) - 1, depth + 1);
+    } else if (isKeyword(t.text, "ROOT") || isKeyword(t.text, "MOTION")) {
+      lex.fail(t.line, "'" + t.text + "' inside joint '" + bvh.joints[index].name +
+                           "': a '}' is missing above");
     } else {
       lex.fail(t.line, "expected JOINT, End Site or '}', found '" + t.text + "'");
     }
@@ -175,10 +232,15 @@ Eigen::Quaterniond channelRotation(const BvhJoint& joint, const double* values) 
   return q;
 }
 
+// The translation from the joint's OFFSET: position channels are the joint's position in
+// its parent and replace the OFFSET, as Blender's importer reads them.
 Eigen::Vector3d channelTranslation(const BvhJoint& joint, const double* values) {
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < joint.channels.size(); ++i)
-    if (!isRotation(joint.channels[i])) p[axisOf(joint.channels[i])] = values[i];
+    if (!isRotation(joint.channels[i])) {
+      const int a = axisOf(joint.channels[i]);
+      p[a] = values[i] - joint.offset[a];
+    }
   return p;
 }
 
@@ -208,14 +270,43 @@ void writeJoint(const Bvh& bvh, int index, int depth, std::ostream& out) {
   out << indent << "}\n";
 }
 
-// Normalises a joint name for recognition: drops "prefix:" and lower-cases.
+// A Z-up file in Y-up axes: (x, y, z)_yup = (x, z, -y)_zup, a -90 degree turn about x.
+// Offsets turn; each channel is relabelled onto its turned axis, negated where that axis
+// points the other way (a turn about +y_zup is one about -z_yup), in the listed order, so
+// the composed rotations are exactly the turned ones.
+void zUpToYUp(Bvh& bvh) {
+  // Per file axis: the Y-up axis it becomes and the sign.
+  const std::array<int, 3> axis = {0, 2, 1};
+  const std::array<double, 3> sign = {1, -1, 1};
+  for (BvhJoint& j : bvh.joints) {
+    j.offset = Eigen::Vector3d(j.offset.x(), j.offset.z(), -j.offset.y());
+    for (std::size_t c = 0; c < j.channels.size(); ++c) {
+      const int from = axisOf(j.channels[c]);
+      const int base = isRotation(j.channels[c]) ? 3 : 0;
+      j.channels[c] = static_cast<BvhChannel>(base + axis[from]);
+      bvh.motion.col(j.first_channel + c) *= sign[from];
+    }
+  }
+}
+
+// Normalises a joint name for recognition: drops a "namespace:" prefix ("mixamorig:") and
+// a 3ds Max biped's "Bip01" ("Bip01_L_Thigh"), lower-cases, and drops the separators
+// ' ', '_', '.' and '-' ("thigh_l" -> "thighl", "upperarm01.L" -> "upperarm01l").
 std::string canonicalName(const std::string& name) {
-  std::string n =
-      name.substr(name.find_last_of(':') == std::string::npos ? 0 : name.find_last_of(':') + 1);
-  for (char& c : n) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const auto colon = name.find_last_of(':');
+  std::string n;
+  for (char c : name.substr(colon == std::string::npos ? 0 : colon + 1))
+    if (c != ' ' && c != '_' && c != '.' && c != '-')
+      n += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (const char* biped : {"bip001", "bip01"})
+    if (n.rfind(biped, 0) == 0 && n.size() > std::string(biped).size()) {
+      n = n.substr(std::string(biped).size());
+      break;
+    }
   return n;
 }
 
+// The first joint (not an End Site) whose canonical name is `wanted`, or -1.
 int findCanonical(const Bvh& bvh, const std::string& wanted) {
   for (std::size_t i = 0; i < bvh.joints.size(); ++i)
     if (!bvh.joints[i].end_site && canonicalName(bvh.joints[i].name) == wanted)
@@ -223,49 +314,110 @@ int findCanonical(const Bvh& bvh, const std::string& wanted) {
   return -1;
 }
 
+// A limb joint of one side under any of the side spellings: "left"/"l" before or after
+// the base name ("LeftArm", "lShldr", "thigh_l", "upperarm01.L", "Bip01 L Thigh").
+int findSided(const Bvh& bvh, bool left, const std::string& base) {
+  for (const char* side :
+       left ? std::array<const char*, 2>{"left", "l"} : std::array<const char*, 2>{"right", "r"})
+    for (const std::string& name : {side + base, base + side})
+      if (const int i = findCanonical(bvh, name); i >= 0) return i;
+  return -1;
+}
 
-// Role recognition by name; unmatched roles stay -1.
+// A naming convention of the limbs: per limb role (shoulder, elbow, wrist, hip, knee,
+// ankle) the base names that play it, in order of preference.
+struct LimbNaming {
+  std::array<std::vector<const char*>, 6> bases;
+};
+// In CMU and DAZ-friendly files "shoulder" is the shoulder joint; in MotionBuilder's,
+// Mixamo's and HumanIK's it is the clavicle and the shoulder is "Arm". In the Second
+// Life / Poser / DAZ files the shoulder is "Shldr" (their "Collar" is the clavicle), in
+// Unreal's, MakeHuman's and 3ds Max's "UpperArm". "Hand" is the wrist where no joint is
+// called wrist (CMU's "lhand" below its "LeftWrist" is a hand bone).
+const std::array<LimbNaming, 4> kLimbNamings = {{
+    // CMU, DAZ-friendly, "rshoulder, relbow, rhip, rknee"
+    {{{{"shoulder"}, {"elbow"}, {"wrist", "hand"}, {"hip"}, {"knee"}, {"ankle", "foot"}}}},
+    // MotionBuilder, Mixamo, HumanIK
+    {{{{"arm"}, {"forearm"}, {"hand"}, {"upleg"}, {"leg"}, {"foot"}}}},
+    // Second Life, Poser, DAZ (Genesis: "ShldrBend", "ForearmBend", "ThighBend")
+    {{{{"shldr", "shldrbend"},
+       {"forearm", "forearmbend"},
+       {"hand"},
+       {"thigh", "thighbend"},
+       {"shin"},
+       {"foot"}}}},
+    // Unreal, MakeHuman, 3ds Max biped
+    {{{{"upperarm", "upperarm01"},
+       {"lowerarm", "forearm", "lowerarm01"},
+       {"hand", "wrist"},
+       {"thigh", "upperleg", "upperleg01"},
+       {"calf", "lowerleg", "shin", "lowerleg01"},
+       {"foot"}}}},
+}};
+
+// The limb roles in LimbNaming order for one side.
+std::array<Joint, 6> limbRoles(bool left) {
+  if (left)
+    return {Joint::LeftShoulder, Joint::LeftElbow, Joint::LeftWrist,
+            Joint::LeftHip,      Joint::LeftKnee,  Joint::LeftAnkle};
+  return {Joint::RightShoulder, Joint::RightElbow, Joint::RightWrist,
+          Joint::RightHip,      Joint::RightKnee,  Joint::RightAnkle};
+}
+
+// Role recognition by name; roles already set (from a mapping file) are kept, unmatched
+// roles stay -1. The limbs take the naming convention that finds the most of them, so that
+// one convention's name never stands in for another's joint.
 void recogniseByName(const Bvh& bvh, JointRoles& roles) {
-  const bool motionbuilder =
-      findCanonical(bvh, "leftforearm") >= 0 || findCanonical(bvh, "leftupleg") >= 0;
-  auto set = [&](Joint role, std::initializer_list<const char*> names) {
-    auto& slot = roles.joints[static_cast<int>(role)];
-    if (slot[0] >= 0) return;
-    for (const char* n : names) {
-      const int i = findCanonical(bvh, n);
-      if (i >= 0) {
-        slot = {i, i};
-        return;
+  std::array<std::array<int, 12>, kLimbNamings.size()> found;
+  int best = 0, best_count = -1;
+  for (std::size_t n = 0; n < kLimbNamings.size(); ++n) {
+    int count = 0;
+    for (int side = 0; side < 2; ++side)
+      for (int k = 0; k < 6; ++k) {
+        int& i = found[n][side * 6 + k];
+        i = -1;
+        for (const char* base : kLimbNamings[n].bases[k])
+          if ((i = findSided(bvh, side == 0, base)) >= 0) break;
+        count += i >= 0;
       }
-    }
-  };
-  for (const char* side : {"left", "right"}) {
-    const bool left = std::string(side) == "left";
-    const std::string s = side;
-    auto role = [&](Joint l, Joint r) { return left ? l : r; };
-    if (motionbuilder) {
-      set(role(Joint::LeftShoulder, Joint::RightShoulder), {(s + "arm").c_str()});
-      set(role(Joint::LeftElbow, Joint::RightElbow), {(s + "forearm").c_str()});
-      set(role(Joint::LeftWrist, Joint::RightWrist), {(s + "hand").c_str()});
-      set(role(Joint::LeftHip, Joint::RightHip), {(s + "upleg").c_str()});
-      set(role(Joint::LeftKnee, Joint::RightKnee), {(s + "leg").c_str()});
-      set(role(Joint::LeftAnkle, Joint::RightAnkle), {(s + "foot").c_str()});
-    } else {
-      set(role(Joint::LeftShoulder, Joint::RightShoulder), {(s + "shoulder").c_str()});
-      set(role(Joint::LeftElbow, Joint::RightElbow), {(s + "elbow").c_str()});
-      set(role(Joint::LeftWrist, Joint::RightWrist), {(s + "wrist").c_str()});
-      set(role(Joint::LeftHip, Joint::RightHip), {(s + "hip").c_str()});
-      set(role(Joint::LeftKnee, Joint::RightKnee), {(s + "knee").c_str()});
-      set(role(Joint::LeftAnkle, Joint::RightAnkle), {(s + "ankle").c_str()});
+    if (count > best_count) best_count = count, best = static_cast<int>(n);
+  }
+  for (int side = 0; side < 2; ++side) {
+    const std::array<Joint, 6> role = limbRoles(side == 0);
+    for (int k = 0; k < 6; ++k) {
+      auto& slot = roles.joints[static_cast<int>(role[k])];
+      const int i = found[best][side * 6 + k];
+      if (slot[0] < 0 && i >= 0) slot = {i, i};
     }
   }
+  auto first = [&](std::initializer_list<const char*> names) {
+    for (const char* n : names)
+      if (const int i = findCanonical(bvh, n); i >= 0) return i;
+    return -1;
+  };
+  // Pelvis: the hips joint, else the root (a skeleton may hang its hips from a root on
+  // the floor).
   auto& pelvis = roles.joints[static_cast<int>(Joint::Pelvis)];
-  if (pelvis[0] < 0 && !bvh.joints.empty()) pelvis = {0, 0};
-  set(Joint::Neck, {"neck", "neck1"});
+  if (pelvis[0] < 0 && !bvh.joints.empty()) {
+    const int hips = first({"hips", "hip", "pelvis"});
+    pelvis = hips >= 0 ? std::array<int, 2>{hips, hips} : std::array<int, 2>{0, 0};
+  }
   auto& head = roles.joints[static_cast<int>(Joint::Head)];
   if (head[0] < 0) {
-    const int h = findCanonical(bvh, "head");
+    const int h = first({"head"});
     if (h >= 0) head = {h, farthestDescendant(bvh, forwardKinematics(bvh, restPose(bvh)), h)};
+  }
+  // Neck: the joint of that name; a skeleton without one (Spine -> Head) takes the middle
+  // of the shoulder joints, where the neck meets the shoulder line.
+  auto& neck = roles.joints[static_cast<int>(Joint::Neck)];
+  if (neck[0] < 0) {
+    const int n = first({"neck", "neck01", "neck1", "necklower", "lowerneck"});
+    const auto& l = roles.joints[static_cast<int>(Joint::LeftShoulder)];
+    const auto& r = roles.joints[static_cast<int>(Joint::RightShoulder)];
+    if (n >= 0)
+      neck = {n, n};
+    else if (l[0] >= 0 && r[0] >= 0)
+      neck = {l[0], r[0]};
   }
 }
 
@@ -300,24 +452,24 @@ int Bvh::indexOf(const std::string& name) const {
   return -1;
 }
 
-Bvh parseBvh(std::istream& in, const std::string& source, double scale) {
+Bvh parseBvh(std::istream& in, const std::string& source, double scale, BvhUp up) {
   if (!(scale > 0) || !std::isfinite(scale))
     throw Error(fmt::format("{}: the BVH scale must be a positive number, got {}", source, scale));
   BvhLexer lex(in, source);
   Bvh bvh;
   if (lex.done()) lex.fail(lex.lastLine(), "empty file (expected HIERARCHY)");
   lex.expect("HIERARCHY");
-  lex.expect("ROOT");
+  const Token root_keyword = lex.expect("ROOT");
   BvhJoint root;
-  const Token name = lex.take();
-  if (name.text == "{") lex.fail(name.line, "ROOT without a name");
-  root.name = name.text;
+  root.name = lex.name(root_keyword);
+  NameLines names;
+  claimName(lex, names, root.name, root_keyword.line);
   bvh.joints.push_back(root);
-  parseJointBody(lex, bvh, 0, 0);
+  parseJointBody(lex, bvh, names, 0, 0);
   if (lex.done()) lex.fail(lex.lastLine(), "missing MOTION section");
   const Token motion = lex.take();
-  if (motion.text == "ROOT") lex.fail(motion.line, "only one ROOT is supported");
-  if (motion.text != "MOTION")
+  if (isKeyword(motion.text, "ROOT")) lex.fail(motion.line, "only one ROOT is supported");
+  if (!isKeyword(motion.text, "MOTION"))
     lex.fail(motion.line, "expected MOTION, found '" + motion.text + "'");
 
   // MOTION: "Frames: N", "Frame Time: T", then N rows of channel_count numbers.
@@ -363,11 +515,16 @@ Bvh parseBvh(std::istream& in, const std::string& source, double scale) {
         lex.fail(row.line, fmt::format("motion row has more than the {} values the HIERARCHY "
                                        "declares",
                                        bvh.channel_count));
-      bvh.motion(f, column++) = lex.number({word, row.line});
+      bvh.motion(f, column) = lex.number({word, row.line}, columnName(bvh, column) + ": ");
+      ++column;
     }
-    if (column != bvh.channel_count)
-      lex.fail(row.line, fmt::format("motion row has {} values, the HIERARCHY declares {}", column,
-                                     bvh.channel_count));
+    if (column != bvh.channel_count) {
+      const bool last = f + 1 == frame_count || &row == &lines.back();
+      lex.fail(row.line,
+               fmt::format("motion row has {} values, the HIERARCHY declares {}{}", column,
+                           bvh.channel_count,
+                           last && column < bvh.channel_count ? " (is the file cut short?)" : ""));
+    }
   }
   while (next < lines.size()) {
     if (lines[next].text.find_first_not_of(" \t") != std::string::npos)
@@ -375,19 +532,54 @@ Bvh parseBvh(std::istream& in, const std::string& source, double scale) {
     ++next;
   }
 
-  // Lengths to metres.
-  for (BvhJoint& j : bvh.joints) {
-    j.offset *= scale;
-    for (std::size_t c = 0; c < j.channels.size(); ++c)
-      if (!isRotation(j.channels[c])) bvh.motion.col(j.first_channel + c) *= scale;
-  }
+  if (up == BvhUp::Z) zUpToYUp(bvh);
+  scaleBvh(bvh, scale);
   return bvh;
 }
 
-Bvh readBvh(const std::filesystem::path& path, double scale) {
+Bvh readBvh(const std::filesystem::path& path, double scale, BvhUp up) {
   std::ifstream in(path);
   if (!in) throw Error(path.string() + ": cannot be opened");
-  return parseBvh(in, path.string(), scale);
+  return parseBvh(in, path.string(), scale, up);
+}
+
+void scaleBvh(Bvh& bvh, double factor) {
+  if (!(factor > 0) || !std::isfinite(factor))
+    throw Error(fmt::format("the BVH scale must be a positive number, got {}", factor));
+  for (BvhJoint& j : bvh.joints) {
+    j.offset *= factor;
+    for (std::size_t c = 0; c < j.channels.size(); ++c)
+      if (!isRotation(j.channels[c])) bvh.motion.col(j.first_channel + c) *= factor;
+  }
+}
+
+BvhUnitGuess guessBvhUnits(const Bvh& bvh, const JointRoles& roles) {
+  const std::vector<Eigen::Vector3d> rest = forwardKinematics(bvh, restPose(bvh));
+  auto at = [&](Joint j) { return rest.at(roles.joints[static_cast<int>(j)][0]); };
+  const double leg = 0.5 * ((at(Joint::LeftHip) - at(Joint::LeftKnee)).norm() +
+                            (at(Joint::LeftKnee) - at(Joint::LeftAnkle)).norm() +
+                            (at(Joint::RightHip) - at(Joint::RightKnee)).norm() +
+                            (at(Joint::RightKnee) - at(Joint::RightAnkle)).norm());
+  if (!(leg > 0))
+    throw Error("BVH skeleton: its legs have no length (hip, knee and ankle coincide)");
+  // The units BVH files come in; the one that makes the legs closest to a human's (in
+  // ratio) wins. Neighbours differ by a factor of 2.2 or more, a human's legs by less.
+  struct Unit {
+    double metres;
+    const char* name;
+  };
+  static const std::array<Unit, 5> units = {{{1.0, "metres"},
+                                             {0.0254 / 0.45, "CMU units (0.45 inch)"},
+                                             {0.0254, "inches"},
+                                             {0.01, "centimetres"},
+                                             {0.001, "millimetres"}}};
+  BvhUnitGuess best{units[0].metres, units[0].name, leg};
+  double best_error = std::numeric_limits<double>::infinity();
+  for (const Unit& u : units) {
+    const double error = std::abs(std::log(leg * u.metres / kHumanLegLength));
+    if (error < best_error) best_error = error, best.metres_per_unit = u.metres, best.name = u.name;
+  }
+  return best;
 }
 
 void writeBvh(const Bvh& bvh, std::ostream& out) {
@@ -475,7 +667,8 @@ Eigen::VectorXd poseToChannels(const Bvh& bvh, const BvhPose& pose) {
       if (isRotation(j.channels[c])) {
         row[j.first_channel + c] = angles[k++] / kDegrees;
       } else {
-        row[j.first_channel + c] = pose.translations[i][axisOf(j.channels[c])];
+        const int a = axisOf(j.channels[c]);
+        row[j.first_channel + c] = j.offset[a] + pose.translations[i][a];
       }
     }
   }
