@@ -502,6 +502,21 @@ TEST(BvhCli, SynthGuessesTheUnitsAndStandsTheFileOnTheFloor) {
                       "--bvh-scale");
 }
 
+// run --motion reads a user's file as synth does: a Z-up file in centimetres, tracked.
+TEST(BvhCli, RunMotionTakesTheUnitsAndTheUpAxis) {
+  const fs::path out = test::tempDir();
+  std::string log;
+  ASSERT_EQ(test::runCli("run --quick --quiet --motion " + fixture("z_up_cm.bvh").string() +
+                             " --bvh-up z --out " + out.string(),
+                         &log),
+            0)
+      << log;
+  EXPECT_NE(log.find("units: centimetres, guessed"), std::string::npos) << log;
+  const auto report = nlohmann::json::parse(std::ifstream(out / "report.json"));
+  EXPECT_LT(report["evaluation"]["mean_m"].get<double>(), 0.05);
+  EXPECT_EQ(report["evaluation"]["lost_frames"], 0);
+}
+
 // run and hull take a dataset directory as well as its manifest; a directory without
 // one is refused by name.
 TEST(BvhCli, RunAndHullTakeADatasetDirectory) {
