@@ -39,6 +39,7 @@ struct RunArgs {
   bool cpu = false, quick = false, quiet = false, shadows = false, rigid_torso = false;
   bool force = false;
   PipelineFlags pipeline;
+  MotionFlags motion_flags;  // --bvh-scale, --bvh-up of --motion
 };
 
 // "all", or a comma-separated list of frame numbers and A:B ranges (B exclusive).
@@ -247,7 +248,10 @@ int runCommand(const RunArgs& a) {
     render.noise_sigma = a.noise;
     render.shadows = a.shadows;
     std::optional<Bvh> motion;
-    if (!a.motion.empty()) motion = readBvh(a.motion);
+    if (!a.motion.empty()) {
+      JointRoles roles;
+      motion = readMotion(a.motion, a.motion_flags, "", roles);
+    }
     scene = makeStandardScene(a.quick, render, motion ? &*motion : nullptr,
                               [&](SynthOptions& synth, const Rig& rig) {
                                 applySceneBackground(a.background, rig, synth);
@@ -440,8 +444,9 @@ void addRunCommand(CLI::App& app) {
       "outputs written, no skeleton); 3 stopped early (fewer than --min-cameras cameras had a "
       "frame; the frames before are written).");
   auto a = std::make_shared<RunArgs>();
-  cmd->add_option("dataset", a->dataset, "Dataset manifest (JSON); none = the built-in scene")
-      ->check(CLI::ExistingFile);
+  cmd->add_option("dataset", a->dataset,
+                  "Dataset directory or its manifest (JSON); none = the built-in scene")
+      ->check(CLI::ExistingPath);
   cmd->add_option("--voxel", a->voxel, "Voxel size: two-inch, one-inch, half-inch or metres")
       ->capture_default_str();
   cmd->add_option("--frames", a->frames, "Frames A:B to process (B exclusive; default all)");
@@ -480,8 +485,9 @@ void addRunCommand(CLI::App& app) {
       "Cameras that must have a frame for it to be carved and tracked (default: all but one, "
       "at least 2); a camera that drops out (a missing or unreadable frame, a video that "
       "ends early) is left out of those frames, and a frame with fewer ends the run (exit 3)");
-  cmd->add_option("--motion", a->motion, "Built-in scene: a BVH in metres instead of the excerpt")
+  cmd->add_option("--motion", a->motion, "Built-in scene: a BVH instead of the excerpt")
       ->check(CLI::ExistingFile);
+  addMotionFlags(*cmd, a->motion_flags);
   cmd->add_option("--noise", a->noise, "Built-in scene: sensor noise sigma, grey levels")
       ->capture_default_str();
   cmd->add_flag("--shadows", a->shadows, "Built-in scene: cast the body's shadow on the floor");
