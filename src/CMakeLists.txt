@@ -2,7 +2,7 @@
 # per room so that adding a file to a room needs no edit here.
 file(GLOB HULLTRACK_LIB_SOURCES CONFIGURE_DEPENDS
   core/*.cpp gpu/*.cpp sensor/*.cpp body/*.cpp track/*.cpp synth/*.cpp io/*.cpp
-  calib/*.cpp eval/*.cpp pipeline/*.cpp)
+  calib/*.cpp eval/*.cpp pipeline/*.cpp accuracy/*.cpp)
 file(GLOB HULLTRACK_SHADERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*.comp)
 
 add_library(hulltrack ${HULLTRACK_LIB_SOURCES})

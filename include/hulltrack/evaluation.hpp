@@ -100,4 +100,11 @@ std::vector<std::filesystem::path> writeEvaluationPlots(const Evaluation& evalua
                                                         int axis,
                                                         const std::filesystem::path& directory);
 
+// The distribution of errors as cumulative curves (PNG): for each named sample set, the
+// share (%) of its values at or below each error (cm), with the lost threshold marked.
+// Sets without values are left out of the plot. Throws when the file cannot be written.
+void writeErrorDistributionPlot(
+    const std::vector<std::pair<std::string, std::vector<double>>>& samples_m,
+    const std::string& title, double lost_threshold_m, const std::filesystem::path& file);
+
 }  // namespace hulltrack

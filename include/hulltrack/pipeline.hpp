@@ -275,9 +275,6 @@ cv::Mat drawModelOverlay(const cv::Mat& mask, const Camera& camera, const BodyMo
 Bvh standardMotion();
 extern const char* const kStandardMotionAttribution;
 
-// Turns a motion about the vertical (BVH +Y) by `yaw` radians: the root's position and
-// rotation channels of every frame (and its offset).
-void turnMotion(Bvh& motion, double yaw);
 // The standard scene turns its motion by this much so that the walker heads towards a
 // camera of the bench rig (cameras at 45 + k 90 degrees): then a camera looks between the
 // legs of the initialisation pose, which the visual hull otherwise fills in, and the walk

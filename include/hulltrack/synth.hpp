@@ -143,15 +143,29 @@ struct SynthOptions {
   int end_bvh_frame = -1;
   double hold_seconds = 1.0;   // initialisation T-pose held this long ...
   double blend_seconds = 0.5;  // ... then slerped into the first motion frame over this
-  bool centre_motion = true;   // shift the root trajectory's middle to the rig's focus
+  // Staging, applied in this order when the scene is made (see also stagingWarnings):
+  // Metres, > 0: the skeleton (OFFSETs and root positions) scaled about the BVH origin so
+  // that the body stands this tall (bvhStature); 0 keeps the file's size. (0.5, 3] m.
+  double stature = 0;
+  // Radians: the motion turned about the vertical through the BVH origin (turnMotion),
+  // counter-clockwise about the world's up seen from above. Finite.
+  double yaw = 0;
+  // Shift the motion along the up direction so that the lowest point of the body surface
+  // over the scene's frames (T-pose, blend and motion) touches the floor (a jump keeps
+  // its flight); false keeps the file's height.
+  bool floor_motion = false;
+  bool centre_motion = true;  // shift the root trajectory's middle to the rig's focus ...
+  // ... plus this horizontal offset, world metres (x, y); must be zero without centring.
+  Eigen::Vector2d offset = Eigen::Vector2d::Zero();
   RenderOptions render;
   // Uniform background colour (BGR) when no background frames are given.
   cv::Scalar background_colour = cv::Scalar(128, 128, 128);
   // Per camera (rig order) a FrameSource path of real empty-scene frames of that camera's
   // size or larger (then their centred crop of the camera's size, so that footage of
   // another camera, say utrecht4's 644x486, can stand behind the bench rig's 640x480 with
-  // its own noise and lighting); empty for the uniform colour. The first `empty_scene_frames` frames become the
-  // dataset's empty-scene frames, the next ones (up to 30) the plates behind the person.
+  // its own noise and lighting); empty for the uniform colour. The first `empty_scene_frames`
+  // frames become the dataset's empty-scene frames, the next ones (up to 30) the plates behind the
+  // person.
   std::vector<std::string> background_paths;
   int empty_scene_frames = 30;
 };
@@ -212,6 +226,32 @@ struct DatasetWriteOptions {
 void writeSyntheticDataset(const SyntheticScene& scene, const std::filesystem::path& directory,
                            const DatasetWriteOptions& options,
                            const std::function<void(int, int)>& progress = {});
+
+// ---------------------------------------------------------------------------------
+// Staging a motion (SynthOptions' stature, yaw, floor and offset use these)
+
+// Turns a motion about the vertical (BVH +Y) by `yaw` radians: the root's position and
+// rotation channels of every frame (and its offset); the other joints keep their values.
+void turnMotion(Bvh& motion, double yaw);
+// Scales a skeleton and its motion by `factor` (> 0): every OFFSET and position channel.
+void scaleMotion(Bvh& motion, double factor);
+// Points the bone from `joint` to `child` along `target` (BVH axes) by changing the joint's
+// local rotation in `pose` (the shortest turn); nothing when either vector is zero.
+void aimBone(const Bvh& bvh, BvhPose& pose, int joint, int child, const Eigen::Vector3d& target);
+// The standing height of the body that BodySurface dresses the skeleton in, metres: from
+// the lowest point of its surface to the highest in the rest pose (every channel zero,
+// BVH +Y up) with the legs straightened to hang plumb (a rest pose may splay them).
+double bvhStature(const Bvh& bvh, const JointRoles& roles);
+// Lowest and highest point of a primitive along unit direction `axis`.
+std::pair<double, double> primitiveExtent(const BodyPrimitive& primitive,
+                                          const Eigen::Vector3d& axis);
+// Where the body of a scene leaves a capture volume (world box, metres) or a camera's view
+// (any point of its outline outside the image or behind the camera), one line per problem
+// naming the frames and how far, e.g. "the body leaves the capture volume in 12 of 90 frames
+// (14-25), up to 0.08 m (the left hand, frame 20)"; empty when it stays inside.
+std::vector<std::string> stagingWarnings(const SyntheticScene& scene,
+                                         const Eigen::Vector3d& volume_min,
+                                         const Eigen::Vector3d& volume_max);
 
 // The world point the cameras of a rig look at: least-squares nearest point to all
 // optical axes (for the bench rig, (0, 0, 1)).

@@ -3,6 +3,7 @@
 // in the same run, with the per-stage breakdown. Where the image scale (auto by default)
 // is not 1, the same voxel size also runs at full resolution, so the gain shows; the rows'
 // passes are interleaved so that a change in the machine's load hits all rows alike.
+// `hulltrack bench --accuracy` runs the accuracy suite instead (bench_accuracy.cpp).
 #include <fmt/core.h>
 
 #include <fstream>
@@ -10,6 +11,7 @@
 #include <sstream>
 #include <thread>
 
+#include "cli/bench_accuracy.hpp"
 #include "cli/commands.hpp"
 #include "cli/options.hpp"
 #include "cli/progress.hpp"
@@ -298,26 +300,66 @@ void addBenchCommand(CLI::App& app) {
       "End-to-end throughput (frames in host memory to pose out) on the standard bench rig "
       "at two-inch, one-inch and half-inch voxels: GPU pipeline and CPU twins, per stage");
   auto a = std::make_shared<BenchArgs>();
-  cmd->add_flag("--quick", a->quick, "One pass over the short standard scene instead of four (CI)");
-  cmd->add_option("--passes", a->passes,
-                  "Passes over the short standard scene (default 4, 1 with --quick): more "
-                  "passes give steadier figures on a busy machine, and a longer steady state "
-                  "to profile")
-      ->check(CLI::Range(1, 1000));
+  auto acc = std::make_shared<AccuracyArgs>();
+  auto run_accuracy = std::make_shared<bool>(false);
+  CLI::Option* accuracy =
+      cmd->add_flag("--accuracy", *run_accuracy,
+                    "Instead of throughput, the accuracy suite: a designed cover of synthetic "
+                    "scenes (motions x headings x positions x statures x imagery x voxel "
+                    "sizes x 4- and 8-camera rings) tracked and compared with their truth");
+  cmd->add_flag("--quick", a->quick,
+                "One pass over the short standard scene instead of four (CI); with "
+                "--accuracy, 12 scenes instead of 112");
+  auto accuracyOnly = [&](CLI::Option* o) { o->needs(accuracy); };
+  accuracyOnly(cmd->add_option("--solver", acc->solver,
+                               "--accuracy: tracker solver, force (the paper's force dynamics) "
+                               "or lm (Levenberg-Marquardt)")
+                   ->capture_default_str());
+  accuracyOnly(cmd->add_option("--markdown", acc->markdown,
+                               "--accuracy: also write the tables as Markdown to this file"));
+  accuracyOnly(cmd->add_option("--plot", acc->plot,
+                               "--accuracy: the error distribution PNG (default: beside --json, "
+                               "else accuracy_errors.png)"));
+  accuracyOnly(cmd->add_option("--scenes", acc->scenes,
+                               "--accuracy: how many scenes of the design to run (default 112, "
+                               "12 with --quick)")
+                   ->check(CLI::Range(1, 10000)));
+  accuracyOnly(cmd->add_option("--motions", acc->motions,
+                               "--accuracy: only these motions (comma-separated names, as the "
+                               "suite's table prints them)"));
+  accuracyOnly(cmd->add_option("--data", acc->data,
+                               "--accuracy: the shared data directory with mocap/ and utrecht4/ "
+                               "(default $HULLTRACK_DATA, else ../shared/data)"));
+  auto throughputOnly = [&](CLI::Option* o) { o->excludes(accuracy); };
+  throughputOnly(
+      cmd->add_option("--passes", a->passes,
+                      "Passes over the short standard scene (default 4, 1 with --quick): more "
+                      "passes give steadier figures on a busy machine, and a longer steady state "
+                      "to profile")
+          ->check(CLI::Range(1, 1000)));
   cmd->add_option("--json", a->json, "Also write the results as JSON to this file");
-  cmd->add_option("--voxels", a->voxels, "Comma-separated voxel sizes to time")
-      ->capture_default_str();
-  cmd->add_option("--image-scale", a->image_scale,
-                  "Classify at 1/N of the cameras' resolution: 1, 2, 4 or auto (per voxel "
-                  "size; a reduced scale also gets full-resolution rows)")
-      ->capture_default_str();
+  throughputOnly(cmd->add_option("--voxels", a->voxels, "Comma-separated voxel sizes to time")
+                     ->capture_default_str());
+  throughputOnly(cmd->add_option("--image-scale", a->image_scale,
+                                 "Classify at 1/N of the cameras' resolution: 1, 2, 4 or auto "
+                                 "(per voxel size; a reduced scale also gets full-resolution "
+                                 "rows)")
+                     ->capture_default_str());
   cmd->add_option("--device", a->device, "Vulkan device: name substring or index");
-  cmd->add_flag("--no-cpu", a->no_cpu, "Leave out the CPU-twin pipeline");
-  cmd->add_flag("--no-full-resolution", a->no_full_resolution,
-                "Leave out the full-resolution rows beside a reduced image scale");
+  throughputOnly(cmd->add_flag("--no-cpu", a->no_cpu, "Leave out the CPU-twin pipeline"));
+  throughputOnly(cmd->add_flag("--no-full-resolution", a->no_full_resolution,
+                               "Leave out the full-resolution rows beside a reduced image scale"));
   addPipelineFlags(*cmd, a->pipeline);
-  cmd->add_flag("--quiet", a->quiet, "No progress bars");
-  cmd->callback([a] { runBench(*a); });
+  cmd->add_flag("--quiet", a->quiet, "No progress bars (with --accuracy: no progress lines)");
+  cmd->callback([a, acc, run_accuracy] {
+    if (!*run_accuracy) return runBench(*a);
+    acc->quick = a->quick;
+    acc->quiet = a->quiet;
+    acc->json = a->json;
+    acc->device = a->device;
+    acc->pipeline = a->pipeline;
+    runAccuracyBench(*acc);
+  });
 }
 
 }  // namespace hulltrack::cli

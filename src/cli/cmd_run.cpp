@@ -254,11 +254,7 @@ int runCommand(const RunArgs& a) {
   if (!a.facing.empty()) options.acquisition.facing = parseDirection(a.facing);
   options.acquisition.rigidTorso = a.rigid_torso;
   applyPipelineFlags(a.pipeline, options);
-  if (a.solver == "force") {
-    options.tracker.solver = TrackerOptions::Solver::ForceDynamics;
-  } else if (a.solver != "lm") {
-    throw Error("--solver '" + a.solver + "': expected force or lm");
-  }
+  options.tracker.solver = parseSolver(a.solver);
   const int count = source->frameCount();
   if (!a.frames.empty()) {
     std::tie(options.first_frame, options.end_frame) = parseFrameRange(a.frames, count);

@@ -2,6 +2,8 @@
 #include <fmt/core.h>
 
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -38,17 +40,29 @@ std::pair<int, int> parseFrameRange(const std::string& text) {
   return {number(text.substr(0, colon), 0), number(text.substr(colon + 1), -1)};
 }
 
+// "X,Y" in metres.
+Eigen::Vector2d parseOffset(const std::string& text) {
+  double x, y;
+  char tail;
+  if (std::sscanf(text.c_str(), "%lf,%lf%c", &x, &y, &tail) != 2 || !std::isfinite(x) ||
+      !std::isfinite(y))
+    throw Error("--offset '" + text + "': expected X,Y in metres (e.g. 0.5,-0.3)");
+  if (std::hypot(x, y) > 20)
+    throw Error("--offset '" + text + "': more than 20 m from the rig's focus");
+  return {x, y};
+}
+
 }  // namespace
 
 void addSynthCommand(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "synth", "Render a BVH motion into calibrated cameras: a dataset with ground truth");
   struct Args {
-    std::string motion, joint_map, rig, frames, background = "grey", camouflage, out;
-    double bvh_scale = 1, fps = 30, noise = 0, hold = 1.0, blend = 0.5;
+    std::string motion, joint_map, rig, frames, background = "grey", camouflage, out, offset;
+    double bvh_scale = 1, fps = 30, noise = 0, hold = 1.0, blend = 0.5, yaw = 0, stature = 0;
     int cameras = 4, empty_frames = 30;
     std::uint64_t seed = 1;
-    bool shadows = false, no_centre = false, quiet = false;
+    bool shadows = false, no_centre = false, keep_height = false, quiet = false;
   };
   auto a = std::make_shared<Args>();
   cmd->add_option("--motion", a->motion, "BVH motion file")->required()->check(CLI::ExistingFile);
@@ -86,9 +100,31 @@ void addSynthCommand(CLI::App& app) {
       ->check(CLI::Range(1, 10000));
   cmd->add_flag("--no-centre", a->no_centre,
                 "Keep the BVH's own horizontal position instead of centring it on the rig");
+  cmd->add_flag("--keep-height", a->keep_height,
+                "Keep the BVH's own height (default: the lowest point of the body over the "
+                "clip is put on the floor)");
+  cmd->add_option("--yaw", a->yaw,
+                  "Turn the motion by this many degrees about the vertical, counter-clockwise "
+                  "seen from above (-360 to 360)")
+      ->capture_default_str();
+  cmd->add_option("--offset", a->offset,
+                  "X,Y: put the middle of the root's path this many metres from the rig's "
+                  "focus (world axes; default 0,0)");
+  cmd->add_option("--stature", a->stature,
+                  "Scale the skeleton so that the body stands this many metres tall (0.5 to "
+                  "3; default: the file's size)");
   cmd->add_flag("--quiet", a->quiet, "No progress bar");
   cmd->add_option("--out", a->out, "Dataset directory to write")->required();
   cmd->callback([a] {
+    if (!std::isfinite(a->yaw) || std::abs(a->yaw) > 360)
+      throw Error(fmt::format("--yaw {}: expected degrees from -360 to 360", a->yaw));
+    if (a->stature != 0 && !(a->stature > 0.5 && a->stature <= 3.0))
+      throw Error(
+          fmt::format("--stature {}: expected a standing height in metres, 0.5 to 3", a->stature));
+    const Eigen::Vector2d offset =
+        a->offset.empty() ? Eigen::Vector2d::Zero() : parseOffset(a->offset);
+    if (a->no_centre && !offset.isZero())
+      throw Error("--offset is measured from the rig's focus and needs centring: drop --no-centre");
     const Bvh bvh = readBvh(a->motion, a->bvh_scale);
     const JointRoles roles =
         a->joint_map.empty() ? recogniseJointRoles(bvh) : loadJointRoles(a->joint_map, bvh);
@@ -111,6 +147,10 @@ void addSynthCommand(CLI::App& app) {
     options.hold_seconds = a->hold;
     options.blend_seconds = a->blend;
     options.centre_motion = !a->no_centre;
+    options.offset = offset;
+    options.floor_motion = !a->keep_height;
+    options.yaw = a->yaw * M_PI / 180;
+    options.stature = a->stature;
     options.empty_scene_frames = a->empty_frames;
     options.render.noise_sigma = a->noise;
     options.render.shadows = a->shadows;
@@ -126,6 +166,8 @@ void addSynthCommand(CLI::App& app) {
     const bool z_down = rigUp(rig).z() < 0;
     write.volume_min = Eigen::Vector3d(focus.x() - 1, focus.y() - 1, z_down ? -2 : 0);
     write.volume_max = Eigen::Vector3d(focus.x() + 1, focus.y() + 1, z_down ? 0 : 2);
+    for (const std::string& line : stagingWarnings(scene, *write.volume_min, *write.volume_max))
+      fmt::print(stderr, "warning: {}\n", line);
     ProgressBar progress(!a->quiet, "rendering");
     const auto start = std::chrono::steady_clock::now();
     writeSyntheticDataset(scene, a->out, write, std::ref(progress));

@@ -31,6 +31,12 @@ double parseVoxelSize(const std::string& text) {
               "' is not two-inch, one-inch, half-inch or a size in metres between 0.001 and 1");
 }
 
+TrackerOptions::Solver parseSolver(const std::string& text) {
+  if (text == "lm") return TrackerOptions::Solver::GaussNewton;
+  if (text == "force") return TrackerOptions::Solver::ForceDynamics;
+  throw Error("--solver '" + text + "': expected force or lm");
+}
+
 int parseImageScale(const std::string& text) {
   if (text == "auto") return kAutoImageScale;
   for (const int s : kImageScales)

@@ -5,6 +5,8 @@
 #include <optional>
 #include <string>
 
+#include "hulltrack/tracker.hpp"
+
 namespace CLI {
 class App;
 }
@@ -32,6 +34,9 @@ void applyPipelineFlags(const PipelineFlags& flags, PipelineOptions& options);
 // The flags that report.json and the bench JSON record (follow_margin_m, update_interval).
 void recordPipelineFlags(const PipelineFlags& flags, nlohmann::json& report);
 
+// --solver of run and bench --accuracy: "lm" (Levenberg-Marquardt) or "force" (the paper's
+// force dynamics).
+TrackerOptions::Solver parseSolver(const std::string& text);
 // "two-inch" | "2in" | "one-inch" | "1in" | "half-inch" | "0.5in" | metres ("0.03").
 double parseVoxelSize(const std::string& text);
 // "x0,y0,z0,x1,y1,z1" in metres.

@@ -1,6 +1,7 @@
 // PNG line plots of evaluation results, drawn with OpenCV (no plotting library needed).
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
@@ -212,6 +213,47 @@ std::vector<std::filesystem::path> writeEvaluationPlots(const Evaluation& e,
        dir / name);
   written.push_back(dir / name);
   return written;
+}
+
+void writeErrorDistributionPlot(
+    const std::vector<std::pair<std::string, std::vector<double>>>& samples_m,
+    const std::string& title, double lost_threshold_m, const std::filesystem::path& file) {
+  const cv::Scalar colours[] = {cv::Scalar(180, 119, 31), cv::Scalar(14, 127, 255),
+                                cv::Scalar(44, 160, 44), cv::Scalar(189, 103, 148)};
+  std::vector<Series> series;
+  double largest = lost_threshold_m;
+  for (const auto& [label, values] : samples_m) {
+    if (values.empty()) continue;
+    std::vector<double> sorted = values;
+    std::sort(sorted.begin(), sorted.end());
+    largest = std::max(largest, sorted.back());
+    Series s{fmt::format("{} ({})", label, sorted.size()), {}, {},
+             colours[series.size() % std::size(colours)],  2,  false};
+    // A step curve: the share jumps at each value.
+    s.x.push_back(0);
+    s.y.push_back(0);
+    for (std::size_t i = 0; i < sorted.size(); ++i) {
+      s.x.push_back(sorted[i] * 100);
+      s.y.push_back(100.0 * double(i) / double(sorted.size()));
+      s.x.push_back(sorted[i] * 100);
+      s.y.push_back(100.0 * double(i + 1) / double(sorted.size()));
+    }
+    series.push_back(std::move(s));
+  }
+  Series threshold{fmt::format("lost > {:.0f} cm", lost_threshold_m * 100),
+                   {lost_threshold_m * 100, lost_threshold_m * 100},
+                   {0, 100},
+                   cv::Scalar(40, 39, 214),
+                   1,
+                   true};
+  // The curves end at the largest value; the threshold line keeps the axis past it.
+  for (Series& s : series) {
+    s.x.push_back(largest * 100);
+    s.y.push_back(100);
+  }
+  series.push_back(threshold);
+  if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
+  save(linePlot(series, title, "mean joint error (cm)", "share at or below (%)", true), file);
 }
 
 }  // namespace hulltrack

@@ -40,22 +40,6 @@ SynthOptions standardSceneOptions(const Bvh& bvh, bool quick, const RenderOption
 
 }  // namespace
 
-void turnMotion(Bvh& bvh, double yaw) {
-  if (bvh.joints.empty()) return;
-  const Eigen::Quaterniond turn(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()));
-  BvhJoint& root = bvh.joints[0];
-  root.offset = turn * root.offset;
-  for (int f = 0; f < bvh.frameCount(); ++f) {
-    BvhPose pose = framePose(bvh, f);
-    pose.rotations[0] = turn * pose.rotations[0];
-    pose.translations[0] = turn * pose.translations[0];
-    const Eigen::VectorXd row = poseToChannels(bvh, pose);
-    // Only the root's columns: the other joints keep their values exactly.
-    const int n = int(root.channels.size());
-    bvh.motion.row(f).segment(root.first_channel, n) = row.segment(root.first_channel, n);
-  }
-}
-
 std::unique_ptr<SyntheticScene> makeStandardScene(
     bool quick, const RenderOptions& render, const Bvh* motion,
     const std::function<void(SynthOptions&, const Rig&)>& adjust) {

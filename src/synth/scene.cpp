@@ -17,21 +17,6 @@ constexpr int kMaxPlates = 15;
 
 double smoothstep(double w) { return w * w * (3 - 2 * w); }
 
-// Points `joint`'s child direction (towards `child`) along `target` (BVH axes) by changing
-// the joint's local rotation in `pose`.
-void aimJoint(const Bvh& bvh, BvhPose& pose, int joint, int child, const Eigen::Vector3d& target) {
-  if (joint < 0 || child < 0 || joint == child) return;
-  std::vector<Eigen::Quaterniond> global;
-  const std::vector<Eigen::Vector3d> p = forwardKinematics(bvh, pose, &global);
-  const Eigen::Vector3d d = p[child] - p[joint];
-  if (d.norm() < 1e-9) return;
-  const Eigen::Quaterniond swing = Eigen::Quaterniond::FromTwoVectors(d, target);
-  const int parent = bvh.joints[joint].parent;
-  const Eigen::Quaterniond parent_global =
-      parent < 0 ? Eigen::Quaterniond::Identity() : global[parent];
-  pose.rotations[joint] = (parent_global.inverse() * swing * global[joint]).normalized();
-}
-
 }  // namespace
 
 Eigen::Vector3d rigFocus(const Rig& rig) {
@@ -126,10 +111,10 @@ struct SyntheticScene::Impl {
       const Joint ankle = side == 0 ? Joint::LeftAnkle : Joint::RightAnkle;
       const Eigen::Vector3d arm = sign * lateral;
       const Eigen::Vector3d leg = (-up * std::cos(splay) + sign * lateral * std::sin(splay));
-      aimJoint(bvh, t, role(shoulder), role(elbow), arm);
-      aimJoint(bvh, t, role(elbow), role(wrist), arm);
-      aimJoint(bvh, t, role(hip), role(knee), leg);
-      aimJoint(bvh, t, role(knee), role(ankle), leg);
+      aimBone(bvh, t, role(shoulder), role(elbow), arm);
+      aimBone(bvh, t, role(elbow), role(wrist), arm);
+      aimBone(bvh, t, role(hip), role(knee), leg);
+      aimBone(bvh, t, role(knee), role(ankle), leg);
     }
     // Root: the first frame's position and heading (rotation about the vertical only).
     const BvhPose first_pose = framePose(bvh, first);
@@ -164,6 +149,17 @@ struct SyntheticScene::Impl {
     options.render.up = up;
     options.render.light_direction = turn * options.render.light_direction;
     world_offset.setZero();
+    if (options.floor_motion) {
+      // The lowest point of the body over every output frame (T-pose, blend, motion).
+      double lowest = std::numeric_limits<double>::max();
+      std::string phase;
+      double bvh_frame;
+      for (int f = 0; f < hold_frames + blend_frames + motion_frames; ++f)
+        for (const BodyPrimitive& prim :
+             surface->primitives(worldJoints(pose(f, &phase, &bvh_frame))))
+          lowest = std::min(lowest, primitiveExtent(prim, up).first);
+      world_offset = -lowest * up;
+    }
     if (!options.centre_motion) return;
     Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::max());
     Eigen::Vector2d hi = -lo;
@@ -174,7 +170,7 @@ struct SyntheticScene::Impl {
       hi = hi.cwiseMax(root.head<2>());
     }
     const Eigen::Vector3d focus = rigFocus(rig);
-    world_offset.head<2>() = focus.head<2>() - 0.5 * (lo + hi);
+    world_offset.head<2>() = focus.head<2>() + options.offset - 0.5 * (lo + hi);
   }
 
   void loadBackgrounds() {
@@ -200,8 +196,8 @@ struct SyntheticScene::Impl {
                                   options.background_paths[c], frame.cols, frame.rows, cam.name,
                                   cam.width, cam.height));
         // Centred crop (resampling would smooth the footage's noise, which is the point).
-        const cv::Rect crop((frame.cols - cam.width) / 2, (frame.rows - cam.height) / 2,
-                            cam.width, cam.height);
+        const cv::Rect crop((frame.cols - cam.width) / 2, (frame.rows - cam.height) / 2, cam.width,
+                            cam.height);
         frames.push_back(frame(crop).clone());
       }
       if (frames.size() < 2)
@@ -237,6 +233,18 @@ SyntheticScene::SyntheticScene(Bvh motion, JointRoles roles, Rig rig, SynthOptio
     throw Error("synth: hold and blend durations must not be negative");
   if (s.options.empty_scene_frames < 1) throw Error("synth: at least 1 empty-scene frame");
   if (s.bvh.frameCount() == 0) throw Error("synth: the BVH has no motion frames");
+  if (!(s.options.stature == 0 || (s.options.stature > 0.5 && s.options.stature <= 3.0)))
+    throw Error(fmt::format("synth: stature {} m is not in (0.5, 3] (0 keeps the file's size)",
+                            s.options.stature));
+  if (!std::isfinite(s.options.yaw))
+    throw Error(fmt::format("synth: yaw {} is not finite", s.options.yaw));
+  if (!s.options.offset.allFinite())
+    throw Error(fmt::format("synth: offset ({}, {}) m is not finite", s.options.offset.x(),
+                            s.options.offset.y()));
+  if (!s.options.centre_motion && !s.options.offset.isZero())
+    throw Error("synth: an offset from the rig's focus needs the motion centred on it");
+  if (s.options.stature > 0) scaleMotion(s.bvh, s.options.stature / bvhStature(s.bvh, s.roles));
+  if (s.options.yaw != 0) turnMotion(s.bvh, s.options.yaw);
   s.first = s.options.first_bvh_frame;
   s.end = s.options.end_bvh_frame < 0 ? s.bvh.frameCount() : s.options.end_bvh_frame;
   if (s.first < 0 || s.end > s.bvh.frameCount() || s.first >= s.end)

@@ -1,0 +1,69 @@
+// `hulltrack bench --accuracy`: runs the accuracy suite and prints and writes its tables.
+#include "cli/bench_accuracy.hpp"
+
+#include <fmt/core.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "accuracy/suite.hpp"
+#include "hulltrack/error.hpp"
+
+namespace hulltrack::cli {
+
+void runAccuracyBench(const AccuracyArgs& a) {
+  accuracy::AccuracyOptions options;
+  options.quick = a.quick;
+  options.scenes = a.scenes;
+  // The data: --data, else $HULLTRACK_DATA, else ../shared/data beside the project.
+  if (!a.data.empty()) {
+    options.data = a.data;
+    if (!std::filesystem::is_directory(options.data))
+      throw Error("--data '" + a.data + "': not a directory");
+  } else if (const char* env = std::getenv("HULLTRACK_DATA"); env && env[0]) {
+    options.data = env;
+  } else {
+    options.data = "../shared/data";
+  }
+  if (!a.motions.empty()) {
+    std::stringstream items(a.motions);
+    std::string item;
+    while (std::getline(items, item, ','))
+      if (!item.empty()) options.motions.push_back(item);
+  }
+  options.pipeline.tracker.solver = parseSolver(a.solver);
+  applyPipelineFlags(a.pipeline, options.pipeline);
+  options.gpu = GpuContext::create({a.device, false});
+  if (!a.quiet) options.log = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
+  // Outputs are checked before the suite runs, so that a bad path does not cost a run.
+  auto writable = [](const std::string& path, const char* flag) {
+    if (path.empty()) return;
+    std::ofstream probe(path, std::ios::app);
+    if (!probe) throw Error(std::string(flag) + " '" + path + "': cannot be written");
+  };
+  writable(a.json, "--json");
+  writable(a.markdown, "--markdown");
+  std::string plot = a.plot;
+  if (plot.empty())
+    plot = a.json.empty() ? std::string("accuracy_errors.png")
+                          : std::filesystem::path(a.json).replace_extension(".png").string();
+
+  const accuracy::AccuracyReport report = accuracy::runAccuracySuite(options);
+  fmt::print("{}", accuracy::formatAccuracyTable(report));
+  accuracy::writeAccuracyPlot(report, plot);
+  fmt::print("wrote {}\n", plot);
+  if (!a.json.empty()) {
+    nlohmann::json j = accuracy::accuracyJson(report);
+    recordPipelineFlags(a.pipeline, j);
+    std::ofstream(a.json) << j.dump(2) << "\n";
+    fmt::print("wrote {}\n", a.json);
+  }
+  if (!a.markdown.empty()) {
+    std::ofstream(a.markdown) << accuracy::accuracyMarkdown(report);
+    fmt::print("wrote {}\n", a.markdown);
+  }
+}
+
+}  // namespace hulltrack::cli
