@@ -50,6 +50,15 @@ void runAccuracyBench(const AccuracyArgs& a) {
     plot = a.json.empty() ? std::string("accuracy_errors.png")
                           : std::filesystem::path(a.json).replace_extension(".png").string();
 
+  if (!a.write_motions.empty()) {
+    // The composed motions as BVH files (metres), to look at or to stage with synth.
+    std::filesystem::create_directories(a.write_motions);
+    for (const accuracy::SuiteMotion& m : accuracy::composedMotions()) {
+      const std::filesystem::path file = std::filesystem::path(a.write_motions) / (m.name + ".bvh");
+      writeBvh(m.bvh, file);
+      fmt::print("wrote {}\n", file.string());
+    }
+  }
   const accuracy::AccuracyReport report = accuracy::runAccuracySuite(options);
   fmt::print("{}", accuracy::formatAccuracyTable(report));
   accuracy::writeAccuracyPlot(report, plot);

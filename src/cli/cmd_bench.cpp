@@ -330,6 +330,9 @@ void addBenchCommand(CLI::App& app) {
   accuracyOnly(cmd->add_option("--data", acc->data,
                                "--accuracy: the shared data directory with mocap/ and utrecht4/ "
                                "(default $HULLTRACK_DATA, else ../shared/data)"));
+  accuracyOnly(cmd->add_option("--write-motions", acc->write_motions,
+                               "--accuracy: also write the composed motions as BVH files "
+                               "(metres) into this directory"));
   auto throughputOnly = [&](CLI::Option* o) { o->excludes(accuracy); };
   throughputOnly(
       cmd->add_option("--passes", a->passes,
