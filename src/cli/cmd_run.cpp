@@ -295,11 +295,7 @@ int runCommand(const RunArgs& a) {
                               a.min_cameras, least, cameras));
     options.min_cameras = a.min_cameras;
   }
-  if (a.solver == "force") {
-    options.tracker.solver = TrackerOptions::Solver::ForceDynamics;
-  } else if (a.solver != "lm") {
-    throw Error("--solver '" + a.solver + "': expected force or lm");
-  }
+  options.tracker.solver = parseSolver(a.solver);
   const int count = source->frameCount();
   if (!a.frames.empty()) {
     std::tie(options.first_frame, options.end_frame) = parseFrameRange(a.frames, count);
