@@ -162,8 +162,8 @@ TEST(CliRun, SceneMotionBoxBackgroundAndSolverReachTheRun) {
 
   EXPECT_EQ(report["image_scale"], 2);  // the default, auto: half resolution at two-inch
 
-  // The paper's force dynamics on the same clip, at half resolution: it runs and tracks
-  // every frame.
+  // The coupled force dynamics on the same clip, at half resolution: it runs, with the
+  // silhouette coverage, and tracks every frame.
   ASSERT_EQ(test::runCli("run --quick --quiet --solver force --image-scale 2 --no-overlap --out " +
                              (dir / "force").string(),
                          &log),
@@ -175,10 +175,19 @@ TEST(CliRun, SceneMotionBoxBackgroundAndSolverReachTheRun) {
   EXPECT_NE(log.find("image scale: 2 (320x240 per camera; --image-scale 2)"), std::string::npos)
       << log;
   EXPECT_EQ(report["solver"], "force");
-  EXPECT_EQ(report["silhouette_coverage"], false);      // Levenberg-Marquardt's only
+  EXPECT_EQ(report["silhouette_coverage"], true);
   EXPECT_EQ(report["fps"]["overlap_tracking"], false);  // --no-overlap
   EXPECT_EQ(report["frames"]["tracked"], report["frames"]["processed"]);
   EXPECT_GT(report["evaluation"]["frames"].get<int>(), 0);
+
+  // The paper's force dynamics as written: no priors, so no silhouette coverage.
+  ASSERT_EQ(
+      test::runCli("run --quick --quiet --solver paper --out " + (dir / "paper").string(), &log), 0)
+      << log;
+  report = nlohmann::json::parse(std::ifstream(dir / "paper" / "report.json"));
+  EXPECT_EQ(report["solver"], "paper");
+  EXPECT_EQ(report["silhouette_coverage"], false);
+  EXPECT_EQ(report["frames"]["tracked"], report["frames"]["processed"]);
 }
 
 // The paper's one-piece torso (--rigid-torso) against the default chest that turns on it:
@@ -265,6 +274,7 @@ TEST(CliRun, BadArgumentsAreClearErrors) {
   test::expectRefused("run --quick --bvh-units inches", "--bvh-units");
   test::expectRefused("run --quick --voxel huge", "voxel size");
   test::expectRefused("run --quick --image-scale 3", "image scale '3'");
+  test::expectRefused("run --quick --solver newton", "--solver 'newton'");
   // The arguments CLI11 itself refuses are bad input too: exit code 1, not its own codes.
   test::expectRefused("run --quick --background-frames -3", "--background-frames");
   test::expectRefused("run /no/such/dataset.json", "/no/such/dataset.json");

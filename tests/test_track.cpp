@@ -1,4 +1,5 @@
-// The force-dynamics tracker on voxel sets sampled from the model itself.
+// The trackers (coupled force dynamics, Levenberg-Marquardt, the paper's force dynamics as
+// written) on voxel sets sampled from the model itself.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 #include "test_track_voxels.hpp"
 #include "track/constraints.hpp"
 #include "track/containment.hpp"
+#include "track/solvers.hpp"
 
 namespace hulltrack {
 namespace {
@@ -64,11 +66,24 @@ TEST(TrackOptions, InvalidOptionsAreRefusedOnce) {
   options.hiddenElbowRelaxation = 1.5;
   EXPECT_FALSE(options.isValid(&why));
   EXPECT_NE(why.find("hiddenElbowRelaxation"), std::string::npos);
+  options = TrackerOptions();
+  options.stepGainGrowth = 0.5;
+  EXPECT_FALSE(options.isValid(&why));
+  EXPECT_NE(why.find("stepGainGrowth"), std::string::npos);
+  options = TrackerOptions();
+  options.maxStepGain = options.stepGain / 2;
+  EXPECT_FALSE(options.isValid(&why));
+  EXPECT_NE(why.find("maxStepGain"), std::string::npos);
 }
 
 TEST(TrackForceDynamics, ReturnsFromPerturbationToUnderOneCentimetre) {
   const BodyModel model = defaultBodyModel(1.75);
   std::mt19937 rng(1);
+  TrackerOptions options;
+  options.solver = TrackerOptions::Solver::ForceDynamics;
+  // The degradation drops voxels inside the body too, holes no carved hull has, which the
+  // hull containment reads as an arm outside its hull.
+  options.hullContainmentWeight = 0;
   double worst = 0, total = 0;
   const int trials = 6;
   for (int trial = 0; trial < trials; ++trial) {
@@ -76,7 +91,7 @@ TEST(TrackForceDynamics, ReturnsFromPerturbationToUnderOneCentimetre) {
     const auto voxels = test::sampledVoxels(model, truth, rng);
     const Pose start = perturbed(model, truth, rng);
     const double before = test::meanJointError(model, start, truth);
-    const double after = trackToConvergence(model, truth, start, voxels, {}, 4);
+    const double after = trackToConvergence(model, truth, start, voxels, options, 4);
     EXPECT_GT(before, 3 * after);
     worst = std::max(worst, after);
     total += after;
@@ -104,6 +119,135 @@ TEST(TrackGaussNewton, ReturnsFromPerturbationToUnderOneCentimetre) {
   }
   EXPECT_LT(total / trials, 0.01);
   std::printf("gauss-newton: mean %.2f mm, worst %.2f mm\n", 1e3 * total / trials, 1e3 * worst);
+}
+
+// The paper's scheme as written (each part on its own, no priors) on the same data.
+TEST(TrackPaperForceDynamics, ReturnsFromPerturbation) {
+  const BodyModel model = defaultBodyModel(1.75);
+  std::mt19937 rng(1);
+  TrackerOptions options;
+  options.solver = TrackerOptions::Solver::PaperForceDynamics;
+  double total = 0;
+  const int trials = 6;
+  for (int trial = 0; trial < trials; ++trial) {
+    const Pose truth = test::walkingPose(model, 0.45 + 0.9 * trial);
+    const auto voxels = test::sampledVoxels(model, truth, rng);
+    const Pose start = perturbed(model, truth, rng);
+    const double before = test::meanJointError(model, start, truth);
+    const double after = trackToConvergence(model, truth, start, voxels, options, 4);
+    EXPECT_GT(before, 2 * after);
+    total += after;
+  }
+  EXPECT_LT(total / trials, 0.015);
+  std::printf("paper force dynamics: mean %.2f mm\n", 1e3 * total / trials);
+}
+
+// The coupled dynamics over the whole body: a pull on the right forearm alone (every
+// segment weighs its voxels, none but the forearm is pulled) moves the torso too, and the
+// body's momentum after the step is the pull's impulse, sum_s m_s v_s = F (tau = M theta''
+// with the torso a floating base: the translation rows of M theta'' are the momentum, those
+// of tau = J^T F the force). The paper's scheme as written moves only the arm.
+TEST(TrackForceDynamics, ALimbsPullMovesTheTorso) {
+  const BodyModel model = defaultBodyModel(1.75);
+  const Pose pose = test::walkingPose(model, 0.5);
+  BodyData data;
+  forwardKinematics(model, pose, data);
+  detail::AllSegmentJacobians jacobians;
+  detail::AllSegmentSums sums;
+  for (int s = 0; s < kSegmentCount; ++s) {
+    segmentJacobian(model, data, s, jacobians[s]);
+    sums[s].count = 100;
+    sums[s].pointSum = 100 * model.segment(s).shape.coreCentre;
+  }
+  const int forearm = int(Segment::RightForearm);
+  const Eigen::Vector3d pull(3.0, -1.0, 0.5);  // world, at the forearm's centroid
+  const Eigen::Vector3d local_pull = data.rotation[forearm].transpose() * pull;
+  sums[forearm].force = local_pull;
+  sums[forearm].moment = model.segment(forearm).shape.coreCentre.cross(local_pull);
+  const std::array<double, kSegmentCount> no_hold{};
+  const PoseTangent dq = detail::coupledForceStep(model, data, sums, jacobians, 20, no_hold,
+                                                  PoseTangent::Zero(), nullptr, nullptr);
+  ASSERT_TRUE(dq.allFinite());
+  // The torso moves (it recoils as the arm swings about the shoulder: the body's centre of
+  // mass, not the torso, goes the pull's way).
+  EXPECT_GT(dq.head<3>().norm(), 1e-4);
+  Eigen::Vector3d momentum = Eigen::Vector3d::Zero();
+  for (int s = 0; s < kSegmentCount; ++s) {
+    const Eigen::Matrix<double, 6, 1> twist = jacobians[s] * dq;
+    const Eigen::Vector3d lever = data.rotation[s] * model.segment(s).shape.coreCentre;
+    momentum += 100 * (twist.head<3>() + twist.tail<3>().cross(lever));
+  }
+  EXPECT_LT((momentum - pull).norm(), 1e-3 * pull.norm()) << momentum.transpose();
+  const PoseTangent paper = detail::forceDynamicsStep(model, data, sums, jacobians, 1.0, 20);
+  EXPECT_LT(paper.head<6>().norm(), 1e-12);
+  EXPECT_GT(paper.segment<4>(model.segment(Segment::RightUpperArm).dofOffset).norm(), 0.0);
+}
+
+// The step control: one frame tracked with 1, 2, ... iterations from the same start; the
+// energy at the last pose it accepted never rises from one to the next, even with a gain
+// that grows far past where steps overshoot (they are then undone and halved).
+TEST(TrackForceDynamics, TheStepNeverRaisesTheEnergy) {
+  const BodyModel model = defaultBodyModel(1.75);
+  std::mt19937 rng(21);
+  int rejected = 0;
+  for (int trial = 0; trial < 4; ++trial) {
+    const Pose truth = test::walkingPose(model, 0.3 + 1.1 * trial);
+    const auto voxels = test::sampledVoxels(model, truth, rng);
+    const Pose start = perturbed(model, truth, rng);
+    TrackerOptions options;
+    options.solver = TrackerOptions::Solver::ForceDynamics;
+    options.initialAssociationDistance = options.maxAssociationDistance;  // one energy
+    options.convergenceDistance = 0;
+    options.stepGain = 1.9;
+    options.stepGainGrowth = 2;
+    options.maxStepGain = 8;
+    double previous = 0, first = 0;
+    for (int iterations = 1; iterations <= 12; ++iterations) {
+      options.maxIterations = iterations;
+      Tracker tracker(model, start, options);
+      const TrackSummary summary = tracker.track(voxels, kOneInch);
+      ASSERT_GT(summary.energy, 0.0);
+      if (iterations > 1) EXPECT_LE(summary.energy, previous) << trial << " " << iterations;
+      if (iterations == 1) first = summary.energy;  // the frame's start
+      if (iterations == 12) {
+        rejected += summary.rejectedSteps;
+        EXPECT_LT(summary.energy, 0.5 * first) << trial;
+      }
+      previous = summary.energy;
+    }
+  }
+  EXPECT_GT(rejected, 0);  // the growing gain did overshoot, and was caught
+}
+
+// Exact voxelizations of random poses (the walk's with every joint turned up to 20
+// degrees), tracked from a further perturbation: the coupled force dynamics converges as
+// Levenberg-Marquardt does, within the same joint limits.
+TEST(TrackForceDynamics, ConvergesOnExactVoxelizationsLikeLevenbergMarquardt) {
+  const BodyModel model = defaultBodyModel(1.75);
+  std::mt19937 rng(22);
+  double force_total = 0, lm_total = 0;
+  const int trials = 8;
+  for (int trial = 0; trial < trials; ++trial) {
+    const Pose truth = perturbed(model, test::walkingPose(model, 0.7 * trial), rng);
+    const auto voxels = test::sampledVoxels(model, truth, rng, {0, 0, false});
+    const Pose start = perturbed(model, truth, rng);
+    TrackerOptions options;
+    options.solver = TrackerOptions::Solver::ForceDynamics;
+    Tracker force(model, start, options);
+    options.solver = TrackerOptions::Solver::GaussNewton;
+    Tracker lm(model, start, options);
+    for (int f = 0; f < 6; ++f) {
+      force.track(voxels, kOneInch);
+      lm.track(voxels, kOneInch);
+      EXPECT_TRUE(withinLimits(model, force.pose(), 1e-9));
+    }
+    force_total += test::meanJointError(model, force.pose(), truth);
+    lm_total += test::meanJointError(model, lm.pose(), truth);
+  }
+  EXPECT_LT(force_total / trials, 0.01);
+  EXPECT_LT(force_total, 1.25 * lm_total + 0.002 * trials);
+  std::printf("exact random poses: force dynamics %.2f mm, Levenberg-Marquardt %.2f mm\n",
+              1e3 * force_total / trials, 1e3 * lm_total / trials);
 }
 
 // The tracker's result does not depend on the order of the voxel list (the sensor lists
@@ -154,7 +298,7 @@ TEST(TrackGaussNewton, FindsTheChestsTwistAndALockedChestStays) {
     Tracker tracker(model, start, options);
     for (int f = 0; f < 10; ++f) tracker.track(voxels, kOneInch);
     // Force dynamics turns the chest with the inertia of both arms and the head on it,
-    // and gets there more slowly (0.18 after 10 frames, Levenberg-Marquardt 0.23).
+    // and gets there more slowly.
     const bool lm = solver == TrackerOptions::Solver::GaussNewton;
     EXPECT_NEAR(tracker.pose().hingeAngle[int(Segment::Chest)], 0.25, lm ? 0.03 : 0.09) << lm;
     Tracker locked(rigid, start, options);
@@ -258,32 +402,43 @@ TEST(TrackForceDynamics, JointLimitsHold) {
 }
 
 // The right forearm vanishes from the data for 10 frames of a walk (occluded in every
-// view): the rest of the body carries it.
+// view): the rest of the body carries it. A forearm absent from the hull contradicts the
+// hull containment's premise (the body lies inside its hull: it would pull the forearm into
+// whatever voxels are nearest), and the hidden elbow's relaxation towards rest is a guess
+// this walk's elbow does not follow, so both are off for the solvers that have them.
 TEST(TrackForceDynamics, ForearmWithoutVoxelsIsCarriedByItsNeighbours) {
   const BodyModel model = defaultBodyModel(1.75);
-  std::mt19937 rng(4);
   const double dt = 2 * M_PI / 30;
-  Tracker tracker(model, test::walkingPose(model, 0));
   const int forearm = int(Segment::RightForearm);
-  double worst = 0;
-  for (int f = 1; f <= 20; ++f) {
-    const Pose truth = test::walkingPose(model, f * dt);
-    std::vector<Eigen::Vector3f> voxels = test::sampledVoxels(model, truth, rng);
-    // Around the elbow's extreme of the gait (its angle changes little, the shoulder
-    // swings): what the forearm does there is carried by the upper arm alone.
-    const bool occluded = f >= 3 && f <= 12;
-    if (occluded) test::eraseSegmentVoxels(model, truth, forearm, 0.01, voxels);
-    const TrackSummary summary = tracker.track(voxels, kOneInch);
-    ASSERT_TRUE(tracker.pose().torsoPosition.allFinite());
-    ASSERT_TRUE(std::isfinite(tracker.pose().hingeAngle[forearm]));
-    if (occluded) {
-      EXPECT_LT(summary.voxelsPerSegment[forearm], 15);
-      for (Joint j : {Joint::RightElbow, Joint::RightWrist})
-        worst = std::max(worst, test::jointError(model, tracker.pose(), truth, j));
+  for (auto solver : {TrackerOptions::Solver::ForceDynamics, TrackerOptions::Solver::GaussNewton,
+                      TrackerOptions::Solver::PaperForceDynamics}) {
+    std::mt19937 rng(4);
+    TrackerOptions options;
+    options.solver = solver;
+    options.hullContainmentWeight = 0;
+    options.hiddenElbowRelaxation = 0;
+    Tracker tracker(model, test::walkingPose(model, 0), options);
+    double worst = 0;
+    for (int f = 1; f <= 20; ++f) {
+      const Pose truth = test::walkingPose(model, f * dt);
+      std::vector<Eigen::Vector3f> voxels = test::sampledVoxels(model, truth, rng);
+      // Around the elbow's extreme of the gait (its angle changes little, the shoulder
+      // swings): what the forearm does there is carried by the upper arm alone.
+      const bool occluded = f >= 3 && f <= 12;
+      if (occluded) test::eraseSegmentVoxels(model, truth, forearm, 0.01, voxels);
+      const TrackSummary summary = tracker.track(voxels, kOneInch);
+      ASSERT_TRUE(tracker.pose().torsoPosition.allFinite());
+      ASSERT_TRUE(std::isfinite(tracker.pose().hingeAngle[forearm]));
+      if (occluded) {
+        EXPECT_LT(summary.voxelsPerSegment[forearm], 15);
+        for (Joint j : {Joint::RightElbow, Joint::RightWrist})
+          worst = std::max(worst, test::jointError(model, tracker.pose(), truth, j));
+      }
     }
+    EXPECT_LT(worst, 0.05) << int(solver);
+    std::printf("occluded forearm, solver %d: worst elbow/wrist error %.1f mm\n", int(solver),
+                1e3 * worst);
   }
-  EXPECT_LT(worst, 0.05);
-  std::printf("occluded forearm: worst elbow/wrist error %.1f mm\n", 1e3 * worst);
 }
 
 // The left forearm is hidden (as against the torso, where the hull swallows it): its

@@ -21,95 +21,91 @@ namespace hulltrack {
 
 struct TrackerOptions {
   enum class Solver {
-    // The paper's scheme (3.2.1-3.2.3): torso a = F/m, alpha = I^-1 tau about the
-    // centroid; limbs tau = J^T F with one resultant per segment, alpha = M^-1 tau;
-    // head alpha = I^-1 tau about the neck; adjustments a t^2/2 and alpha t^2/2.
+    // The paper's force dynamics (3.2) over the whole body at once: the voxel springs'
+    // forces give joint torques through the Jacobian transpose, tau = J^T F, and
+    // tau = M theta'' is solved over all DOF with the torso as a floating base, M the
+    // joint-space inertia of the voxels' masses at their segments (a segment's mass is its
+    // voxel count, at least minimumSegmentMass, at the voxels' centroid). A limb's pull so
+    // moves the torso as far as the masses share it. Each iteration adjusts the pose by
+    // theta'' t^2 / 2 (stepGain) and is checked: where the energy (half the squared
+    // spring lengths, voxels beyond the reach counting the reach, plus the priors') rose,
+    // the step is undone and taken again half as long. The priors act as forces whose
+    // virtual voxels carry mass: hidden-arm holds, hull containment, silhouette coverage.
     ForceDynamics,
-    // Levenberg-Marquardt on the same point-to-surface residuals and Jacobians, all
-    // DOF at once: the limbs' pull reaches the torso and steps are second order.
+    // Levenberg-Marquardt on the same point-to-surface residuals, priors and Jacobians,
+    // all DOF at once.
     GaussNewton,
+    // The paper's scheme as written (3.2.1-3.2.3), for comparison: torso a = F/m,
+    // alpha = I^-1 tau about the centroid; each limb tau = J^T F over its own 4 DOF,
+    // alpha = M^-1 tau; head alpha = I^-1 tau about the neck; adjustments a t^2/2 and
+    // alpha t^2/2, unchecked; no priors. The limbs' pull never reaches the torso.
+    PaperForceDynamics,
   };
   Solver solver = Solver::ForceDynamics;
   // Iterations per frame (the paper's "several small adjustments"); stops earlier
-  // once no point of the body moved more than convergenceDistance in an iteration.
+  // once no point of the body moved more than convergenceDistance (m) in an iteration.
   int maxIterations = 10;
   double convergenceDistance = 2e-4;  // m
-  // Voxels farther than this plus half a voxel from every segment surface exert no pull
-  // (the paper's maximum distance beyond which voxels are taken to be erroneous; half a
-  // voxel is how far a boundary voxel centre strays either side of the surface moved in
-  // by half a voxel, so the tolerance left for the model's misfit is the same at every
-  // voxel size). A frame starts with a longer reach, initialAssociationDistance (not
-  // less than the converged one), shrunk linearly to the converged one over the first
-  // three iterations: far data then catches a limb that moved fast, while the converged
-  // fit ignores the hull's phantom wedges (voxels no body part fills, 5-10 cm out where
-  // an arm meets the torso or the legs cross), which pull arms and feet aside. Standard
-  // scene, the other defaults as here, mean joint error: a flat 0.12 m 3.05 cm at
-  // two-inch, 2.87 cm at one-inch; a flat 0.08 m 2.75 / 2.53 cm; 0.035 m + half a voxel
-  // (0.060 / 0.048 m) 2.54 / 2.17 cm. Flat, two-inch was best at 0.06 m and one-inch at
-  // 0.045 m; 0.045 m lost accuracy at two-inch (3.16 cm) and 0.03 m at one-inch (2.87).
-  double maxAssociationDistance = 0.035;     // m, plus half the voxel size
-  double initialAssociationDistance = 0.12;  // m, >= maxAssociationDistance
-  // A segment's inertia uses at least this many voxels of mass, so that one or two
-  // stray voxels cannot fling a segment whose own data is missing (the paper sets the
-  // mass to the voxel count; with a single voxel it takes the full pull).
+  // Voxels farther than maxAssociationDistance plus half a voxel from every segment
+  // surface exert no pull (the paper's distance beyond which voxels are taken to be
+  // erroneous; half a voxel is how far a boundary voxel centre strays either side of the
+  // surface moved in by half a voxel, so the tolerance left for the model's misfit is the
+  // same at every voxel size). A frame starts at the longer reach initialAssociationDistance,
+  // shrunk linearly to the converged one over the first three iterations: far data then
+  // catches a limb that moved fast, while the converged fit ignores the hull's phantom
+  // wedges (voxels no body part fills, where an arm meets the torso or the legs cross).
+  double maxAssociationDistance = 0.035;     // m, plus half the voxel size; in (0, 2)
+  double initialAssociationDistance = 0.12;  // m, in [maxAssociationDistance, 2)
+  // A segment weighs at least this many voxels, so that one or two stray voxels cannot
+  // fling a segment whose own data is missing (the paper's mass is the voxel count). For
+  // Levenberg-Marquardt it is a stiffness on the segment's own joint. >= 0.
   double minimumSegmentMass = 20;
-  // Hidden arms (GaussNewton only). An arm segment that pulls fewer voxels than this
+  // Hidden arms (not PaperForceDynamics). An arm segment that pulls fewer voxels than this
   // fraction of the boundary voxels its shape shows in full view (surface area over a
   // voxel face's area) is taken as hidden, e.g. a forearm against the torso, whose hull
-  // swallows it; the few voxels left are then mostly the hull's phantom wedges, which a
-  // forearm folded up along the upper arm explains as well as the true one. Each missing
-  // voxel holds the segment where the frame started, relative to its parent (a forearm
-  // also keeps its upper arm's twist, the plane it bends in, which the upper arm's own
-  // voxels do not see). Standard scene, left hand: 10.8 -> 6.0 cm at two-inch, 9.9 ->
-  // 4.0 cm at one-inch (the other defaults as here). 0 turns it off.
+  // swallows it; the few voxels left are then mostly the hull's phantom wedges. Each
+  // missing voxel holds the segment where the frame started, relative to its parent (a
+  // forearm also keeps its upper arm's twist, the plane it bends in). In [0, 1]; 0 turns
+  // it off.
   double hiddenSegmentFraction = 0.5;
-  // A hidden forearm's hold (GaussNewton only) gives way towards a relaxed elbow: each frame the
-  // held elbow angle is this fraction of the way to hiddenElbowRestAngle (rad, 20 degrees: an arm
-  // hanging at rest). The hull cannot show a forearm it swallows, and what the hold keeps is the
-  // angle of the frame it disappeared in, often mid-swing. Standard scene, LM, default scale:
-  // two-inch 2.10 -> 2.05 cm (left hand 4.3 -> 3.8), one-inch 1.71 -> 1.68 (3.7 -> 3.4), noise 4 +
-  // shadows 2.11 -> 2.10 and 1.70 -> 1.68, over utrecht4's room 2.22 -> 2.14 and 1.75 -> 1.72;
-  // fractions 0.03-0.1 and rest angles 0.15-0.6 rad all gave 2.05-2.06 / 1.68-1.69 cm (builds that
-  // set these; the CLI has no flag for them). 0 holds the angle as it was.
+  // A hidden forearm's hold gives way towards a relaxed elbow: each frame the held elbow
+  // angle moves this fraction ([0, 1]) of the way to hiddenElbowRestAngle (rad, [0, 2.5]:
+  // an arm hanging at rest), since the hull cannot show a forearm it swallows and the
+  // angle of the frame it disappeared in is often mid-swing. 0 holds the angle as it was.
   double hiddenElbowRelaxation = 0.05;
   double hiddenElbowRestAngle = 0.35;
-  // Hull containment (GaussNewton only): the body lies inside its visual hull, so a
-  // point on an arm segment's axis with no occupied voxel within half a voxel's diagonal
-  // is pulled towards the nearest one, with the stiffness of this many voxel springs.
-  // It brings back a hidden forearm that the hold would keep bent off the body while
-  // the true one, swallowed by the torso's hull, moves (standard scene at full
-  // resolution, left hand 5.4 -> 4.1 cm, mean 2.23 -> 2.12 cm at two-inch; one-inch
-  // unchanged, 1.74; weights 3 and 30 gave 2.13 and 2.11). Arms only (see
-  // track/containment.hpp). 0 turns it off.
+  // Hull containment (not PaperForceDynamics): the body lies inside its visual hull, so
+  // a point on an arm segment's axis with no occupied voxel within half a voxel's diagonal
+  // is pulled towards the nearest one, with the stiffness of this many voxel springs. It
+  // brings back a hidden forearm the hold would keep bent off the body. Arms only (see
+  // track/containment.hpp). >= 0; 0 turns it off.
   double hullContainmentWeight = 10;
-  // Silhouette coverage (GaussNewton only; needs Tracker::setCameras): the model should
-  // cover each camera's image of the hull. That image is cut into cells of about a voxel's
-  // image; a cell none of whose voxels lies within coverageTolerance voxels of the model's
-  // surface is bare, and its voxel nearest to the model pulls that voxel's segment like
-  // silhouetteCoverageWeight voxel springs on an arm, silhouetteCoverageLegWeight on a leg
-  // (see track/coverage.hpp). It tells apart what the voxel springs cannot: an arm bent in
-  // the wrong plane lying along the hull's phantom wedges. Standard scene, LM, mean joint
-  // error: two-inch 2.05 -> 1.93 cm (right hand 3.3 -> 2.5), one-inch 1.68 -> 1.50 (2.9 ->
-  // 1.8); noise 4 + shadows 2.10 -> 1.97 and 1.68 -> 1.50; utrecht4's room 2.14 -> 2.07 and
-  // 1.72 -> 1.57. Arm weights 3-10 all gave 1.95-1.99 / 1.49-1.52 cm. Legs: without their
-  // pull a shin folded up in the room at one-inch from frame 93 on (3.85 cm; the same at arm
-  // weights 3-10); at the arms' weight the legs lose accuracy (two-inch 2.02 cm); a tenth
-  // keeps both. The trunk and head get none: pulled too, two-inch went to 2.04 cm, and at
-  // weight 10 a hand was lost. 0 turns it off.
+  // Silhouette coverage (not PaperForceDynamics; needs Tracker::setCameras): the model
+  // should cover each camera's image of the hull. That image is cut into cells of about a
+  // voxel's image, at least coverageMinCell (m) wide at the body; a cell none of whose
+  // voxels lies within coverageTolerance voxels of the model's surface is bare, and its
+  // voxel nearest to the model pulls that voxel's segment like silhouetteCoverageWeight
+  // voxel springs on an arm, silhouetteCoverageLegWeight on a leg (see track/coverage.hpp).
+  // It tells apart what the voxel springs cannot: an arm bent in the wrong plane lying
+  // along the hull's phantom wedges. The trunk and head get none. Weights >= 0 (0 turns
+  // that part off); the tolerance in [0, 100) voxels (0.87: half a voxel's diagonal, the
+  // farthest a surface through a cell passes from its centre); coverageMinCell in [0, 1).
   double silhouetteCoverageWeight = 7;
   double silhouetteCoverageLegWeight = 0.7;
-  double coverageTolerance = 0.87;  // voxels: half a voxel's diagonal (0.7: 1.96, 1.0: 2.00 cm)
-  // The cells are at least this wide at the body (m): what the coverage must see is an arm
-  // centimetres out of place, and finer cells only cost time. One inch leaves two-inch and
-  // one-inch voxels as they were; at half-inch it took tracking from 5.1-5.4 to 4.2-4.5 ms
-  // per frame and the mean from 1.54 to 1.51 cm (`hulltrack run --cpu --voxel 0.0127`,
-  // alternated).
-  double coverageMinCell = 0.0254;
+  double coverageTolerance = 0.87;  // voxels
+  double coverageMinCell = 0.0254;  // m
   // k t^2 / 2: spring constant times the virtual time step squared over two (the
-  // paper's time is arbitrary). With 1 a torso moves by the mean pull in one iteration;
-  // but a surface pulls only along its normal (round a limb, half an offset on
-  // average), so 1 under-steps and 1.4 converges in fewer iterations. In (0, 2).
+  // paper's time is arbitrary). With 1 a segment pulled by all its voxels along one
+  // direction moves by their mean pull in one iteration; a surface pulls only along its
+  // normal, so 1 under-steps in the directions few normals share. PaperForceDynamics uses
+  // it throughout; ForceDynamics starts each frame with it, multiplies it by
+  // stepGainGrowth after every step the energy check accepts, up to maxStepGain, and
+  // halves it with every step it undoes: a longer virtual time step where the springs
+  // allow one, never one that raises the energy. stepGain in (0, 2), stepGainGrowth in
+  // [1, 10], maxStepGain in [stepGain, 10].
   double stepGain = 1.4;
+  double stepGainGrowth = 1.5;
+  double maxStepGain = 3;
   // Levenberg-Marquardt damping (GaussNewton only): relative to the Hessian diagonal.
   double damping = 1e-3;
   // Velocity limits: the largest change from the previous frame's pose per frame.
@@ -117,19 +113,11 @@ struct TrackerOptions {
   double maxTorsoRotationPerFrame = 0.6;      // rad
   double maxJointRotationPerFrame = 1.2;      // rad, ball joints and hinges
   // Self-collision: forearms may not enter the torso or the other arm, shins may not
-  // enter the other leg, by more than collisionTolerance (surface overlap, m). The
+  // enter the other leg, by more than collisionTolerance (surface overlap, m, >= 0). The
   // shapes are rigid stand-ins (the torso a slab as wide at the hips as at the chest,
-  // the limbs capsules), so real poses overlap them by centimetres: a hand resting at
-  // the hip sits inside the slab. At 0.02 m the guard refused such poses and, with
-  // them, the steps of the limb that led there (standard scene, mean joint error 2.85
-  // -> 2.75 cm at two-inch and 2.64 -> 2.53 cm at one-inch from 0.02 to 0.04 m; with
-  // the voxel-scaled association reach, 2.54 -> 2.39 and 2.17 -> 2.05 cm from 0.04 to
-  // 0.05 m, where it levels off: 0.07 m gave 2.38 and 2.05 cm). With the silhouette
-  // coverage the standard scene's left wrist, which rests at the hip from frame ~120 on
-  // about 5 cm inside the slab, was the guard's: 0.05 -> 0.08 m took the left hand from
-  // 3.52 to 3.43 cm at two-inch (mean 1.93 -> 1.92; noise 4 + shadows 1.97 -> 1.96, the real
-  // room 2.07 -> 2.06) and left one-inch and half-inch bit for bit as they were; 0.07 gave
-  // 3.48, 0.1 3.43.
+  // the limbs capsules), so real poses overlap them by centimetres (a hand resting at the
+  // hip sits inside the slab): the tolerance must exceed that, or the guard refuses the
+  // true pose and, with it, the steps of the limb that led there.
   bool selfCollision = true;
   double collisionTolerance = 0.08;
   // Voxel buffers are sized for this many voxels up front; a larger frame grows them
@@ -140,7 +128,7 @@ struct TrackerOptions {
   // The solver and weights ask for the silhouette coverage (it then runs once the tracker
   // has cameras).
   bool usesSilhouetteCoverage() const {
-    return solver == Solver::GaussNewton &&
+    return solver != Solver::PaperForceDynamics &&
            (silhouetteCoverageWeight > 0 || silhouetteCoverageLegWeight > 0);
   }
 };
@@ -172,6 +160,10 @@ struct TrackSummary {
   // Cells of the cameras' images of the hull the model left bare in the last iteration
   // (silhouette coverage; 0 without cameras).
   int bareCells = 0;
+  // ForceDynamics only: the energy (m^2: half the squared spring lengths plus the
+  // priors') at the last pose the step control accepted, and the steps it undid.
+  double energy = 0;
+  int rejectedSteps = 0;
   unsigned flags = 0;
   std::string report() const;  // one line for logs
 };

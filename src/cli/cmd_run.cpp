@@ -256,8 +256,12 @@ int runCommand(const RunArgs& a) {
   applyPipelineFlags(a.pipeline, options);
   if (a.solver == "force") {
     options.tracker.solver = TrackerOptions::Solver::ForceDynamics;
-  } else if (a.solver != "lm") {
-    throw Error("--solver '" + a.solver + "': expected force or lm");
+  } else if (a.solver == "paper") {
+    options.tracker.solver = TrackerOptions::Solver::PaperForceDynamics;
+  } else if (a.solver == "lm") {
+    options.tracker.solver = TrackerOptions::Solver::GaussNewton;
+  } else {
+    throw Error("--solver '" + a.solver + "': expected force, lm or paper");
   }
   const int count = source->frameCount();
   if (!a.frames.empty()) {
@@ -423,8 +427,10 @@ void addRunCommand(CLI::App& app) {
                   "with {camera} (real empty-scene frames per camera)")
       ->capture_default_str();
   cmd->add_option("--solver", a->solver,
-                  "Tracker solver: force (the paper's force dynamics) or lm (Levenberg-Marquardt "
-                  "on the same residuals)")
+                  "Tracker solver: lm (Levenberg-Marquardt on the voxels' point-to-surface "
+                  "distances), force (the paper's force dynamics over the whole body, the torso "
+                  "a floating base, with step control) or paper (the paper's force dynamics as "
+                  "written: torso, limbs and head apart)")
       ->capture_default_str();
   cmd->add_flag("--rigid-torso", a->rigid_torso,
                 "The paper's one-piece torso (25 DOF) instead of a chest that turns on it "

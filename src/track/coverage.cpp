@@ -102,7 +102,8 @@ void CoverageTerm::prepare(const VoxelFrame& frame, double min_cell) {
 int CoverageTerm::accumulate(const BodyModel& model, const BodyData& data, const VoxelFrame& frame,
                              const Associator& association,
                              const std::array<double, kSegmentCount>& weight, double tolerance,
-                             AllSegmentSums& sums) {
+                             AllSegmentSums& sums, double* energy) {
+  if (energy) *energy = 0;
   const int n = voxels_;
   if (n == 0 || frame.size() != n) return 0;
   const float* distance = association.distance();
@@ -141,6 +142,7 @@ int CoverageTerm::accumulate(const BodyModel& model, const BodyData& data, const
       g << normal, surface.cross(normal);
       sums[s].hessian.noalias() += weight[s] * g * g.transpose();
       sums[s].gradient.noalias() += weight[s] * (d - tolerance) * g;
+      if (energy) *energy += 0.5 * weight[s] * double(d - tolerance) * double(d - tolerance);
     }
   }
   return bare;

@@ -39,10 +39,11 @@ class CoverageTerm {
   // Each iteration, after the association: for each bare cell, the pull of its voxel
   // nearest to the model on that voxel's segment s, by the distance beyond the tolerance
   // (m), as stiff as weight[s] voxel springs (0: none), added to the segment's Gauss-Newton
-  // sums (not to its count: the voxel already counts once). Returns the bare cells' number.
+  // sums (not to its count: the voxel already counts once). Returns the bare cells' number;
+  // `energy`, when given, gets the pulls' energy, sum weight e^2 / 2 (m^2).
   int accumulate(const BodyModel& model, const BodyData& data, const VoxelFrame& frame,
                  const Associator& association, const std::array<double, kSegmentCount>& weight,
-                 double tolerance, AllSegmentSums& sums);
+                 double tolerance, AllSegmentSums& sums, double* energy = nullptr);
 
  private:
   struct View {

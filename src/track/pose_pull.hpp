@@ -1,8 +1,9 @@
 #pragma once
 // A sum of point pulls in the pose's tangent space, for Gauss-Newton: each pull of a model
 // point along a unit direction n by a distance e, with stiffness w, adds w J^T n n^T J to the
-// Hessian and w e J^T n to the gradient (J the point's Jacobian). The hull containment is
-// such a sum (the silhouette coverage pulls voxels, and adds to the segments' sums instead).
+// Hessian, w e J^T n to the gradient (J the point's Jacobian) and w e^2 / 2 to the energy. The hull
+// containment is such a sum (the silhouette coverage pulls voxels, and adds to the segments' sums
+// instead).
 #include <Eigen/Core>
 
 #include "hulltrack/body.hpp"
@@ -13,11 +14,13 @@ struct PosePullTerm {
   Eigen::Matrix<double, kPoseDof, kPoseDof> hessian =
       Eigen::Matrix<double, kPoseDof, kPoseDof>::Zero();
   PoseTangent gradient = PoseTangent::Zero();
+  double energy = 0;  // m^2, on the scale of a voxel spring's d^2 / 2
   int pulls = 0;
 
   void clear() {
     hessian.setZero();
     gradient.setZero();
+    energy = 0;
     pulls = 0;
   }
   // The point `point` of `segment` pulled `distance` along the unit `direction`.
@@ -27,6 +30,7 @@ struct PosePullTerm {
     const Eigen::Matrix<double, 1, kPoseDof> jn = direction.transpose() * jacobian_;
     hessian.noalias() += weight * jn.transpose() * jn;
     gradient.noalias() += weight * distance * jn.transpose();
+    energy += 0.5 * weight * distance * distance;
     ++pulls;
   }
 

@@ -29,6 +29,10 @@ bool TrackerOptions::isValid(std::string* why) const {
     return fail("initialAssociationDistance must be in [maxAssociationDistance, 2) m");
   if (!(minimumSegmentMass >= 0)) return fail("minimumSegmentMass must be >= 0");
   if (!(stepGain > 0 && stepGain < 2)) return fail("stepGain must be in (0, 2)");
+  if (!(stepGainGrowth >= 1 && stepGainGrowth <= 10))
+    return fail("stepGainGrowth must be in [1, 10]");
+  if (!(maxStepGain >= stepGain && maxStepGain <= 10))
+    return fail("maxStepGain must be in [stepGain, 10]");
   if (!(damping >= 0 && damping < 1e6)) return fail("damping must be >= 0");
   if (!(maxTorsoTranslationPerFrame > 0) || !(maxTorsoRotationPerFrame > 0) ||
       !(maxJointRotationPerFrame > 0))
@@ -128,7 +132,10 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
     summary.flags |= kTrackVoxelsTooSpread;
     return summary;
   }
-  const bool second_order = opt.solver == TrackerOptions::Solver::GaussNewton;
+  using Solver = TrackerOptions::Solver;
+  const bool second_order = opt.solver == Solver::GaussNewton;
+  const bool coupled = opt.solver == Solver::ForceDynamics;
+  const bool priors = opt.solver != Solver::PaperForceDynamics;
   const bool cover = opt.usesSilhouetteCoverage() && !s.coverage.empty();
   if (cover) s.coverage.prepare(s.frame, opt.coverageMinCell);
   const Pose frame_start = s.pose;
@@ -140,21 +147,35 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
       hold_target.hingeAngle[seg] +=
           opt.hiddenElbowRelaxation * (opt.hiddenElbowRestAngle - frame_start.hingeAngle[seg]);
   // The converged reach is the model's misfit tolerance plus half a voxel, the spread of
-  // boundary voxel centres about the surface moved in by half a voxel (see below).
+  // boundary voxel centres about the surface moved in by half a voxel (see below). A frame
+  // starts at the initial reach, shrunk linearly to the converged one over three iterations.
   const double final_reach = opt.maxAssociationDistance + 0.5 * voxel_size;
   const double initial_reach = std::max(opt.initialAssociationDistance, final_reach);
+  auto reachAt = [&](int iteration) {
+    const double blend = std::max(0.0, 1.0 - iteration / 3.0);
+    return final_reach + blend * (initial_reach - final_reach);
+  };
   // A segment in full view shows its surface area over a voxel face's in boundary
   // voxels (the hidden-arm hold below).
   std::array<double, kSegmentCount> fully_seen{};
   for (int seg = 0; seg < kSegmentCount; ++seg)
     if (isArmSegment(seg))
       fully_seen[seg] = detail::surfaceArea(s.model.segment(seg).shape) / (voxel_size * voxel_size);
+  // The coupled force dynamics' step control (see TrackerOptions::Solver::ForceDynamics):
+  // the last pose whose energy did not rise, the step taken from it, and its energy at the
+  // reach of the iteration after it (the reach only shrinks, so a step checked later, after
+  // a rejection in the first three iterations, is compared at a reach no shorter than its
+  // own: a lenient check there, an exact one from then on).
+  Pose accepted = s.pose;
+  PoseTangent accepted_step = PoseTangent::Zero();
+  double accepted_energy = 0;
+  bool have_step = false;
+  double gain = opt.stepGain;
   for (int iteration = 0; iteration < opt.maxIterations; ++iteration) {
     forwardKinematics(s.model, s.pose, s.data);
     // Boundary voxel centres lie between 0 and one voxel inside the true surface, half a
     // voxel on average; measuring to the surface moved in by that removes the bias.
-    const double blend = std::max(0.0, 1.0 - iteration / 3.0);
-    const double reach = final_reach + blend * (initial_reach - final_reach);
+    const double reach = reachAt(iteration);
     s.associator.run(s.model, s.data, s.frame, float(reach), float(0.5 * voxel_size), second_order,
                      s.sums);
     for (int seg = 0; seg < kSegmentCount; ++seg)
@@ -162,11 +183,10 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
     // An arm segment with far fewer voxels than its surface shows is hidden (see
     // TrackerOptions::hiddenSegmentFraction); its missing voxels hold it. Not the legs:
     // they pass each other at every step, where a shin half hidden behind the other leg
-    // still swings fast and a hold makes it lag (on the standard walk, where the legs
-    // cross near frame 95, 4 frames had a mean joint error over 7 cm with the legs held,
-    // 1 without).
+    // still swings fast and a hold makes it lag.
     PoseTangent dq;
-    if (second_order) {
+    Pose base = s.pose;  // the pose the step starts from
+    if (priors) {
       std::array<double, kSegmentCount> hidden_mass{};
       for (int seg = 0; seg < kSegmentCount; ++seg)
         if (isArmSegment(seg))
@@ -175,13 +195,40 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
       s.pulls.clear();
       if (opt.hullContainmentWeight > 0)
         detail::addContainment(s.model, s.data, s.frame, opt.hullContainmentWeight, s.pulls);
+      double cover_energy = 0;
       if (cover)
-        summary.bareCells =
-            s.coverage.accumulate(s.model, s.data, s.frame, s.associator, s.cover_weight,
-                                  opt.coverageTolerance * voxel_size, s.sums);
-      dq = detail::gaussNewtonStep(s.model, s.data, s.sums, s.jacobians, opt.damping,
-                                   opt.minimumSegmentMass, hidden_mass,
-                                   difference(s.model, s.pose, hold_target), &s.pulls);
+        summary.bareCells = s.coverage.accumulate(
+            s.model, s.data, s.frame, s.associator, s.cover_weight,
+            opt.coverageTolerance * voxel_size, s.sums, coupled ? &cover_energy : nullptr);
+      const PoseTangent to_hold = difference(s.model, s.pose, hold_target);
+      if (second_order) {
+        dq = detail::gaussNewtonStep(s.model, s.data, s.sums, s.jacobians, opt.damping,
+                                     opt.minimumSegmentMass, hidden_mass, to_hold, &s.pulls);
+      } else {
+        double prior_energy = 0;
+        dq = detail::coupledForceStep(s.model, s.data, s.sums, s.jacobians, opt.minimumSegmentMass,
+                                      hidden_mass, to_hold, &s.pulls, &prior_energy);
+        const float* distance = s.associator.distance();
+        const double energy =
+            detail::springEnergy(distance, s.frame.size(), reach) + prior_energy + cover_energy;
+        if (have_step && energy > accepted_energy) {
+          // The last step raised the energy: back to where it started, half as far.
+          ++summary.rejectedSteps;
+          base = accepted;
+          accepted_step *= 0.5;
+          gain *= 0.5;
+          dq = accepted_step;
+        } else {
+          if (have_step) gain = std::min(gain * opt.stepGainGrowth, opt.maxStepGain);
+          dq *= gain;
+          accepted = s.pose;
+          accepted_step = dq;
+          accepted_energy = detail::springEnergy(distance, s.frame.size(), reachAt(iteration + 1)) +
+                            prior_energy + cover_energy;
+          have_step = true;
+          summary.energy = energy;
+        }
+      }
     } else {
       dq = detail::forceDynamicsStep(s.model, s.data, s.sums, s.jacobians, opt.stepGain,
                                      opt.minimumSegmentMass);
@@ -189,19 +236,21 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
     summary.iterations = iteration + 1;
     if (!dq.allFinite()) {
       summary.flags |= kTrackNonFiniteStep;
+      s.pose = base;
       break;
     }
-    Pose next = integrate(s.model, s.pose, dq);
+    Pose next = integrate(s.model, base, dq);
     if (clampToLimits(s.model, &next)) summary.flags |= kTrackJointLimit;
     if (detail::limitVelocity(s.model, frame_start, opt, &next))
       summary.flags |= kTrackVelocityLimit;
     if (opt.selfCollision &&
-        detail::preventSelfCollision(s.model, s.pose, opt, &next, s.before_data, s.scratch))
+        detail::preventSelfCollision(s.model, base, opt, &next, s.before_data, s.scratch))
       summary.flags |= kTrackSelfCollision;
-    const double moved =
-        detail::motionBound(s.model, s.jacobians, difference(s.model, s.pose, next));
+    const double moved = detail::motionBound(s.model, s.jacobians, difference(s.model, base, next));
     s.pose = next;
     if (moved < opt.convergenceDistance) {
+      // A step too small to matter: the coupled dynamics keeps the last pose it checked.
+      if (coupled) s.pose = base;
       summary.converged = true;
       break;
     }
