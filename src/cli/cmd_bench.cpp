@@ -317,8 +317,9 @@ void addBenchCommand(CLI::App& app) {
                 "--accuracy, 12 scenes instead of 112");
   auto accuracyOnly = [&](CLI::Option* o) { o->needs(accuracy); };
   accuracyOnly(cmd->add_option("--solver", acc->solver,
-                               "--accuracy: tracker solver, force (the paper's force dynamics) "
-                               "or lm (Levenberg-Marquardt)")
+                               "--accuracy: tracker solver, lm (Levenberg-Marquardt), force "
+                               "(force dynamics over the whole body) or paper (the paper's "
+                               "force dynamics as written)")
                    ->capture_default_str());
   accuracyOnly(cmd->add_option("--markdown", acc->markdown,
                                "--accuracy: also write the tables as Markdown to this file"));

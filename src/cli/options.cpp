@@ -35,7 +35,8 @@ double parseVoxelSize(const std::string& text) {
 TrackerOptions::Solver parseSolver(const std::string& text) {
   if (text == "lm") return TrackerOptions::Solver::GaussNewton;
   if (text == "force") return TrackerOptions::Solver::ForceDynamics;
-  throw Error("--solver '" + text + "': expected force or lm");
+  if (text == "paper") return TrackerOptions::Solver::PaperForceDynamics;
+  throw Error("--solver '" + text + "': expected force, lm or paper");
 }
 
 int parseImageScale(const std::string& text) {
