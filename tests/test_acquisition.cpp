@@ -3,9 +3,12 @@
 
 #include <cmath>
 #include <limits>
+#include <map>
 #include <random>
 
 #include "hulltrack/tracker.hpp"
+#include "test_stance.hpp"
+#include "test_support.hpp"
 #include "test_track_voxels.hpp"
 
 namespace hulltrack {
@@ -175,7 +178,10 @@ TEST(Acquisition, NonFiniteVoxelsAreLeftOut) {
   auto odd = voxels;
   odd.insert(odd.begin(), Eigen::Vector3f(std::nanf(""), 0, 1));
   odd.push_back(Eigen::Vector3f(0, std::numeric_limits<float>::infinity(), 1));
-  expectTheSameBody(acquireBody(voxels, kOneInch), acquireBody(odd, kOneInch));
+  // The model's body has no feet to show its front: the facing hint tells it.
+  AcquisitionOptions hinted;
+  hinted.facing = Eigen::Vector3d(std::cos(0.1), std::sin(0.1), 0);
+  expectTheSameBody(acquireBody(voxels, kOneInch, hinted), acquireBody(odd, kOneInch, hinted));
   const std::vector<Eigen::Vector3f> all_nan(300, Eigen::Vector3f::Constant(std::nanf("")));
   const AcquisitionResult c = acquireBody(all_nan, kOneInch);
   EXPECT_FALSE(c);
@@ -190,11 +196,19 @@ TEST(Acquisition, RefusesVoxelsNotInTheInitialisationPose) {
   AcquisitionResult r = acquireBody(test::sampledVoxels(truth, hanging, rng), kOneInch);
   EXPECT_FALSE(r);
   EXPECT_NE(r.reason.find("arms"), std::string::npos) << r.reason;
-  // Arms out but feet together.
-  Pose together = tPose(truth, 0.2, 0.06, 0.0);
-  r = acquireBody(test::sampledVoxels(truth, together, rng), kOneInch);
+  // Arms out but feet together (the legs turned in until the ankles touch), with the
+  // facing hint that this footless body needs: the refusal names the legs.
+  AcquisitionOptions hinted;
+  hinted.facing = Eigen::Vector3d(std::cos(0.2), std::sin(0.2), 0);
+  Pose together = tPose(truth, 0.2, 0.06, -0.09);
+  r = acquireBody(test::sampledVoxels(truth, together, rng), kOneInch, hinted);
   EXPECT_FALSE(r);
-  EXPECT_NE(r.reason.find("legs"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("legs are not apart"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("step the feet apart"), std::string::npos) << r.reason;
+  // Legs parallel, a hip width apart, are apart enough.
+  EXPECT_TRUE(
+      acquireBody(test::sampledVoxels(truth, tPose(truth, 0.2, 0.06, 0.0), rng), kOneInch, hinted))
+      << "parallel legs";
   // A walking pose.
   r = acquireBody(test::sampledVoxels(truth, test::walkingPose(truth, 0.7), rng), kOneInch);
   EXPECT_FALSE(r);
@@ -202,6 +216,148 @@ TEST(Acquisition, RefusesVoxelsNotInTheInitialisationPose) {
   // Nothing at all.
   r = acquireBody({}, kOneInch);
   EXPECT_FALSE(r);
+}
+
+// ---------------------------------------------------------------------------------
+// Stances as people stand them, rendered and carved (test_stance.hpp).
+
+struct StanceOutcome {
+  bool acquired = false;
+  std::string reason;
+  double meanError = 0, worstError = 0;  // m, Table 1 joints of the initial pose
+  double lengthError = 0;                // m, worst of the four limb segments' lengths
+  bool frontIsFront = false;
+};
+
+StanceOutcome acquireStance(const test::StanceCapture& c, double voxel_size,
+                            const AcquisitionOptions& options = {}) {
+  StanceOutcome o;
+  const AcquisitionResult r = acquireBody(c.voxels, voxel_size, options);
+  o.acquired = bool(r);
+  o.reason = r.reason;
+  if (!r) return o;
+  BodyData d;
+  forwardKinematics(*r.model, r.pose, d);
+  for (int j = 0; j < kTableOneJointCount; ++j) {
+    const double e = (d.jointCentre[j] - c.joints[j]).norm();
+    o.meanError += e / kTableOneJointCount;
+    o.worstError = std::max(o.worstError, e);
+  }
+  auto len = [&](const auto& p, Joint a, Joint b) { return (p[int(a)] - p[int(b)]).norm(); };
+  for (auto [a, b] : {std::pair{Joint::RightShoulder, Joint::RightElbow},
+                      {Joint::LeftElbow, Joint::LeftWrist},
+                      {Joint::RightHip, Joint::RightKnee},
+                      {Joint::LeftKnee, Joint::LeftAnkle}})
+    o.lengthError =
+        std::max(o.lengthError, std::abs(len(d.jointCentre, a, b) - len(c.joints, a, b)));
+  o.frontIsFront = (r.pose.torsoRotation * Eigen::Vector3d::UnitX()).dot(c.facing) > 0.7;
+  return o;
+}
+
+// The skeletons: one in metres, two in CMU units (which readBvh scales by 0.05644).
+struct SweepMotion {
+  const char* file;
+  double scale;
+};
+const SweepMotion kSweepMotions[] = {
+    {"cmu_131_01_metres.bvh", 1}, {"cmu_131_02.bvh", 0.05644}, {"xia/neutral_01_000.bvh", 0.05644}};
+
+// A representative grid, each stance acquired without a facing hint: every heading the
+// issue names (facing a wall of the ring at 0, 90, 180 and 270 degrees, a camera at 45 and
+// 135), statures 1.5-1.95 m, the arms raised unequally by 0-30 degrees, the legs spread by
+// 5-15 degrees each, on the 4-camera bench ring at one-inch and two-inch voxels and the
+// 8-camera ring at one-inch. The initial pose's Table 1 joints lie within a few
+// centimetres of the truth, the limbs' lengths within 4 cm, the front is the front.
+TEST(AcquisitionStances, AcquiresEveryHeadingStatureArmAndLegSpreadWithoutAHint) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  const int headings[] = {0, 30, 45, 60, 90, 135, 180, 270};
+  const double statures[] = {1.5, 1.65, 1.8, 1.95};
+  const double arms[][2] = {{0, 15}, {25, 5}, {10, 30}, {20, 0}};
+  struct Setup {
+    int cameras;
+    double voxel, mean_bound, worst_bound, length_bound;
+    double legs[4];  // degrees; two-inch voxels separate the legs from 8 degrees on
+  };
+  for (const Setup& setup : {Setup{4, kOneInch, 0.025, 0.05, 0.045, {5, 8, 12, 15}},
+                             Setup{8, kOneInch, 0.02, 0.04, 0.045, {5, 8, 12, 15}},
+                             Setup{4, kTwoInch, 0.035, 0.10, 0.06, {8, 10, 12, 15}}}) {
+    test::StanceRenderer renderer(test::dataRoot() / "mocap" / "cmu_131_01_metres.bvh",
+                                  makeBenchRig(setup.cameras), setup.voxel);
+    double sum = 0;
+    for (int i = 0; i < 8; ++i) {
+      test::Stance s;
+      s.heading = headings[i] * M_PI / 180;
+      s.stature = statures[i % 4];
+      s.rightArm = arms[(i + i / 4) % 4][0] * M_PI / 180;
+      s.leftArm = arms[(i + i / 4) % 4][1] * M_PI / 180;
+      s.leg = setup.legs[(i + 2 * (i / 4)) % 4] * M_PI / 180;
+      const StanceOutcome o = acquireStance(renderer.capture(s), setup.voxel);
+      const std::string where = "cameras " + std::to_string(setup.cameras) + " voxel " +
+                                std::to_string(setup.voxel) + " heading " +
+                                std::to_string(headings[i]);
+      ASSERT_TRUE(o.acquired) << where << ": " << o.reason;
+      EXPECT_TRUE(o.frontIsFront) << where;
+      EXPECT_LT(o.worstError, setup.worst_bound) << where;
+      EXPECT_LT(o.lengthError, setup.length_bound) << where;
+      std::printf("%s: mean %.1f worst %.1f length %.1f cm\n", where.c_str(), 100 * o.meanError,
+                  100 * o.worstError, 100 * o.lengthError);
+      sum += o.meanError;
+    }
+    EXPECT_LT(sum / 8, setup.mean_bound) << setup.cameras << " cameras, voxel " << setup.voxel;
+  }
+}
+
+// The wide sweep, run by hand (--gtest_also_run_disabled_tests): every heading in 15 degree
+// steps, statures, unequal arm elevations, leg spreads, three skeletons, two rigs, two voxel
+// sizes; prints the success rate and the mean initial-pose joint error.
+TEST(AcquisitionStances, DISABLED_WideSweep) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  const bool hinted = std::getenv("HULLTRACK_SWEEP_HINT") != nullptr;
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> unit(0, 1);
+  int total = 0, acquired = 0, front = 0;
+  double error_sum = 0;
+  std::map<std::string, int> reasons;
+  for (int cameras : {4, 8})
+    for (double vs : {kTwoInch, kOneInch})
+      for (const SweepMotion& m : kSweepMotions) {
+        const char* motion = m.file;
+        test::StanceRenderer renderer(test::dataRoot() / "mocap" / motion, makeBenchRig(cameras),
+                                      vs, m.scale);
+        for (int heading = 0; heading < 360; heading += 15) {
+          test::Stance s;
+          s.heading = heading * M_PI / 180;
+          s.stature = 1.5 + 0.45 * unit(rng);
+          s.rightArm = 30 * M_PI / 180 * unit(rng);
+          s.leftArm = 30 * M_PI / 180 * unit(rng);
+          s.leg = (2 + 13 * unit(rng)) * M_PI / 180;
+          s.position = {0.2 * unit(rng) - 0.1, 0.2 * unit(rng) - 0.1};
+          AcquisitionOptions options;
+          if (hinted) options.facing = Eigen::Vector3d(std::cos(s.heading), std::sin(s.heading), 0);
+          const StanceOutcome o = acquireStance(renderer.capture(s), vs, options);
+          ++total;
+          if (!o.acquired) {
+            ++reasons[o.reason];
+            std::printf(
+                "REFUSED cams %d vs %.4f %s heading %d stature %.2f arms %.0f %.0f leg %.1f: %s\n",
+                cameras, vs, motion, heading, s.stature, s.rightArm * 180 / M_PI,
+                s.leftArm * 180 / M_PI, s.leg * 180 / M_PI, o.reason.c_str());
+            continue;
+          }
+          ++acquired;
+          front += o.frontIsFront;
+          error_sum += o.meanError;
+          std::printf(
+              "ok cams %d vs %.4f %s heading %d stature %.2f arms %.0f %.0f leg %.1f: "
+              "mean %.1f worst %.1f length %.1f cm front %d\n",
+              cameras, vs, motion, heading, s.stature, s.rightArm * 180 / M_PI,
+              s.leftArm * 180 / M_PI, s.leg * 180 / M_PI, 100 * o.meanError, 100 * o.worstError,
+              100 * o.lengthError, int(o.frontIsFront));
+        }
+      }
+  std::printf("acquired %d of %d, front right in %d, mean initial-pose joint error %.2f cm\n",
+              acquired, total, front, acquired ? 100 * error_sum / acquired : 0.0);
+  for (const auto& [reason, n] : reasons) std::printf("  %4d  %s\n", n, reason.c_str());
 }
 
 }  // namespace

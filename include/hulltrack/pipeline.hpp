@@ -155,6 +155,7 @@ struct PipelineResult {
   std::optional<BodyModel> model;
   int acquisition_frame = -1;
   std::string acquisition_refusal;    // acquireBody's reason on the last frame refused
+  std::string acquisition_note;       // acquireBody's note on the frame acquired, if any
   std::vector<PipelineFrame> frames;  // every frame processed, increasing index
   // Why the run stopped before the end of the range ("" when it did not): a camera
   // dropping out, an unreadable frame. Frames before it are kept.
@@ -292,7 +293,7 @@ std::unique_ptr<SyntheticScene> makeStandardScene(
     bool quick, const RenderOptions& render = {}, const Bvh* motion = nullptr,
     const std::function<void(SynthOptions&, const Rig&)>& adjust = {});
 // The horizontal direction the person of frame 0 of a scene faces (from its hips), for
-// AcquisitionOptions::facing.
+// AcquisitionOptions::facing (a hint: acquisition tells the front by the feet).
 Eigen::Vector3d sceneFacing(const SyntheticScene& scene);
 // The truth of a scene in joint-file form (every frame, every joint).
 JointTrack sceneTruth(const SyntheticScene& scene);

@@ -205,13 +205,17 @@ class Tracker {
 // Acquisition
 
 struct AcquisitionOptions {
-  // The direction the person roughly faces (world, horizontal part used): a T-pose is
-  // symmetric front to back, so only this tells front from back.
-  Eigen::Vector3d facing = Eigen::Vector3d::UnitX();
-  // Plausible standing heights, m; anything else is not an initialisation pose.
+  // The direction the person roughly faces (world, horizontal part used), or none. A
+  // T-pose is nearly symmetric front to back; acquireBody() tells front from back by the
+  // feet, which point forwards, and uses this hint only where the feet do not show it
+  // (then it is needed: without it such a body is refused). Where the feet clearly point
+  // the other way the feet win and AcquisitionResult::note says so.
+  std::optional<Eigen::Vector3d> facing;
+  // Plausible standing heights, m (floor to the top of the head); anything else is not
+  // an initialisation pose.
   double minStature = 1.2, maxStature = 2.2;
   // Largest angle between an arm and the horizontal, and a leg and the vertical, rad.
-  double maxArmElevation = 0.45, maxLegTilt = 0.45;
+  double maxArmElevation = 0.62, maxLegTilt = 0.45;
   // The paper's rigid 25-DOF torso: a chest that cannot move on it (see body.hpp).
   bool rigidTorso = false;
   bool isValid(std::string* why) const;
@@ -219,10 +223,14 @@ struct AcquisitionOptions {
 
 struct AcquisitionResult {
   // Set when the voxels show a person in the initialisation pose; otherwise `reason`
-  // says what was missing (e.g. "arms are not extended to the sides").
+  // says what was missing and what the person should change (e.g. "arms are not
+  // extended to the sides (no left arm): raise the left arm to shoulder height").
   std::optional<BodyModel> model;
   Pose pose;  // the fitted initial pose (valid with `model`)
   std::string reason;
+  // With a model: anything the caller should know, e.g. that the feet contradicted the
+  // facing hint; empty otherwise.
+  std::string note;
   explicit operator bool() const { return model.has_value(); }
 };
 

@@ -24,7 +24,7 @@ bool AcquisitionOptions::isValid(std::string* why) const {
     if (why) *why = m;
     return false;
   };
-  if (!facing.allFinite() || Eigen::Vector2d(facing.x(), facing.y()).norm() < 1e-6)
+  if (facing && (!facing->allFinite() || Eigen::Vector2d(facing->x(), facing->y()).norm() < 1e-6))
     return fail("facing needs a horizontal component");
   if (!(minStature > 0 && maxStature > minStature)) return fail("stature range is empty");
   if (!(maxArmElevation > 0 && maxArmElevation < M_PI / 2) ||
@@ -43,6 +43,11 @@ constexpr double kThighFraction = 0.245 / (0.245 + 0.246);
 // malleoli) 0.039 H; the top of the foot below 0.1 H.
 constexpr double kAnkleHeight = 0.039;
 constexpr double kFootTop = 0.1;
+// The trunk's core, from the hip joints to the shoulders' top less the trunk's depth
+// radius, as a fraction of stature: defaultBodyModel()'s (Winter), and the longest taken as
+// measured (a tenth more).
+constexpr double kTrunkCore = 0.2514;
+constexpr double kLongestTrunk = 0.28;
 
 using Points = std::vector<Eigen::Vector3d>;
 
@@ -209,6 +214,146 @@ double medianOf(std::vector<double> v) {
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   return v[v.size() / 2];
 }
+// The q-quantile (0 <= q < 1) of v, the element at rank floor(q n); NaN for none.
+double quantileOf(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
+  const auto k = v.begin() + std::ptrdiff_t(q * double(v.size()));
+  std::nth_element(v.begin(), k, v.end());
+  return *k;
+}
+
+// The two arms of the initialisation pose, seen from above, before front is told from back:
+// the voxels above 0.6 H and more than 0.2 H out from the legs' centre (beyond the torso
+// and the phantom wedges the hull grows on its sides), split in two by their mean axial
+// direction (the doubled-angle mean, which holds for any heading: the whole body's
+// principal axes do not, the hull's phantom wedges following the cameras turn them). Each
+// arm's outward direction is its principal axis; `lateral` is their horizontal mean, from
+// arm `out[1]` to arm `out[0]`. False when either side holds no arm.
+bool findArmSpan(const Points& body, const Eigen::Vector2d& centre, double floor_z, double h,
+                 Eigen::Vector2d* lateral, Eigen::Vector3d out[2]) {
+  Points far;
+  Eigen::Vector2d doubled = Eigen::Vector2d::Zero();
+  for (const auto& p : body) {
+    const Eigen::Vector2d d = p.head<2>() - centre;
+    if (p.z() - floor_z < 0.6 * h || d.norm() < 0.2 * h) continue;
+    far.push_back(p);
+    const double a = 2 * std::atan2(d.y(), d.x());
+    doubled += Eigen::Vector2d(std::cos(a), std::sin(a));
+  }
+  if (far.empty()) return false;
+  const double angle = 0.5 * std::atan2(doubled.y(), doubled.x());
+  const Eigen::Vector2d axis(std::cos(angle), std::sin(angle));
+  Points side[2];
+  for (const auto& p : far) side[(p.head<2>() - centre).dot(axis) > 0 ? 0 : 1].push_back(p);
+  for (int s = 0; s < 2; ++s) {
+    if (side[s].size() < 10) return false;
+    out[s] = principalAxis(side[s]).direction;
+    if (out[s].head<2>().dot(axis) * (s == 0 ? 1 : -1) < 0) out[s] = -out[s];
+  }
+  *lateral = out[0].head<2>() - out[1].head<2>();
+  if (!(lateral->norm() > 1e-9)) return false;
+  lateral->normalize();
+  return true;
+}
+
+// How far forwards the feet reach (m, along the body frame's x): the mean x of each foot's
+// voxels (below 0.1 H, the top of the foot, nearer that leg's shin than the midline, where
+// the hull's ghosts of two feet lie, or within a voxel of it) less the mean x of its shin
+// (0.1-0.2 H of that leg's voxels in the layers that show the legs apart, `legs`: 0 right,
+// 1 left), averaged over both feet. Feet point forwards, so a person faces +x where this is
+// clearly positive. NaN when a foot or shin shows too few voxels. `local` is in a body
+// frame whose y runs across the legs.
+double feetReach(const Points& local, const Points legs[2], double mid_y, double h, double vs) {
+  double shin_x[2] = {0, 0}, shin_y[2] = {0, 0};
+  int shin_n[2] = {0, 0};
+  for (int s = 0; s < 2; ++s)
+    for (const auto& p : legs[s])
+      if (p.z() > 0.1 * h && p.z() < 0.2 * h) {
+        shin_x[s] += p.x();
+        shin_y[s] += p.y() - mid_y;
+        ++shin_n[s];
+      }
+  double reach = 0;
+  for (int s = 0; s < 2; ++s) {
+    if (shin_n[s] < 2) return std::nan("");
+    shin_x[s] /= shin_n[s];
+    shin_y[s] /= shin_n[s];
+    double foot_x = 0;
+    int n = 0;
+    for (const auto& p : local)
+      if (p.z() < kFootTop * h &&
+          std::abs(p.y() - mid_y - shin_y[s]) < std::max(0.5 * std::abs(shin_y[s]), vs)) {
+        foot_x += p.x();
+        ++n;
+      }
+    if (n < 1) return std::nan("");
+    reach += 0.5 * (foot_x / n - shin_x[s]);
+  }
+  return reach;
+}
+
+// The legs where the hull shows them apart. Per voxel layer between 0.1 H (above the feet)
+// and 0.45 H, the layer's voxels near the legs fall into 8-connected components; the layer
+// has the legs apart when its rightmost and leftmost voxels lie in different components,
+// and those two components are then the legs' (the hull's ghosts, which two legs seen by
+// cameras across them raise in front of and behind the gap, are components of their own,
+// or join both legs where the gap closes). `sides[s]` receives the legs' voxels of those
+// layers (0 right, -y; 1 left); returns the number of layers with the legs apart. `local`
+// is in a body frame with y across the legs; `cells` are the voxels' lattice cells.
+int separatedLegs(const Points& local, const std::vector<Eigen::Vector3i>& cells, double mid_x,
+                  double h, Points sides[2]) {
+  auto key = [](int x, int y) { return (std::int64_t(x + (1 << 20)) << 21) | (y + (1 << 20)); };
+  std::unordered_map<int, std::vector<int>> layers;
+  for (size_t i = 0; i < local.size(); ++i) {
+    const Eigen::Vector3d& p = local[i];
+    if (p.z() > 0.1 * h && p.z() < 0.45 * h && std::abs(p.x() - mid_x) < 0.3 * h)
+      layers[cells[i].z()].push_back(int(i));
+  }
+  sides[0].clear();
+  sides[1].clear();
+  int apart = 0;
+  std::unordered_map<std::int64_t, int> index;
+  std::vector<int> label, stack;
+  for (auto& [z, members] : layers) {
+    index.clear();
+    for (size_t k = 0; k < members.size(); ++k)
+      index.emplace(key(cells[members[k]].x(), cells[members[k]].y()), int(k));
+    label.assign(members.size(), -1);
+    int extreme[2] = {0, 0};
+    for (size_t k = 0; k < members.size(); ++k) {
+      if (local[members[k]].y() < local[members[extreme[0]]].y()) extreme[0] = int(k);
+      if (local[members[k]].y() > local[members[extreme[1]]].y()) extreme[1] = int(k);
+    }
+    for (int s = 0; s < 2; ++s) {
+      if (label[extreme[s]] >= 0) break;  // one component holds both extremes
+      stack.assign(1, extreme[s]);
+      label[extreme[s]] = s;
+      while (!stack.empty()) {
+        const int k = stack.back();
+        stack.pop_back();
+        const Eigen::Vector3i& c = cells[members[k]];
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            auto it = index.find(key(c.x() + dx, c.y() + dy));
+            if (it != index.end() && label[it->second] < 0) {
+              label[it->second] = s;
+              stack.push_back(it->second);
+            }
+          }
+      }
+    }
+    if (label[extreme[1]] != 1) continue;  // the legs are joined in this layer
+    ++apart;
+    for (size_t k = 0; k < members.size(); ++k)
+      if (label[k] >= 0) sides[label[k]].push_back(local[members[k]]);
+  }
+  // In grid order, so that the fits do not depend on the hash map's.
+  for (int s = 0; s < 2; ++s)
+    std::sort(sides[s].begin(), sides[s].end(), [](const auto& a, const auto& b) {
+      return std::tie(a.z(), a.y(), a.x()) < std::tie(b.z(), b.y(), b.x());
+    });
+  return apart;
+}
 
 // Rotation taking the hanging direction -Z to `d` with no twist.
 Eigen::Quaterniond swingTo(const Eigen::Vector3d& d) {
@@ -236,9 +381,13 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   const double vs = voxel_size;
   const Points body = largestComponent(used, vs);
   if (body.size() < 200) return refuse("too few connected voxels for a person");
+  std::vector<Eigen::Vector3i> cells(body.size());
+  for (size_t i = 0; i < body.size(); ++i)
+    cells[i] = ((body[i] - body[0]) / vs).array().round().cast<int>();
+  std::string front_note;
 
-  // Body frame: arm span along the major horizontal axis (y, to the person's left),
-  // x forward (the facing hint settles front from back), z up, origin on the floor.
+  // Body frame: arm span along y (to the person's left), x forward, z up, origin on the
+  // floor under the body's mean.
   double z_min = 1e9, z_max = -1e9;
   Eigen::Vector2d mean_xy = Eigen::Vector2d::Zero();
   for (const auto& p : body) {
@@ -248,31 +397,95 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   }
   mean_xy /= double(body.size());
   const double floor_z = z_min - 0.5 * vs;
-  const double stature = z_max - z_min + vs;
+  // Stature: the top of the head, the highest voxel within 0.25 m of the legs' centre (the
+  // mean of the layers of the hips and thighs, 30-50% of the way up), since raised arms
+  // reach above the head.
+  Eigen::Vector2d legs_xy = Eigen::Vector2d::Zero();
+  int legs_n = 0;
+  for (const auto& p : body)
+    if (p.z() > floor_z + 0.3 * (z_max - floor_z) && p.z() < floor_z + 0.5 * (z_max - floor_z)) {
+      legs_xy += p.head<2>();
+      ++legs_n;
+    }
+  if (legs_n == 0) return refuse("no legs under the body");
+  legs_xy /= double(legs_n);
+  double crown = -1e9;
+  for (const auto& p : body)
+    if ((p.head<2>() - legs_xy).norm() < 0.25) crown = std::max(crown, p.z());
+  const double stature = crown - z_min + vs;
   if (stature < options.minStature || stature > options.maxStature) {
-    char m[128];
-    std::snprintf(m, sizeof m, "height %.2f m is not a person standing erect", stature);
+    char m[192];
+    std::snprintf(m, sizeof m,
+                  "height %.2f m is not a person standing erect (%.2f-%.2f m): stand up "
+                  "straight, the whole body inside the capture volume",
+                  stature, options.minStature, options.maxStature);
     return refuse(m);
   }
-  // Body frame: arm span along y (to the person's left), x forward (the facing hint
-  // settles front from back), z up, origin on the floor. A first frame comes from the
-  // whole body's horizontal principal axes; but the hull's phantom wedges, which follow
-  // the cameras' directions rather than the person, turn those by several degrees (and
-  // the torso band's axes, a polygon cut by the four cameras' silhouette cones, even
-  // more). The arms are the long, straight part of the pose whose directions the hull
-  // keeps (their axes, not their positions: seen nearly end-on by a camera an arm's hull
-  // is a sheared prism whose centroid shifts sideways by centimetres), so the second
-  // pass turns the frame to the mean of the two arms' outward directions.
-  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-  for (const auto& p : body) cov += (p.head<2>() - mean_xy) * (p.head<2>() - mean_xy).transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig2(cov);
-  Eigen::Vector2d forward2 = eig2.eigenvectors().col(0);  // minor axis
-  if (forward2.dot(options.facing.head<2>()) < 0) forward2 = -forward2;
-  const Eigen::Vector3d fz = Eigen::Vector3d::UnitZ();
-  Eigen::Matrix3d world_from_body;
+  const double h = stature;
+  // The arms' span sets the frame's y; then the feet, which point forwards, tell front from
+  // back (the facing hint where they do not show it). The second pass below turns the
+  // frame to the mean of the two arms' outward directions as grown from the torso's sides.
+  Eigen::Vector2d lateral;
+  Eigen::Vector3d arm_out[2];
+  if (!findArmSpan(body, legs_xy, floor_z, h, &lateral, arm_out))
+    return refuse(
+        "arms are not extended to the sides (one side shows no arm): raise both arms out to "
+        "the sides, at shoulder height");
+  if (arm_out[0].head<2>().normalized().dot(-arm_out[1].head<2>().normalized()) < std::cos(0.8))
+    return refuse(
+        "arms are not extended to the sides (they do not point away from each other): stretch "
+        "both arms straight out to the sides");
+  // Taking arm 0 as the left one: forward = left x up.
+  Eigen::Vector2d forward2(lateral.y(), -lateral.x());
   const Eigen::Vector3d body_origin(mean_xy.x(), mean_xy.y(), floor_z);
   Points local(body.size()), band;
-  const double h = stature;
+  auto toLocal = [&](const Eigen::Vector2d& fwd) {
+    const Eigen::Vector3d fx(fwd.x(), fwd.y(), 0);
+    Eigen::Matrix3d m;
+    m << fx, Eigen::Vector3d::UnitZ().cross(fx), Eigen::Vector3d::UnitZ();
+    for (size_t i = 0; i < body.size(); ++i) local[i] = m.transpose() * (body[i] - body_origin);
+    return m;
+  };
+  Points leg_apart[2];   // the legs' voxels in the layers that show them apart
+  int apart_layers = 0;  // how many layers show them apart
+  auto legsApart = [&](double mid_x) {
+    const int apart = apart_layers = separatedLegs(local, cells, mid_x, h, leg_apart);
+    if (apart * vs >= 0.1 * h) return std::string();
+    char m[224];
+    std::snprintf(m, sizeof m,
+                  "legs are not apart (the hull joins them in all but %d of the layers between "
+                  "the shins and the hips): step the feet apart, about shoulder width",
+                  apart);
+    return std::string(m);
+  };
+  {
+    const Eigen::Vector3d mid = toLocal(forward2).transpose() *
+                                (Eigen::Vector3d(legs_xy.x(), legs_xy.y(), floor_z) - body_origin);
+    if (const std::string why_not = legsApart(mid.x()); !why_not.empty()) return refuse(why_not);
+    const double reach = feetReach(local, leg_apart, mid.y(), h, vs);
+    constexpr double kClearReach = 0.02;  // m: feet this far ahead of the shins show front
+    const std::optional<Eigen::Vector2d> hint =
+        options.facing ? std::optional<Eigen::Vector2d>(options.facing->head<2>().normalized())
+                       : std::nullopt;
+    const bool clear = std::abs(reach) >= kClearReach;
+    int sign = reach > 0 ? 1 : -1;
+    if (!clear) {
+      if (!hint)
+        return refuse(
+            "cannot tell front from back: the feet do not show which way they point (give the "
+            "direction the person faces, --facing x,y,z)");
+      sign = hint->dot(forward2) >= 0 ? 1 : -1;
+    } else if (hint && hint->dot(sign * forward2) < -0.5) {
+      char m[192];
+      std::snprintf(m, sizeof m,
+                    "the feet point %.0f degrees away from the facing hint; the body faces "
+                    "where the feet point",
+                    std::acos(std::clamp(hint->dot(sign * forward2), -1.0, 1.0)) * 180 / M_PI);
+      front_note = m;
+    }
+    forward2 *= sign;
+  }
+  Eigen::Matrix3d world_from_body;
   // Torso: the band between hips and armpits holds only the torso in this pose. Its
   // horizontal section is a stadium (the model's rounded slab): from its two second
   // moments solve for the half depth r and the flat half width w.
@@ -283,10 +496,7 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   const char* side_name[2] = {"right", "left"};
   Axis arm_axis[2], leg_axis[2];
   for (int pass = 0; pass < 2; ++pass) {
-    const Eigen::Vector3d fx(forward2.x(), forward2.y(), 0);
-    world_from_body << fx, fz.cross(fx), fz;
-    for (size_t i = 0; i < body.size(); ++i)
-      local[i] = world_from_body.transpose() * (body[i] - body_origin);
+    world_from_body = toLocal(forward2);
     band.clear();
     for (const auto& p : local)
       if (p.z() >= band_lo && p.z() < band_hi) band.push_back(p);
@@ -333,7 +543,10 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
       torso_r = 0.5 * (lo + hi);
     }
     torso_w = flat_w + torso_r;
-    if (y_extent > 0.35 * h) return refuse("arms are not extended to the sides (torso too wide)");
+    if (y_extent > 0.35 * h)
+      return refuse(
+          "arms are not extended to the sides (the torso's layers reach too wide): hold the "
+          "arms out straight, away from the body");
 
     // Grow out from the torso: beyond its sides at chest height are the arms, below the
     // crotch the legs, above the shoulders the head. The feet, which point forwards and
@@ -350,22 +563,58 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
       else if (p.z() < 0.45 * h && p.z() > kFootTop * h)
         leg[side].push_back(p);
     }
+    // The legs' axes from the layers where the hull shows them apart (separatedLegs).
+    if (const std::string why_not = legsApart(torso_xy.x()); !why_not.empty())
+      return refuse(why_not);
+    // An arm's fewest voxels: 30 one-inch voxels' volume, and never fewer than 10.
+    const double min_arm_voxels = std::max(10.0, 30 * std::pow(0.0254 / vs, 3));
     for (int s = 0; s < 2; ++s) {
-      if (arm[s].size() < 30)
-        return refuse(std::string("arms are not extended to the sides (no ") + side_name[s] +
-                      " arm)");
+      char m[224];
+      if (double(arm[s].size()) < min_arm_voxels) {
+        std::snprintf(m, sizeof m,
+                      "arms are not extended to the sides (no %s arm beside the torso): raise "
+                      "the %s arm out to the side, at shoulder height",
+                      side_name[s], side_name[s]);
+        return refuse(m);
+      }
       arm_axis[s] = principalAxis(arm[s]);
       Eigen::Vector3d& d = arm_axis[s].direction;
       if (d.y() * (s == 0 ? -1 : 1) < 0) d = -d;  // outwards
-      if (std::asin(std::min(1.0, std::abs(d.z()))) > options.maxArmElevation ||
-          std::abs(d.y()) < std::cos(0.7))
-        return refuse(std::string("arms are not extended to the sides (") + side_name[s] +
-                      " arm points elsewhere)");
-      if (leg[s].size() < 30) return refuse("legs are not apart");
-      leg_axis[s] = verticalAxis(leg[s]);
+      const double elevation = std::asin(std::clamp(d.z(), -1.0, 1.0));
+      if (std::abs(elevation) > options.maxArmElevation) {
+        std::snprintf(m, sizeof m,
+                      "arms are not extended to the sides (the %s arm is %.0f degrees %s the "
+                      "horizontal, at most %.0f): %s the %s arm to shoulder height",
+                      side_name[s], std::abs(elevation) * 180 / M_PI,
+                      elevation > 0 ? "above" : "below", options.maxArmElevation * 180 / M_PI,
+                      elevation > 0 ? "lower" : "raise", side_name[s]);
+        return refuse(m);
+      }
+      if (std::abs(d.y()) < std::cos(0.7)) {
+        std::snprintf(m, sizeof m,
+                      "arms are not extended to the sides (the %s arm points forwards or "
+                      "backwards): stretch the %s arm straight out to the side",
+                      side_name[s], side_name[s]);
+        return refuse(m);
+      }
+      if (leg_apart[s].size() < 10) return refuse("legs are not apart: step the feet apart");
+      leg_axis[s] = verticalAxis(leg_apart[s]);
       if (leg_axis[s].direction.z() > 0) leg_axis[s].direction = -leg_axis[s].direction;
-      if (std::acos(std::min(1.0, -leg_axis[s].direction.z())) > options.maxLegTilt)
-        return refuse(std::string("legs are not apart (") + side_name[s] + " leg is not upright)");
+      const double tilt = std::acos(std::min(1.0, -leg_axis[s].direction.z()));
+      if (tilt > options.maxLegTilt && apart_layers * vs < 0.2 * h) {
+        std::snprintf(m, sizeof m,
+                      "legs are not apart (the hull separates them over only %.0f cm, too little "
+                      "to measure the %s leg's direction): step the feet farther apart",
+                      100 * apart_layers * vs, side_name[s]);
+        return refuse(m);
+      }
+      if (tilt > options.maxLegTilt) {
+        std::snprintf(m, sizeof m,
+                      "legs are not upright (the %s leg is %.0f degrees from the vertical, at "
+                      "most %.0f): stand on both feet with the legs straight",
+                      side_name[s], tilt * 180 / M_PI, options.maxLegTilt * 180 / M_PI);
+        return refuse(m);
+      }
     }
     if (pass == 1) break;
     // Lateral = the horizontal part of the mean outward arm direction.
@@ -377,16 +626,6 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
                 forward_local.y() * Eigen::Vector2d(-forward2.y(), forward2.x()))
                    .normalized();
   }
-  // Legs apart: the column between them is empty from the shins to the thighs.
-  int between = 0;
-  for (const auto& p : local)
-    if (p.z() > 0.1 * h && p.z() < 0.4 * h && std::abs(p.y() - torso_xy.y()) < 0.5 * vs) ++between;
-  if (between > 0) return refuse("legs are not apart");
-  // ... and the legs spread: feet wider apart than the hips (parallel legs a few
-  // centimetres apart show no crotch to the cameras).
-  const double splay = std::asin(std::clamp(leg_axis[1].direction.y(), -1.0, 1.0)) -
-                       std::asin(std::clamp(leg_axis[0].direction.y(), -1.0, 1.0));
-  if (splay < 0.1) return refuse("legs are not apart (feet no wider than the hips)");
 
   // Columns of the torso, keyed by (x, y) cell: lowest and highest voxel.
   struct Column {
@@ -414,6 +653,13 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   // core's lower edge (the model's convention). Shoulders: between the head and the
   // arms the top edge shows.
   std::vector<double> bottoms, tops;
+  // The shoulders' columns: from 0.65 of the torso's half width to a voxel inside its side,
+  // at least 1.5 voxels wide (at coarse voxels the band starts half a voxel inside).
+  double top_hi = torso_w - vs, top_lo = 0.65 * torso_w;
+  if (top_hi - top_lo < 1.5 * vs) {
+    top_hi = torso_w - 0.5 * vs;
+    top_lo = top_hi - 1.5 * vs;
+  }
   for (const auto& [key, c] : columns) {
     const double dy = std::abs(c.y - torso_xy.y());
     const double round = rounding(c);
@@ -422,13 +668,26 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     // the rounding height changes by centimetres per voxel and the median turns noisy.
     if (dy < 0.75 * vs && c.low < 0.6 * h && std::abs(c.x - torso_xy.x()) < 0.6 * torso_r)
       bottoms.push_back(c.low - 0.5 * vs + round);
-    if (dy > 0.65 * torso_w && dy < torso_w - vs && c.high > 0.6 * h)
-      tops.push_back(c.high + 0.5 * vs - round);
+    if (dy > top_lo && dy < top_hi && c.high > 0.6 * h) tops.push_back(c.high + 0.5 * vs - round);
   }
   if (bottoms.empty()) return refuse("no torso bottom between the legs");
   if (tops.empty()) return refuse("no shoulders beside the head");
-  const double pelvis_z = medianOf(bottoms);
-  const double torso_top = medianOf(tops) + torso_r;
+  // The lower third rather than the median: the band's columns beyond the shoulders' tops
+  // are only ever higher (a raised arm's root, the head at coarse voxels).
+  const double torso_top = quantileOf(tops, 1.0 / 3) + torso_r;
+  // Where the hull joins the thighs below the crotch (legs close together, or a ring of
+  // cameras none of which looks between them: four in the room's corners and a person
+  // facing a wall) the column between the legs reaches down past the hips, and the trunk
+  // from there to the shoulders comes out longer than any person's (kLongestTrunk). The
+  // shoulders are measured either way; the hips are then placed the default proportion's
+  // trunk below them.
+  double pelvis_z = medianOf(bottoms);
+  if (torso_top - torso_r - pelvis_z > kLongestTrunk * h) {
+    pelvis_z = torso_top - torso_r - kTrunkCore * h;
+    front_note += std::string(front_note.empty() ? "" : "; ") +
+                  "the hull joins the thighs below the crotch (step the feet farther apart for a "
+                  "measured hip height): the hips are placed by the trunk's usual length";
+  }
 
   std::array<SegmentDescription, kSegmentCount> seg = defaultBodyModel(h).segments();
   // Arms: the shoulder (glenohumeral) joint centre is the centre of the humeral head,
@@ -493,7 +752,11 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     head.push_back(p);
     head_top = std::max(head_top, p.z());
   }
-  if (head.size() < 10) return refuse("no head above the shoulders");
+  // Ten one-inch voxels' volume, and never fewer than four.
+  if (double(head.size()) < std::max(4.0, 10 * std::pow(0.0254 / vs, 3)))
+    return refuse(
+        "no head above the shoulders (the hull shows too little of it): stand upright, the "
+        "head inside the capture volume");
   head_top += 0.5 * vs;
   for (const auto& p : head) {
     const int layer = int((head_top - p.z()) / vs);
@@ -599,6 +862,7 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   pose.jointRotation[int(Segment::RightThigh)] = swingTo(torso_from_body * leg_axis[0].direction);
   pose.jointRotation[int(Segment::LeftThigh)] = swingTo(torso_from_body * leg_axis[1].direction);
   clampToLimits(*result.model, &pose);
+  result.note = front_note;
   return result;
 }
 

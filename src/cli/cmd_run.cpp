@@ -407,8 +407,8 @@ void addRunCommand(CLI::App& app) {
   cmd->add_option("--bvh-units", a->bvh_units, "Units of motion.bvh: m or cm")
       ->capture_default_str();
   cmd->add_option("--facing", a->facing,
-                  "x,y,z: the direction the person faces in the initialisation pose (default "
-                  "+x; the built-in scene knows its own)");
+                  "x,y,z: a hint of the direction the person faces in the initialisation pose, "
+                  "used where the feet do not show it (the built-in scene gives its own)");
   cmd->add_option("--background-frames", a->background_frames,
                   "Empty-scene frames to learn the background from (0 = all)")
       ->check(CLI::NonNegativeNumber)

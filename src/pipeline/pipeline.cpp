@@ -217,8 +217,9 @@ StageTimes PipelineResult::meanTimes() const {
 
 std::string PipelineResult::acquisitionReport() const {
   if (acquired())
-    return fmt::format("acquired the body at frame {} (stature {:.2f} m)", acquisition_frame,
-                       model->stature());
+    return fmt::format("acquired the body at frame {} (stature {:.2f} m){}", acquisition_frame,
+                       model->stature(),
+                       acquisition_note.empty() ? std::string() : "; note: " + acquisition_note);
   const int last = frames.empty() ? first_frame : frames.back().index;
   return fmt::format(
       "no initialisation pose in frames {}..{}{}", first_frame, last,
@@ -441,6 +442,7 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
         result.model = *acquired.model;
         impl_->model = *acquired.model;
         result.acquisition_frame = index;
+        result.acquisition_note = acquired.note;
         tracker = std::make_unique<Tracker>(*result.model, acquired.pose, o.tracker);
         tracker->setCameras(impl_->sensor->rig().cameras);
         frame.tracked = frame.acquisition = true;
