@@ -1,7 +1,8 @@
 // One tracked frame: a walking body voxelised finely enough for 10,000 voxels, tracked
 // from the previous frame's pose (1/30 s earlier in the walk). Target: <= 1 ms. The
-// Gauss-Newton frame is timed with and without the cameras, which add the silhouette
-// coverage (track/coverage.hpp).
+// coupled force dynamics and Gauss-Newton frames are timed with and without the cameras,
+// which add the silhouette coverage (track/coverage.hpp); the paper's force dynamics as
+// written has none.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -59,6 +60,12 @@ void trackFrame(benchmark::State& state, TrackerOptions::Solver solver, bool cam
 void BM_TrackFrameForceDynamics(benchmark::State& state) {
   trackFrame(state, TrackerOptions::Solver::ForceDynamics);
 }
+void BM_TrackFrameForceDynamicsWithCameras(benchmark::State& state) {
+  trackFrame(state, TrackerOptions::Solver::ForceDynamics, true);
+}
+void BM_TrackFramePaperForceDynamics(benchmark::State& state) {
+  trackFrame(state, TrackerOptions::Solver::PaperForceDynamics);
+}
 void BM_TrackFrameGaussNewton(benchmark::State& state) {
   trackFrame(state, TrackerOptions::Solver::GaussNewton);
 }
@@ -66,6 +73,8 @@ void BM_TrackFrameGaussNewtonWithCameras(benchmark::State& state) {
   trackFrame(state, TrackerOptions::Solver::GaussNewton, true);
 }
 BENCHMARK(BM_TrackFrameForceDynamics)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TrackFrameForceDynamicsWithCameras)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TrackFramePaperForceDynamics)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TrackFrameGaussNewton)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TrackFrameGaussNewtonWithCameras)->Unit(benchmark::kMillisecond);
 

@@ -145,7 +145,8 @@ TEST(CliRun, SceneMotionBoxBackgroundAndSolverReachTheRun) {
   std::string log;
   ASSERT_EQ(
       test::runCli("run --quick --quiet --motion " + (dir / "motion.bvh").string() +
-                       " --box -1.2,-1.2,0,1.2,1.2,2 --background black --no-coverage --out " +
+                       " --box -1.2,-1.2,0,1.2,1.2,2 --background black --no-coverage --solver lm "
+                       "--out " +
                        (dir / "lm").string(),
                    &log),
       0)
@@ -282,6 +283,7 @@ TEST(CliRun, BadArgumentsAreClearErrors) {
   std::string log;
   EXPECT_EQ(test::runCli("run --help", &log), 0);
   EXPECT_NE(log.find("--voxel"), std::string::npos) << log;
+  EXPECT_NE(log.find("--solver TEXT=force"), std::string::npos) << log;  // the default
 }
 
 TEST(CliBench, QuickTwoInchTablesGpuAndCpuAndWritesJson) {

@@ -89,15 +89,8 @@ struct PipelineOptions {
     return s;
   }();
   AcquisitionOptions acquisition;
-  // Levenberg-Marquardt by default: on the standard scene it follows the walk (2.05 cm
-  // mean joint error at two-inch over the 165 frames, none lost) where the paper's force
-  // dynamics, as tuned today, loses it (33.8 cm, 94 of the 165 frames lost; 13.0 cm and
-  // 50 at full resolution).
-  TrackerOptions tracker = [] {
-    TrackerOptions t;
-    t.solver = TrackerOptions::Solver::GaussNewton;
-    return t;
-  }();
+  // The tracker's options, TrackerOptions' defaults: the coupled force dynamics.
+  TrackerOptions tracker;
   // Track frame i on a second thread while the sensor works on frame i + 1 (the tracker
   // needs only the voxels, the sensor nothing of the tracker). The poses are the same
   // either way; a frame's result arrives one frame later, and the frame callback sees a

@@ -30,7 +30,7 @@ constexpr int kExitStoppedEarly = 3;
 
 struct RunArgs {
   std::string dataset, voxel = "two-inch", frames, out, device, overlays, ply, bvh_units = "m";
-  std::string facing, motion, background = "grey", solver = "lm", box, image_scale = "auto";
+  std::string facing, motion, background = "grey", solver = "force", box, image_scale = "auto";
   double noise = 0;
   int background_frames = 0;
   bool cpu = false, quick = false, quiet = false, shadows = false, rigid_torso = false;
@@ -427,10 +427,10 @@ void addRunCommand(CLI::App& app) {
                   "with {camera} (real empty-scene frames per camera)")
       ->capture_default_str();
   cmd->add_option("--solver", a->solver,
-                  "Tracker solver: lm (Levenberg-Marquardt on the voxels' point-to-surface "
-                  "distances), force (the paper's force dynamics over the whole body, the torso "
-                  "a floating base, with step control) or paper (the paper's force dynamics as "
-                  "written: torso, limbs and head apart)")
+                  "Tracker solver: force (the paper's force dynamics over the whole body, the "
+                  "torso a floating base, with step control), lm (Levenberg-Marquardt on the "
+                  "same residuals) or paper (the paper's force dynamics as written: torso, limbs "
+                  "and head apart)")
       ->capture_default_str();
   cmd->add_flag("--rigid-torso", a->rigid_torso,
                 "The paper's one-piece torso (25 DOF) instead of a chest that turns on it "

@@ -209,8 +209,8 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
         dq = detail::coupledForceStep(s.model, s.data, s.sums, s.jacobians, opt.minimumSegmentMass,
                                       hidden_mass, to_hold, &s.pulls, &prior_energy);
         const float* distance = s.associator.distance();
-        const double energy =
-            detail::springEnergy(distance, s.frame.size(), reach) + prior_energy + cover_energy;
+        const double springs = detail::springEnergy(distance, s.frame.size(), reach);
+        const double energy = springs + prior_energy + cover_energy;
         if (have_step && energy > accepted_energy) {
           // The last step raised the energy: back to where it started, half as far.
           ++summary.rejectedSteps;
@@ -223,8 +223,11 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
           dq *= gain;
           accepted = s.pose;
           accepted_step = dq;
-          accepted_energy = detail::springEnergy(distance, s.frame.size(), reachAt(iteration + 1)) +
-                            prior_energy + cover_energy;
+          const double next_reach = reachAt(iteration + 1);
+          accepted_energy =
+              (next_reach == reach ? springs
+                                   : detail::springEnergy(distance, s.frame.size(), next_reach)) +
+              prior_energy + cover_energy;
           have_step = true;
           summary.energy = energy;
         }
