@@ -108,11 +108,11 @@ class ImageListSource : public FrameSource {
   int count() const override { return int(files_.size()); }
   bool read(int index, cv::Mat& bgr) override {
     if (index < 0 || index >= int(files_.size())) return false;
+    // Looked for first: OpenCV would print its own warning for a file that is not there.
+    if (!std::filesystem::exists(files_[index]))
+      throw Error(files_[index] + ": missing from the sequence");
     cv::Mat img = cv::imread(files_[index], cv::IMREAD_COLOR);
-    if (img.empty())
-      throw Error(files_[index] + (std::filesystem::exists(files_[index])
-                                       ? ": not a readable image"
-                                       : ": missing from the sequence"));
+    if (img.empty()) throw Error(files_[index] + ": not a readable image");
     if (!size_.empty() && img.size() != size_)
       throw Error(files_[index] + ": image is " + std::to_string(img.cols) + "x" +
                   std::to_string(img.rows) + " but the sequence's first image is " +
