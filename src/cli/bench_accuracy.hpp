@@ -9,7 +9,7 @@ namespace hulltrack::cli {
 
 struct AccuracyArgs {
   bool quick = false, quiet = false;
-  std::string json, markdown, plot, device, solver = "lm", data, motions, write_motions;
+  std::string json, markdown, plot, device, solver = "force", data, motions, write_motions;
   int scenes = 0;  // 0: the suite's default for quick or full
   PipelineFlags pipeline;
 };

@@ -36,8 +36,8 @@ void applyPipelineFlags(const PipelineFlags& flags, PipelineOptions& options);
 // The flags that report.json and the bench JSON record (follow_margin_m, update_interval).
 void recordPipelineFlags(const PipelineFlags& flags, nlohmann::json& report);
 
-// --solver of run and bench --accuracy: "lm" (Levenberg-Marquardt) or "force" (the paper's
-// force dynamics).
+// --solver of run and bench --accuracy: "force" (force dynamics over the whole body, the
+// default), "lm" (Levenberg-Marquardt) or "paper" (the paper's force dynamics as written).
 TrackerOptions::Solver parseSolver(const std::string& text);
 // "two-inch" | "2in" | "one-inch" | "1in" | "half-inch" | "0.5in" | metres ("0.03").
 double parseVoxelSize(const std::string& text);
