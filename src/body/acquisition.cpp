@@ -672,9 +672,14 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   }
   if (bottoms.empty()) return refuse("no torso bottom between the legs");
   if (tops.empty()) return refuse("no shoulders beside the head");
-  // The lower third rather than the median: the band's columns beyond the shoulders' tops
-  // are only ever higher (a raised arm's root, the head at coarse voxels).
-  const double torso_top = quantileOf(tops, 1.0 / 3) + torso_r;
+  // The median of the columns no more than 1.5 voxels above the lowest third: the band's
+  // columns beyond the shoulders' tops are only ever higher (a raised arm's root, the head
+  // at coarse voxels).
+  const double tops_low = quantileOf(tops, 1.0 / 3);
+  std::vector<double> shoulder_tops;
+  for (const double t : tops)
+    if (t <= tops_low + 1.5 * vs) shoulder_tops.push_back(t);
+  const double torso_top = medianOf(shoulder_tops) + torso_r;
   // Where the hull joins the thighs below the crotch (legs close together, or a ring of
   // cameras none of which looks between them: four in the room's corners and a person
   // facing a wall) the column between the legs reaches down past the hips, and the trunk
