@@ -307,6 +307,35 @@ TEST(AcquisitionStances, AcquiresEveryHeadingStatureArmAndLegSpreadWithoutAHint)
   }
 }
 
+// The feet outvote a facing hint that points the other way, and the result says so; a
+// stance out of range is refused with what to change.
+TEST(AcquisitionStances, FeetOutvoteAContraryHintAndRefusalsSayWhatToChange) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  test::StanceRenderer renderer(test::dataRoot() / "mocap" / "cmu_131_01_metres.bvh",
+                                makeBenchRig(4), kOneInch);
+  test::Stance s;
+  s.heading = 0.5;
+  const test::StanceCapture c = renderer.capture(s);
+  AcquisitionOptions contrary;
+  contrary.facing = -c.facing;
+  const AcquisitionResult r = acquireBody(c.voxels, kOneInch, contrary);
+  ASSERT_TRUE(r) << r.reason;
+  EXPECT_GT((r.pose.torsoRotation * Eigen::Vector3d::UnitX()).dot(c.facing), 0.7);
+  EXPECT_NE(r.note.find("facing hint"), std::string::npos) << r.note;
+  EXPECT_TRUE(acquireBody(c.voxels, kOneInch).note.empty());
+  // The right arm raised 50 degrees.
+  s.rightArm = 50 * M_PI / 180;
+  AcquisitionResult raised = acquireBody(renderer.capture(s).voxels, kOneInch);
+  EXPECT_FALSE(raised);
+  EXPECT_NE(raised.reason.find("lower the right arm"), std::string::npos) << raised.reason;
+  // Legs turned in until the feet meet.
+  s.rightArm = 0;
+  s.leg = -4 * M_PI / 180;
+  AcquisitionResult together = acquireBody(renderer.capture(s).voxels, kOneInch);
+  EXPECT_FALSE(together);
+  EXPECT_NE(together.reason.find("step the feet"), std::string::npos) << together.reason;
+}
+
 // The wide sweep, run by hand (--gtest_also_run_disabled_tests): every heading in 15 degree
 // steps, statures, unequal arm elevations, leg spreads, three skeletons, two rigs, two voxel
 // sizes; prints the success rate and the mean initial-pose joint error.
