@@ -17,22 +17,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The Blender to run, or "" when there is none.
-std::string blenderBinary() {
-  if (const char* b = std::getenv("HULLTRACK_BLENDER"); b && b[0]) return b;
-  std::string where;
-  if (test::runCommand("command -v blender", &where) != 0) return "";
-  while (!where.empty() && (where.back() == '\n' || where.back() == '\r')) where.pop_back();
-  return where;
-}
-
 TEST(BlenderImport, MotionBvhHasTheTrackedFramesAndJoints) {
-  const std::string blender = blenderBinary();
-  if (blender.empty()) {
-    const char* require = std::getenv("HULLTRACK_REQUIRE_BLENDER");
-    if (require && require[0] == '1') FAIL() << "no blender on PATH (apt-get install blender)";
-    GTEST_SKIP() << "no blender on PATH (apt-get install blender)";
-  }
+  HULLTRACK_BLENDER_OR_SKIP(blender);
   const fs::path out = test::tempDir();
   std::string log;
   ASSERT_EQ(test::runCli("run --quick --quiet --out " + out.string(), &log), 0) << log;

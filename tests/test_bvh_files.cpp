@@ -264,6 +264,24 @@ TEST(BvhFiles, RecognisesEveryNamingConventionInAnyCase) {
                                                     {"Neck", "Bip01_Neck"},
                                                     {"lowerneck", "Bip01_Spine3"},
                                                     {"Head", "Bip01_Head"}};
+  // Second Life's own skeleton: mShoulderLeft, mElbowLeft, mWristLeft, mHipLeft, ...
+  const std::map<std::string, std::string> bento = {{"LeftShoulder", "mShoulderLeft"},
+                                                    {"LeftElbow", "mElbowLeft"},
+                                                    {"LeftWrist", "mWristLeft"},
+                                                    {"LeftHip", "mHipLeft"},
+                                                    {"LeftKnee", "mKneeLeft"},
+                                                    {"LeftAnkle", "mAnkleLeft"},
+                                                    {"RightShoulder", "mShoulderRight"},
+                                                    {"RightElbow", "mElbowRight"},
+                                                    {"RightWrist", "mWristRight"},
+                                                    {"RightHip", "mHipRight"},
+                                                    {"RightKnee", "mKneeRight"},
+                                                    {"RightAnkle", "mAnkleRight"},
+                                                    {"Hips", "mPelvis"},
+                                                    {"Neck", "mNeck"},
+                                                    {"Head", "mHead"},
+                                                    {"LeftCollar", "mCollarLeft"},
+                                                    {"RightCollar", "mCollarRight"}};
   auto upper = [](char c) {
     return static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
   };
@@ -272,7 +290,7 @@ TEST(BvhFiles, RecognisesEveryNamingConventionInAnyCase) {
   };
   int variant = 0;
   for (const Bvh& b : {renamed(daz), renamed(sl), renamed(sl, +upper), renamed(sl, +lower),
-                       renamed(unreal), renamed(biped), renamed({}, +lower)}) {
+                       renamed(unreal), renamed(biped), renamed(bento), renamed({}, +lower)}) {
     SCOPED_TRACE(variant++);
     const JointRoles roles = recogniseJointRoles(b);
     for (int r = 0; r < kJointCount; ++r)
@@ -387,19 +405,8 @@ TEST(BvhFiles, BadFilesAreRefusedWithTheLine) {
 
 // Blender's own importer reads the files with a root OFFSET and absolute channels, and a
 // 6-channel joint, as readBvh does: every bone head where forwardKinematics puts its joint.
-TEST(BvhFiles, BlenderReadsTheOffsetFilesAsWeDo) {
-  std::string blender;
-  if (const char* b = std::getenv("HULLTRACK_BLENDER"); b && b[0]) {
-    blender = b;
-  } else if (test::runCommand("command -v blender", &blender) != 0) {
-    blender.clear();
-  }
-  while (!blender.empty() && (blender.back() == '\n' || blender.back() == '\r')) blender.pop_back();
-  if (blender.empty()) {
-    const char* require = std::getenv("HULLTRACK_REQUIRE_BLENDER");
-    if (require && require[0] == '1') FAIL() << "no blender on PATH (apt-get install blender)";
-    GTEST_SKIP() << "no blender on PATH (apt-get install blender)";
-  }
+TEST(BlenderImport, OffsetFixturesLandWhereReadBvhPutsThem) {
+  HULLTRACK_BLENDER_OR_SKIP(blender);
   const fs::path out = test::tempDir();
   for (const auto& [file, prefix] :
        {std::pair{"mixamo_cm.bvh", "mixamorig:"}, std::pair{"motionbuilder_offset_cm.bvh", ""}}) {

@@ -51,6 +51,14 @@ std::filesystem::path tempDir() {
   return dir;
 }
 
+std::string blenderBinary() {
+  if (const char* b = std::getenv("HULLTRACK_BLENDER"); b && b[0]) return b;
+  std::string where;
+  if (runCommand("command -v blender", &where) != 0) return "";
+  while (!where.empty() && (where.back() == '\n' || where.back() == '\r')) where.pop_back();
+  return where;
+}
+
 int runCli(const std::string& args, std::string* output) {
   return runCommand(std::string("\"") + HULLTRACK_CLI_PATH + "\" " + args, output);
 }

@@ -2,6 +2,7 @@
 // Shared helpers for the GoogleTest suite.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <string>
@@ -31,6 +32,11 @@ int runCli(const std::string& args, std::string* output);
 // flag, value or file at fault) in its output.
 void expectRefused(const std::string& args, const std::string& named);
 
+// The Blender to run: $HULLTRACK_BLENDER, else `blender` on PATH; "" when there is none.
+// Tests that run it start with HULLTRACK_BLENDER_OR_SKIP(binary): skipped without one,
+// unless HULLTRACK_REQUIRE_BLENDER=1 (as in CI, which installs it), where they fail.
+std::string blenderBinary();
+
 // OpenCV's projection of world points through `cam` (cv::projectPoints with the camera's
 // K, distortion and Rodrigues of R): the reference hulltrack's camera model must match.
 std::vector<cv::Point2d> projectWithOpenCv(const Camera& cam, const std::vector<cv::Point3d>& world);
@@ -51,4 +57,15 @@ cv::Mat deviationCube(int grey);
         FAIL() << why_;                                                           \
       GTEST_SKIP() << why_;                                                       \
     }                                                                             \
+  } while (0)
+
+// Declares `binary`, the Blender to run, or skips (fails under HULLTRACK_REQUIRE_BLENDER=1).
+#define HULLTRACK_BLENDER_OR_SKIP(binary)                                              \
+  const std::string binary = ::hulltrack::test::blenderBinary();                      \
+  do {                                                                                \
+    if (binary.empty()) {                                                             \
+      if (const char* r = std::getenv("HULLTRACK_REQUIRE_BLENDER"); r && r[0] == '1') \
+        FAIL() << "no blender on PATH (apt-get install blender)";                     \
+      GTEST_SKIP() << "no blender on PATH (apt-get install blender)";                 \
+    }                                                                                 \
   } while (0)

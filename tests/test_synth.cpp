@@ -416,7 +416,8 @@ TEST(Synth, LargerRealBackgroundsAreCentreCroppedSmallerRefused) {
     const SyntheticScene refused(bvh, recogniseJointRoles(bvh), big, o);
     FAIL() << "a 644x486 background behind an 800x600 camera was accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("smaller than camera 'cam1' (800x600)"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("smaller than camera 'cam1' (800x600)"),
+              std::string::npos)
         << e.what();
   }
 }

@@ -122,12 +122,13 @@ struct JointRoles {
 //   MotionBuilder, Mixamo, HumanIK: LeftArm/LeftForeArm/LeftHand, LeftUpLeg/LeftLeg/LeftFoot
 //     (their "LeftShoulder" is the clavicle);
 //   Second Life, Poser, DAZ: lShldr/lForeArm/lHand, lThigh/lShin/lFoot (lCollar is the
-//     clavicle; Genesis' lShldrBend, lForearmBend, lThighBend);
+//     clavicle; Genesis' lShldrBend, lForearmBend, lThighBend; Second Life's own skeleton,
+//     mShoulderLeft/mElbowLeft/mWristLeft, mHipLeft/mKneeLeft/mAnkleLeft, is CMU's);
 //   Unreal, MakeHuman, 3ds Max: upperarm_l/lowerarm_l/hand_l, thigh_l/calf_l/foot_l.
-// Pelvis is the joint named hips, hip or pelvis, else the root; neck the "Neck" joint (or
-// neck_01, neck1, neckLower, lowerneck), and for a skeleton without one (Spine -> Head)
-// the middle of the two shoulder joints; head the centre of the "Head" joint and its
-// chain's end. Throws naming the missing roles.
+// Pelvis is the joint named hips, hip or pelvis (mPelvis), else the root; neck the "Neck"
+// joint (or mNeck, neck_01, neck1, neckLower, lowerneck), and for a skeleton without one
+// (Spine -> Head) the middle of the two shoulder joints; head the centre of the "Head"
+// joint and its chain's end. Throws naming the missing roles.
 JointRoles recogniseJointRoles(const Bvh& bvh);
 // Reads a mapping file for any other skeleton: one role per line, "<role> <joint> [joint2]"
 // with a role name of joints.hpp ("left_shoulder LeftArm"); '#' starts a comment. Roles

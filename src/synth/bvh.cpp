@@ -50,9 +50,9 @@ class BvhLexer {
       }
       std::istringstream words(line);
       std::string word;
-      while (words >> word) {
+      for (bool first = true; words >> word; first = false) {
         tokens_.push_back({word, number});
-        if (isKeyword(word, "MOTION")) {
+        if (first && isKeyword(word, "MOTION")) {
           in_motion = true;
           break;
         }
@@ -315,11 +315,12 @@ int findCanonical(const Bvh& bvh, const std::string& wanted) {
 }
 
 // A limb joint of one side under any of the side spellings: "left"/"l" before or after
-// the base name ("LeftArm", "lShldr", "thigh_l", "upperarm01.L", "Bip01 L Thigh").
+// the base name ("LeftArm", "lShldr", "thigh_l", "upperarm01.L", "Bip01 L Thigh"), and
+// Second Life's "m" + base + side ("mShoulderLeft").
 int findSided(const Bvh& bvh, bool left, const std::string& base) {
   for (const char* side :
        left ? std::array<const char*, 2>{"left", "l"} : std::array<const char*, 2>{"right", "r"})
-    for (const std::string& name : {side + base, base + side})
+    for (const std::string& name : {side + base, base + side, "m" + base + side})
       if (const int i = findCanonical(bvh, name); i >= 0) return i;
   return -1;
 }
@@ -399,19 +400,19 @@ void recogniseByName(const Bvh& bvh, JointRoles& roles) {
   // the floor).
   auto& pelvis = roles.joints[static_cast<int>(Joint::Pelvis)];
   if (pelvis[0] < 0 && !bvh.joints.empty()) {
-    const int hips = first({"hips", "hip", "pelvis"});
+    const int hips = first({"hips", "hip", "pelvis", "mpelvis"});
     pelvis = hips >= 0 ? std::array<int, 2>{hips, hips} : std::array<int, 2>{0, 0};
   }
   auto& head = roles.joints[static_cast<int>(Joint::Head)];
   if (head[0] < 0) {
-    const int h = first({"head"});
+    const int h = first({"head", "mhead"});
     if (h >= 0) head = {h, farthestDescendant(bvh, forwardKinematics(bvh, restPose(bvh)), h)};
   }
   // Neck: the joint of that name; a skeleton without one (Spine -> Head) takes the middle
   // of the shoulder joints, where the neck meets the shoulder line.
   auto& neck = roles.joints[static_cast<int>(Joint::Neck)];
   if (neck[0] < 0) {
-    const int n = first({"neck", "neck01", "neck1", "necklower", "lowerneck"});
+    const int n = first({"neck", "mneck", "neck01", "neck1", "necklower", "lowerneck"});
     const auto& l = roles.joints[static_cast<int>(Joint::LeftShoulder)];
     const auto& r = roles.joints[static_cast<int>(Joint::RightShoulder)];
     if (n >= 0)
