@@ -155,5 +155,36 @@ TEST(FuzzFindings, JsonNumberBeyondADoubleIsInvalidJson) {
   expectError([&] { loadDataset(manifest); }, {manifest.string(), "not valid JSON", "1e400"});
 }
 
+// fuzz_rig: a camera entry that is not a map made FileNode::operator[] throw cv::Exception
+// (an assertion in OpenCV) out of loadRig.
+TEST(FuzzFindings, RigCameraThatIsNotAMapIsRefused) {
+  const auto rig = writeFile("rig.yml", "%YAML:1.0\n---\nunits: metres\ncameras:\n  - 5\n");
+  expectError([&] { loadRig(rig); }, {rig.string(), "camera '#0'", "not a map"});
+}
+
+// fuzz_calib: toml++ 3.3's whitespace test reaches __builtin_unreachable for most non-ASCII
+// code points; "º" (U+00BA) after a value got there (undefined behaviour). Such files are
+// refused before toml++ reads them; non-ASCII inside strings, where TOML allows it, stays.
+TEST(FuzzFindings, TomlWithANonAsciiCharacterOutsideAStringIsRefused) {
+  const std::string body = "[cam_1]\nname = \"cam_1\"\nsize = [ 640, 480 ]\u00ba\n";
+  const auto toml = writeFile("calibration.toml", body);
+  expectError([&] { loadCalibrationToml(toml); },
+              {toml.string(), "not valid TOML (line 3)", "non-ASCII character outside a string"});
+  const auto key = writeFile("key.toml", "[cam_1]\nn\u00e4me = 1\n");
+  expectError([&] { loadCalibrationToml(key); }, {"line 2", "non-ASCII"});
+  const auto escape = writeFile("escape.toml", "[cam_1]\nname = \"\"\"a\\ \u00e9\"\"\"\n");
+  expectError([&] { loadCalibrationToml(escape); }, {"line 2", "after a backslash"});
+
+  Rig rig = makeBenchRig(2);
+  rig.cameras[0].name = "Kamera-S\u00fcd # \"\u00e9\"";
+  rig.cameras[1].name = "\u041a\u0430\u043c\u0435\u0440\u0430";  // Cyrillic
+  const auto named = test::tempDir() / "named.toml";
+  saveCalibrationToml(rig, named);
+  const Rig back = loadCalibrationToml(named);
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_EQ(back.cameras[0].name, rig.cameras[0].name);
+  EXPECT_EQ(back.cameras[1].name, rig.cameras[1].name);
+}
+
 }  // namespace
 }  // namespace hulltrack

@@ -6,7 +6,9 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
@@ -142,6 +144,65 @@ std::vector<double> tomlNumbers(const toml::node* node, const std::filesystem::p
   return out;
 }
 
+// toml++ 3.3 (Debian 12) reaches __builtin_unreachable in its whitespace test for most
+// non-ASCII code points (is_non_ascii_horizontal_whitespace: U+00A1-U+0499 among others),
+// undefined behaviour it invokes for a character after a value or a bare key, or after a
+// backslash in a string. TOML allows non-ASCII only inside strings and comments, and
+// after a backslash never: returns the 1-based line of the first non-ASCII byte anywhere
+// else, or 0 when there is none. The file is then refused before toml++ reads it.
+int nonAsciiOutsideStrings(const std::string& text) {
+  enum class In { kOutside, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral };
+  In in = In::kOutside;
+  int line = 1;
+  auto at = [&](std::size_t i, const char* s) { return text.compare(i, std::strlen(s), s) == 0; };
+  // After a closing """ or ''', up to two more quotes still belong to the string.
+  auto close = [&](std::size_t& i, char quote) {
+    i += 2;
+    for (int extra = 0; extra < 2 && i + 1 < text.size() && text[i + 1] == quote; ++extra) ++i;
+    in = In::kOutside;
+  };
+  const std::size_t start = at(0, "\xEF\xBB\xBF") ? 3 : 0;  // a UTF-8 byte order mark
+  for (std::size_t i = start; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+      if (in != In::kMultiBasic && in != In::kMultiLiteral) in = In::kOutside;
+      continue;
+    }
+    switch (in) {
+      case In::kOutside:
+        if (static_cast<unsigned char>(c) >= 0x80) return line;
+        if (c == '#') in = In::kComment;
+        if (c == '"') in = at(i, "\"\"\"") ? (i += 2, In::kMultiBasic) : In::kBasic;
+        if (c == '\'') in = at(i, "'''") ? (i += 2, In::kMultiLiteral) : In::kLiteral;
+        break;
+      case In::kComment:
+        break;
+      case In::kBasic:
+      case In::kMultiBasic:
+        if (c == '\\') {
+          // Horizontal whitespace may follow a line-ending backslash, then a line break.
+          std::size_t j = i + 1;
+          while (j < text.size() && (text[j] == ' ' || text[j] == '\t')) ++j;
+          if (j < text.size() && static_cast<unsigned char>(text[j]) >= 0x80) return line;
+          if (i + 1 < text.size() && text[i + 1] != '\n') ++i;  // escaped: never a closing quote
+        } else if (c == '"' && in == In::kBasic) {
+          in = In::kOutside;
+        } else if (at(i, "\"\"\"")) {
+          close(i, '"');
+        }
+        break;
+      case In::kLiteral:
+        if (c == '\'') in = In::kOutside;
+        break;
+      case In::kMultiLiteral:
+        if (at(i, "'''")) close(i, '\'');
+        break;
+    }
+  }
+  return 0;
+}
+
 toml::array tomlArray(std::initializer_list<double> values) {
   toml::array a;
   for (double v : values) a.push_back(v);
@@ -244,9 +305,20 @@ void saveEasyMocap(const Rig& rig, const std::filesystem::path& intri_yml,
 
 Rig loadCalibrationToml(const std::filesystem::path& path, double translation_to_metres) {
   if (!std::filesystem::exists(path)) throwFileError(path, "", "", "file does not exist");
+  std::string text;
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throwFileError(path, "", "", "cannot be opened");
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  if (const int line = nonAsciiOutsideStrings(text))
+    throwFileError(path, "", "",
+                   fmt::format("not valid TOML (line {}): a non-ASCII character outside a "
+                               "string or comment, or after a backslash",
+                               line));
   toml::table doc;
   try {
-    doc = toml::parse_file(path.string());
+    doc = toml::parse(text, path.string());
   } catch (const toml::parse_error& e) {
     throwFileError(
         path, "", "",

@@ -129,6 +129,9 @@ Rig loadRig(const std::filesystem::path& path) {
   int index = 0;
   for (const cv::FileNode& node : list) {
     Camera cam;
+    // FileNode::operator[] throws cv::Exception on anything but a map.
+    if (!node.isMap())
+      throwFileError(path, fmt::format("#{}", index), "", "not a map of the camera's fields");
     const cv::FileNode name = node["name"];
     cam.name = name.isString() ? std::string(name) : fmt::format("#{}", index);
     if (!name.isString()) throwFileError(path, cam.name, "name", "missing or not a string");
