@@ -162,6 +162,15 @@ TEST(FuzzFindings, RigCameraThatIsNotAMapIsRefused) {
   expectError([&] { loadRig(rig); }, {rig.string(), "camera '#0'", "not a map"});
 }
 
+// fuzz_rig: a file whose top level is a sequence made FileStorage::operator[] throw
+// cv::Exception (an assertion) for the first field looked up.
+TEST(FuzzFindings, CalibrationFileWhoseTopLevelIsNotAMapIsRefused) {
+  const auto rig = writeFile("rig.yml", "%YAML:1.0\n- 1\n- 2\n");
+  expectError([&] { loadRig(rig); }, {rig.string(), "top level is not a map"});
+  expectError([&] { loadOpenCvCamera(rig, "cam"); }, {rig.string(), "top level is not a map"});
+  expectError([&] { loadUtrechtCamera(rig, "cam", 644, 486); }, {"top level is not a map"});
+}
+
 // fuzz_calib: toml++ 3.3's whitespace test reaches __builtin_unreachable for most non-ASCII
 // code points; "º" (U+00BA) after a value got there (undefined behaviour). Such files are
 // refused before toml++ reads them; non-ASCII inside strings, where TOML allows it, stays.
@@ -172,6 +181,9 @@ TEST(FuzzFindings, TomlWithANonAsciiCharacterOutsideAStringIsRefused) {
               {toml.string(), "not valid TOML (line 3)", "non-ASCII character outside a string"});
   const auto key = writeFile("key.toml", "[cam_1]\nn\u00e4me = 1\n");
   expectError([&] { loadCalibrationToml(key); }, {"line 2", "non-ASCII"});
+  // A quote straight after a number opens no string: toml++ scans on into the bytes after.
+  const auto quotes = writeFile("quotes.toml", "[cam_1]\nk = [ -0.05\"\"\"\"\ufefb ]\n");
+  expectError([&] { loadCalibrationToml(quotes); }, {"line 2", "non-ASCII"});
   const auto escape = writeFile("escape.toml", "[cam_1]\nname = \"\"\"a\\ \u00e9\"\"\"\n");
   expectError([&] { loadCalibrationToml(escape); }, {"line 2", "after a backslash"});
 

@@ -41,6 +41,7 @@ cv::FileStorage openStorage(const std::filesystem::path& path, int mode) {
                    std::string("cannot be opened as OpenCV FileStorage: ") + e.what());
   }
   if (!fs.isOpened()) throwFileError(path, "", "", "cannot be opened as OpenCV FileStorage");
+  if (mode == cv::FileStorage::READ) detail::requireMapDocuments(fs, path);
   return fs;
 }
 
@@ -149,32 +150,47 @@ std::vector<double> tomlNumbers(const toml::node* node, const std::filesystem::p
 // undefined behaviour it invokes for a character after a value or a bare key, or after a
 // backslash in a string. TOML allows non-ASCII only inside strings and comments, and
 // after a backslash never: returns the 1-based line of the first non-ASCII byte anywhere
-// else, or 0 when there is none. The file is then refused before toml++ reads it.
+// else, or 0 when there is none. A quote counts as opening a string only where TOML has
+// a key or a value. The file is then refused before toml++ reads it.
 int nonAsciiOutsideStrings(const std::string& text) {
   enum class In { kOutside, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral };
   In in = In::kOutside;
   int line = 1;
+  char prev = '\n';  // the last character outside strings on this line; '\n' at its start
   auto at = [&](std::size_t i, const char* s) { return text.compare(i, std::strlen(s), s) == 0; };
   // After a closing """ or ''', up to two more quotes still belong to the string.
   auto close = [&](std::size_t& i, char quote) {
     i += 2;
     for (int extra = 0; extra < 2 && i + 1 < text.size() && text[i + 1] == quote; ++extra) ++i;
     in = In::kOutside;
+    prev = quote;
   };
   const std::size_t start = at(0, "\xEF\xBB\xBF") ? 3 : 0;  // a UTF-8 byte order mark
   for (std::size_t i = start; i < text.size(); ++i) {
     const char c = text[i];
     if (c == '\n') {
       ++line;
-      if (in != In::kMultiBasic && in != In::kMultiLiteral) in = In::kOutside;
+      if (in != In::kMultiBasic && in != In::kMultiLiteral) in = In::kOutside, prev = '\n';
       continue;
     }
     switch (in) {
       case In::kOutside:
         if (static_cast<unsigned char>(c) >= 0x80) return line;
-        if (c == '#') in = In::kComment;
-        if (c == '"') in = at(i, "\"\"\"") ? (i += 2, In::kMultiBasic) : In::kBasic;
-        if (c == '\'') in = at(i, "'''") ? (i += 2, In::kMultiLiteral) : In::kLiteral;
+        if (c == ' ' || c == '\t' || c == '\r') break;
+        if (c == '#') {
+          in = In::kComment;
+          break;
+        }
+        // A quote opens a string only where TOML has a key or a value: toml++ scans other
+        // quotes (right after a number, say) as part of the token, whitespace test included.
+        if ((c == '"' || c == '\'') && std::strchr("\n=[,{.", prev)) {
+          const bool multi = at(i, c == '"' ? "\"\"\"" : "'''");
+          in = c == '"' ? (multi ? In::kMultiBasic : In::kBasic)
+                        : (multi ? In::kMultiLiteral : In::kLiteral);
+          if (multi) i += 2;
+          break;
+        }
+        prev = c;
         break;
       case In::kComment:
         break;
@@ -187,13 +203,13 @@ int nonAsciiOutsideStrings(const std::string& text) {
           if (j < text.size() && static_cast<unsigned char>(text[j]) >= 0x80) return line;
           if (i + 1 < text.size() && text[i + 1] != '\n') ++i;  // escaped: never a closing quote
         } else if (c == '"' && in == In::kBasic) {
-          in = In::kOutside;
+          in = In::kOutside, prev = '"';
         } else if (at(i, "\"\"\"")) {
           close(i, '"');
         }
         break;
       case In::kLiteral:
-        if (c == '\'') in = In::kOutside;
+        if (c == '\'') in = In::kOutside, prev = '\'';
         break;
       case In::kMultiLiteral:
         if (at(i, "'''")) close(i, '\'');

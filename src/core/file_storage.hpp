@@ -25,6 +25,16 @@ inline void requireTextFile(const std::filesystem::path& path) {
                    fmt::format("holds a NUL byte at offset {}: not a text file", nul));
 }
 
+// Throws unless every document of an opened FileStorage is a map: FileStorage::operator[]
+// throws cv::Exception (an assertion) on any other, e.g. a top-level sequence.
+inline void requireMapDocuments(const cv::FileStorage& fs, const std::filesystem::path& path) {
+  for (int i = 0;; ++i) {
+    const cv::FileNode root = fs.root(i);  // empty past the last document
+    if (root.empty()) return;
+    if (!root.isMap()) throwFileError(path, "", "", "its top level is not a map of fields");
+  }
+}
+
 // The most entries a calibration matrix node may declare: the largest the loaders read
 // is 3x3, and reading allocates rows x cols before it checks the data against them.
 inline constexpr int kMaxMatrixEntries = 1024;

@@ -88,6 +88,7 @@ cv::FileStorage openForRead(const std::filesystem::path& path) {
     throwFileError(path, "", "", std::string("does not parse as OpenCV FileStorage: ") + e.what());
   }
   if (!fs.isOpened()) throwFileError(path, "", "", "cannot be opened as OpenCV FileStorage");
+  detail::requireMapDocuments(fs, path);
   return fs;
 }
 
