@@ -186,6 +186,8 @@ TEST(FuzzFindings, TomlWithANonAsciiCharacterOutsideAStringIsRefused) {
   expectError([&] { loadCalibrationToml(quotes); }, {"line 2", "non-ASCII"});
   const auto escape = writeFile("escape.toml", "[cam_1]\nname = \"\"\"a\\ \u00e9\"\"\"\n");
   expectError([&] { loadCalibrationToml(escape); }, {"line 2", "after a backslash"});
+  const auto next_line = writeFile("next_line.toml", "[cam_1]\nname = \"\"\"a\\ \n\ufefd\"\"\"\n");
+  expectError([&] { loadCalibrationToml(next_line); }, {"after a backslash"});
 
   Rig rig = makeBenchRig(2);
   rig.cameras[0].name = "Kamera-S\u00fcd # \"\u00e9\"";

@@ -197,9 +197,10 @@ int nonAsciiOutsideStrings(const std::string& text) {
       case In::kBasic:
       case In::kMultiBasic:
         if (c == '\\') {
-          // Horizontal whitespace may follow a line-ending backslash, then a line break.
+          // After a line-ending backslash toml++ tests every character up to the next
+          // non-whitespace one, across line breaks, for whitespace.
           std::size_t j = i + 1;
-          while (j < text.size() && (text[j] == ' ' || text[j] == '\t')) ++j;
+          while (j < text.size() && std::strchr(" \t\r\n", text[j]) && text[j] != '\0') ++j;
           if (j < text.size() && static_cast<unsigned char>(text[j]) >= 0x80) return line;
           if (i + 1 < text.size() && text[i + 1] != '\n') ++i;  // escaped: never a closing quote
         } else if (c == '"' && in == In::kBasic) {
