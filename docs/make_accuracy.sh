@@ -3,6 +3,7 @@
 # form, with the default LM solver and with --solver force. Run from the project root
 # after a build; writes the suites' JSON, Markdown and plots into build/accuracy/.
 #   docs/make_accuracy.sh [HULLTRACK]   (default ./build/src/hulltrack)
+# With ASSEMBLE_ONLY=1 it only rebuilds the page from the outputs already in build/accuracy/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cli=${1:-./build/src/hulltrack}
@@ -10,6 +11,7 @@ out=build/accuracy
 mkdir -p "$out"
 for form in full quick; do
   for solver in lm force; do
+    [ "${ASSEMBLE_ONLY:-0}" = 1 ] && continue
     flag=$([ "$form" = quick ] && echo --quick || true)
     "$cli" bench --accuracy $flag --quiet --solver "$solver" \
       --json "$out/${form}_${solver}.json" --markdown "$out/${form}_${solver}.md" \

@@ -3,6 +3,7 @@
 #include <fmt/core.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -24,6 +25,10 @@ TEST(Accuracy, CoverDesignBalancesLevelsAndPairs) {
   const auto rows = accuracy::coverDesign(levels, count);
   ASSERT_EQ(rows.size(), std::size_t(count));
   EXPECT_EQ(rows, accuracy::coverDesign(levels, count));  // deterministic
+  // A shorter design is a prefix of a longer one (the quick suite is the full suite's
+  // start).
+  const auto quick = accuracy::coverDesign(levels, 12);
+  EXPECT_TRUE(std::equal(quick.begin(), quick.end(), rows.begin()));
   for (std::size_t f = 0; f < levels.size(); ++f) {
     std::map<int, int> seen;
     for (const auto& r : rows) {

@@ -53,7 +53,8 @@ std::vector<SuiteMotion> recordedMotions(const std::filesystem::path& mocap, dou
 // levels[f] - 1). Built greedily, row by row and factor by factor: each factor takes the
 // level seen least so far, ties broken by the fewest pairs with the levels the row already
 // has, then by a seeded shuffle. So every level appears count / levels times (give or
-// take one) and the pairs of any two factors are as even as that allows. Deterministic.
+// take one) and the pairs of any two factors are as even as that allows. Deterministic,
+// and a row does not depend on `count`: a shorter design is a prefix of a longer one.
 std::vector<std::vector<int>> coverDesign(const std::vector<int>& levels, int count,
                                           std::uint64_t seed = 1);
 

@@ -13,6 +13,38 @@
 
 namespace hulltrack::cli {
 
+CLI::Option* addAccuracyFlags(CLI::App& cmd, AccuracyArgs& acc) {
+  CLI::Option* accuracy =
+      cmd.add_flag("--accuracy", acc.run,
+                   "Instead of throughput, the accuracy suite: a designed cover of synthetic "
+                   "scenes (motions x headings x positions x statures x imagery x voxel "
+                   "sizes x 4- and 8-camera rings) tracked and compared with their truth");
+  auto only = [&](CLI::Option* o) { o->needs(accuracy); };
+  only(cmd.add_option("--solver", acc.solver,
+                      "--accuracy: tracker solver, force (the paper's force dynamics) or lm "
+                      "(Levenberg-Marquardt)")
+           ->capture_default_str());
+  only(cmd.add_option("--markdown", acc.markdown,
+                      "--accuracy: also write the tables as Markdown to this file"));
+  only(cmd.add_option("--plot", acc.plot,
+                      "--accuracy: the error distribution PNG (default: beside --json, else "
+                      "accuracy_errors.png)"));
+  only(cmd.add_option("--scenes", acc.scenes,
+                      "--accuracy: run the first N scenes of the design (default 112, 12 with "
+                      "--quick); every prefix of the design is itself balanced")
+           ->check(CLI::Range(1, 10000)));
+  only(cmd.add_option("--motions", acc.motions,
+                      "--accuracy: only these motions (comma-separated names, as the suite's "
+                      "table prints them)"));
+  only(cmd.add_option("--data", acc.data,
+                      "--accuracy: the shared data directory with mocap/ and utrecht4/ "
+                      "(default $HULLTRACK_DATA, else ../shared/data)"));
+  only(cmd.add_option("--write-motions", acc.write_motions,
+                      "--accuracy: also write the composed motions as BVH files (metres) into "
+                      "this directory"));
+  return accuracy;
+}
+
 void runAccuracyBench(const AccuracyArgs& a) {
   accuracy::AccuracyOptions options;
   options.quick = a.quick;

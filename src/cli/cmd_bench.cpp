@@ -301,38 +301,10 @@ void addBenchCommand(CLI::App& app) {
       "at two-inch, one-inch and half-inch voxels: GPU pipeline and CPU twins, per stage");
   auto a = std::make_shared<BenchArgs>();
   auto acc = std::make_shared<AccuracyArgs>();
-  auto run_accuracy = std::make_shared<bool>(false);
-  CLI::Option* accuracy =
-      cmd->add_flag("--accuracy", *run_accuracy,
-                    "Instead of throughput, the accuracy suite: a designed cover of synthetic "
-                    "scenes (motions x headings x positions x statures x imagery x voxel "
-                    "sizes x 4- and 8-camera rings) tracked and compared with their truth");
+  CLI::Option* accuracy = addAccuracyFlags(*cmd, *acc);
   cmd->add_flag("--quick", a->quick,
                 "One pass over the short standard scene instead of four (CI); with "
-                "--accuracy, 12 scenes instead of 112");
-  auto accuracyOnly = [&](CLI::Option* o) { o->needs(accuracy); };
-  accuracyOnly(cmd->add_option("--solver", acc->solver,
-                               "--accuracy: tracker solver, force (the paper's force dynamics) "
-                               "or lm (Levenberg-Marquardt)")
-                   ->capture_default_str());
-  accuracyOnly(cmd->add_option("--markdown", acc->markdown,
-                               "--accuracy: also write the tables as Markdown to this file"));
-  accuracyOnly(cmd->add_option("--plot", acc->plot,
-                               "--accuracy: the error distribution PNG (default: beside --json, "
-                               "else accuracy_errors.png)"));
-  accuracyOnly(cmd->add_option("--scenes", acc->scenes,
-                               "--accuracy: how many scenes of the design to run (default 112, "
-                               "12 with --quick)")
-                   ->check(CLI::Range(1, 10000)));
-  accuracyOnly(cmd->add_option("--motions", acc->motions,
-                               "--accuracy: only these motions (comma-separated names, as the "
-                               "suite's table prints them)"));
-  accuracyOnly(cmd->add_option("--data", acc->data,
-                               "--accuracy: the shared data directory with mocap/ and utrecht4/ "
-                               "(default $HULLTRACK_DATA, else ../shared/data)"));
-  accuracyOnly(cmd->add_option("--write-motions", acc->write_motions,
-                               "--accuracy: also write the composed motions as BVH files "
-                               "(metres) into this directory"));
+                "--accuracy, the first 12 scenes of the suite's design instead of 112");
   auto throughputOnly = [&](CLI::Option* o) { o->excludes(accuracy); };
   throughputOnly(
       cmd->add_option("--passes", a->passes,
@@ -354,8 +326,8 @@ void addBenchCommand(CLI::App& app) {
                                "Leave out the full-resolution rows beside a reduced image scale"));
   addPipelineFlags(*cmd, a->pipeline);
   cmd->add_flag("--quiet", a->quiet, "No progress bars (with --accuracy: no progress lines)");
-  cmd->callback([a, acc, run_accuracy] {
-    if (!*run_accuracy) return runBench(*a);
+  cmd->callback([a, acc] {
+    if (!acc->run) return runBench(*a);
     acc->quick = a->quick;
     acc->quiet = a->quiet;
     acc->json = a->json;

@@ -246,9 +246,10 @@ void writeErrorDistributionPlot(
                    cv::Scalar(40, 39, 214),
                    1,
                    true};
-  // The curves end at the largest value; the threshold line keeps the axis past it.
+  // The curves run on at 100 % to a tenth past the largest value or the threshold, so
+  // that the threshold line stands inside the plot.
   for (Series& s : series) {
-    s.x.push_back(largest * 100);
+    s.x.push_back(1.1 * largest * 100);
     s.y.push_back(100);
   }
   series.push_back(threshold);
