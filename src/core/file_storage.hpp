@@ -13,8 +13,9 @@
 
 namespace hulltrack::detail {
 
-// Throws unless `path` reads as text: FileStorage's parsers dereference a null pointer on
-// a NUL byte (its line reader stops there). Call before FileStorage::open for reading.
+// Throws unless `path` reads as text and, when it is XML, ends with a tag: FileStorage's
+// XML parser dereferences a null pointer on a NUL byte (its line reader stops there) and
+// at an end of file inside a tag. Call before FileStorage::open for reading.
 inline void requireTextFile(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throwFileError(path, "", "", "cannot be opened");
@@ -23,6 +24,11 @@ inline void requireTextFile(const std::filesystem::path& path) {
   if (nul != std::string::npos)
     throwFileError(path, "", "",
                    fmt::format("holds a NUL byte at offset {}: not a text file", nul));
+  // The XML parser also reads past the end of a file that stops inside a tag ("<?xml n=").
+  const std::size_t first = bytes.find_first_not_of(" \t\r\n");
+  const std::size_t last = bytes.find_last_not_of(" \t\r\n");
+  if (first != std::string::npos && bytes[first] == '<' && bytes[last] != '>')
+    throwFileError(path, "", "", "XML that ends inside a tag (its last character is not '>')");
 }
 
 // Throws unless every document of an opened FileStorage is a map: FileStorage::operator[]
