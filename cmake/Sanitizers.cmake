@@ -60,8 +60,22 @@ if(HULLTRACK_SANITIZE)
     # cv::VideoCapture and leaks libusb's device list from a plugin it unloads again,
     # so no suppression can name it: the backend, which reads no file, is turned off.
     list(APPEND HULLTRACK_SANITIZER_ENV "OPENCV_VIDEOIO_PRIORITY_GPHOTO2=0")
+    # The Vulkan loader unloads lavapipe and the layers when the instance goes; what they
+    # still hold is then reported as leaked from an "unknown module", which no suppression
+    # can name. Preloaded, they stay mapped (and their allocations reachable).
+    set(preload "")
+    foreach(lib vulkan_lvp VkLayer_khronos_validation VkLayer_MESA_device_select)
+      find_library(HULLTRACK_PRELOAD_${lib} ${lib})
+      if(HULLTRACK_PRELOAD_${lib})
+        string(APPEND preload " ${HULLTRACK_PRELOAD_${lib}}")
+      endif()
+    endforeach()
+    string(STRIP "${preload}" preload)
+    if(preload)
+      list(APPEND HULLTRACK_SANITIZER_ENV "LD_PRELOAD=${preload}")
+    endif()
     list(APPEND HULLTRACK_SANITIZER_ENV
-         "ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:check_initialization_order=1:strict_init_order=1:detect_stack_use_after_return=1"
+         "ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:verify_asan_link_order=0:check_initialization_order=1:strict_init_order=1:detect_stack_use_after_return=1"
          "LSAN_OPTIONS=suppressions=${supp}/lsan.supp:print_suppressions=0")
   endif()
   if(HULLTRACK_SANITIZE MATCHES "thread")

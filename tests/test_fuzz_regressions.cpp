@@ -20,8 +20,15 @@
 namespace hulltrack {
 namespace {
 
+// Writes `bytes` to `name` in the running test's temporary directory, which is emptied
+// on the test's first call only (test::tempDir() empties it on every call).
 std::filesystem::path writeFile(const std::string& name, const std::string& bytes) {
-  const auto path = test::tempDir() / name;
+  static std::string test_seen;
+  static std::filesystem::path dir;
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  const std::string test = std::string(info->test_suite_name()) + "." + info->name();
+  if (test != test_seen) dir = test::tempDir(), test_seen = test;
+  const auto path = dir / name;
   std::ofstream(path, std::ios::binary) << bytes;
   return path;
 }
