@@ -15,10 +15,10 @@ namespace hulltrack {
 
 struct Camera {
   std::string name;
-  int width = 0;   // image size in pixels
+  int width = 0;  // image size in pixels
   int height = 0;
-  double fx = 1, fy = 1, cx = 0, cy = 0;  // intrinsics in pixels
-  std::array<double, 5> distortion{};     // k1 k2 p1 p2 k3
+  double fx = 1, fy = 1, cx = 0, cy = 0;            // intrinsics in pixels
+  std::array<double, 5> distortion{};               // k1 k2 p1 p2 k3
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // world -> camera rotation
   Eigen::Vector3d t = Eigen::Vector3d::Zero();      // world -> camera translation (m)
 
@@ -38,7 +38,11 @@ struct Camera {
   // True when the pixel (rounded to nearest) lies inside the image.
   bool inImage(const Eigen::Vector2d& pixel) const;
   // Throws hulltrack::Error naming the camera and the field when a value is
-  // non-finite, the image size is not positive or R is not a rotation.
+  // non-finite, the image size is not positive, R is not a rotation, or a value no real
+  // camera has: a focal length outside 0.05 to 100 times the image's larger side, fx and
+  // fy more than a factor 5 apart, the principal point more than half the image outside
+  // it, |p1| or |p2| above 0.1, or radial distortion that changes the frame's corner
+  // radius more than a factor 4.
   void validate() const;
 };
 

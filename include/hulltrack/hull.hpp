@@ -63,8 +63,18 @@ class VoxelLut {
   static constexpr uint32_t kNotSeen = 0xFFFFFFFFu;
   static constexpr int kBlock[3] = {4, 4, 2};
 
-  // min_cameras <= 0 means "all cameras of the rig". Built in parallel.
+  // min_cameras <= 0 means "all cameras of the rig". Built in parallel. Throws
+  // hulltrack::Error, before allocating, when checkMemory() refuses the grid.
   VoxelLut(const Rig& rig, const VoxelGrid& grid, int min_cameras = 0);
+
+  // Upper bound of the host bytes a table of `voxels` and `cameras` takes while it is
+  // built and laid out for the GPU (every voxel a candidate).
+  static std::size_t hostBytes(std::size_t voxels, std::size_t cameras);
+  // Throws hulltrack::Error naming the voxel size, the grid and the memory needed when
+  // hostBytes() exceeds the memory the system has available now (Linux MemAvailable;
+  // unchecked where that is unknown). On a software Vulkan device (lavapipe) the device's
+  // buffers are host memory too, within this bound.
+  static void checkMemory(const Rig& rig, const VoxelGrid& grid);
 
   const VoxelGrid& grid() const { return grid_; }
   std::size_t cameraCount() const { return camera_count_; }

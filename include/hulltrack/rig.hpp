@@ -18,12 +18,14 @@
 namespace hulltrack {
 
 struct Rig {
+  // The most cameras a rig may have (each adds its images and a column of the voxel table).
+  static constexpr std::size_t kMaxCameras = 64;
   std::vector<Camera> cameras;
 
   std::size_t size() const { return cameras.size(); }
   // Index of the camera with this name; throws hulltrack::Error when absent.
   std::size_t indexOf(const std::string& name) const;
-  void validate() const;  // every camera valid, names unique, at least one camera
+  void validate() const;  // every camera valid, names unique, 1 to kMaxCameras cameras
 };
 
 // Loads a rig file (format above). Errors name the file, the camera and the field.

@@ -308,7 +308,7 @@ void addBenchCommand(CLI::App& app) {
                   "Passes over the short standard scene (default 4, 1 with --quick): more "
                   "passes give steadier figures on a busy machine, and a longer steady state "
                   "to profile")
-      ->check(CLI::Range(1, 1000));
+      ->check(between(1, 1000));
   cmd->add_option("--json", a->json, "Also write the results as JSON to this file");
   cmd->add_option("--voxels", a->voxels, "Comma-separated voxel sizes to time")
       ->capture_default_str();

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "cli/commands.hpp"
+#include "cli/options.hpp"
 #include "cli/output.hpp"
 #include "cli/progress.hpp"
 #include "hulltrack/calibration.hpp"
@@ -80,13 +81,13 @@ void addIntrinsics(CLI::App& parent) {
       ->required();
   cmd->add_option("--name", a->name, "Camera name")->capture_default_str();
   cmd->add_option("--step", a->step, "Examine every n-th frame (0: about 150 frames in all)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(atLeast(0))
       ->capture_default_str();
   cmd->add_option("--max-views", a->max_views, "Most views given to the calibration")
-      ->check(CLI::PositiveNumber)
+      ->check(atLeast(1))
       ->capture_default_str();
   cmd->add_option("--min-views", a->min_views, "Fewest views accepted")
-      ->check(CLI::PositiveNumber)
+      ->check(atLeast(1))
       ->capture_default_str();
   cmd->add_option("--max-rms", a->max_rms, "Warn above this RMS reprojection error (px)")
       ->capture_default_str();
@@ -159,7 +160,7 @@ void addExtrinsics(CLI::App& parent) {
                 "Write a Z-up world on the floor (the board frame itself has Z down)");
   cmd->add_option("--average", a->average,
                   "Average this many frames of each (static) board video before refining")
-      ->check(CLI::PositiveNumber)
+      ->check(atLeast(1))
       ->capture_default_str();
   cmd->add_option("--max-rms", a->max_rms, "Warn above this RMS reprojection error (px)")
       ->capture_default_str();

@@ -2,6 +2,7 @@
 #include <fmt/core.h>
 
 #include "cli/commands.hpp"
+#include "cli/options.hpp"
 #include "cli/output.hpp"
 #include "hulltrack/error.hpp"
 #include "hulltrack/evaluation.hpp"
@@ -17,9 +18,8 @@ void addEvalCommand(CLI::App& app) {
     bool motion_only = false, no_plots = false, force = false;
   };
   auto a = std::make_shared<Args>();
-  cmd->add_option("RESULT", a->result, "Tracked joint file (.json or .csv)")
-      ->required()
-      ->check(CLI::ExistingFile);
+  // (Checked when read, after CLI11 has refused unknown flags.)
+  cmd->add_option("RESULT", a->result, "Tracked joint file (.json or .csv)")->required();
   cmd->add_option("--truth", a->truth,
                   "Ground truth: a dataset directory, its manifest.json, or a joint file")
       ->required()
@@ -36,6 +36,7 @@ void addEvalCommand(CLI::App& app) {
       ->check(CLI::IsMember({"x", "y", "z"}));
   cmd->add_option("--lost-threshold", a->lost_threshold,
                   "A frame is lost when its mean joint error exceeds this (m)")
+      ->check(above(0))
       ->capture_default_str();
   cmd->add_flag("--motion-only", a->motion_only,
                 "Leave out the initialisation pose and blend frames of the truth");
@@ -54,7 +55,12 @@ void addEvalCommand(CLI::App& app) {
     EvaluationOptions options;
     options.lost_threshold_m = a->lost_threshold;
     options.motion_only = a->motion_only;
-    const Evaluation e = evaluateJoints(result, truth, options);
+    Evaluation e;
+    try {
+      e = evaluateJoints(result, truth, options);
+    } catch (const Error& error) {
+      throw Error(a->result + " against " + a->truth + ": " + error.what());
+    }
     fmt::print("{}", formatEvaluationTable(e));
     const std::filesystem::path& out = output.dir();
     writeEvaluationJson(e, out / "eval.json");

@@ -123,14 +123,11 @@ void addHullCommand(CLI::App& app) {
       "hull",
       "Silhouettes and visual hull of one frame of a dataset (masks, voxels.ply, hull.json)");
   auto a = std::make_shared<HullArgs>();
-  cmd->add_option("dataset", a->dataset, "Dataset manifest (JSON)")
-      ->required()
-      ->check(CLI::ExistingFile);
+  // (Checked by loadDataset, after CLI11 has refused unknown flags.)
+  cmd->add_option("dataset", a->dataset, "Dataset manifest (JSON)")->required();
   cmd->add_option("--voxel", a->voxel, "Voxel size: two-inch, one-inch, half-inch or metres")
       ->capture_default_str();
-  cmd->add_option("--frame", a->frame, "Frame to carve")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--frame", a->frame, "Frame to carve")->capture_default_str()->check(atLeast(0));
   cmd->add_option("--out", a->out, "Output directory, new or empty")->required();
   cmd->add_flag("--force", a->force,
                 "Replace the outputs of an earlier hulltrack command in a non-empty --out");
@@ -138,10 +135,11 @@ void addHullCommand(CLI::App& app) {
   cmd->add_flag("--cpu", a->cpu, "Run the CPU twins instead of the GPU shaders");
   cmd->add_option("--min-cameras", a->min_cameras,
                   "Carve only voxels seen by at least this many cameras (0 = all)")
+      ->check(atLeast(0))
       ->capture_default_str();
   cmd->add_option("--background-frames", a->background_frames,
                   "Empty-scene frames to learn from (0 = all)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(atLeast(0))
       ->capture_default_str();
   cmd->add_option("--rig", a->rig,
                   "Calibration to use instead of the dataset's (any format of `calibrate "

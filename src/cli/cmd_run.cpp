@@ -204,6 +204,10 @@ int runCommand(const RunArgs& a) {
   if (a.bvh_units != "m" && a.bvh_units != "cm")
     throw Error("--bvh-units '" + a.bvh_units + "': expected m or cm");
   const bool builtin = a.dataset.empty();
+  if (!builtin && !fs::is_regular_file(a.dataset))
+    throw Error("dataset " + a.dataset + ": " +
+                (fs::exists(a.dataset) ? "is not a file (give the manifest, a .json file)"
+                                       : "does not exist"));
   // The output directory, checked before any work; written whole or not at all.
   const bool write = !builtin || !a.out.empty();
   std::optional<OutputDir> output;
@@ -391,8 +395,9 @@ void addRunCommand(CLI::App& app) {
       "outputs written, no skeleton); 3 stopped early (a camera dropped out; the frames "
       "before are written).");
   auto a = std::make_shared<RunArgs>();
-  cmd->add_option("dataset", a->dataset, "Dataset manifest (JSON); none = the built-in scene")
-      ->check(CLI::ExistingFile);
+  // (Checked in the callback, after CLI11 has refused unknown flags: its checks of a
+  // positional come first, and `--vox two-inch` would be "two-inch: File does not exist".)
+  cmd->add_option("dataset", a->dataset, "Dataset manifest (JSON); none = the built-in scene");
   cmd->add_option("--voxel", a->voxel, "Voxel size: two-inch, one-inch, half-inch or metres")
       ->capture_default_str();
   cmd->add_option("--frames", a->frames, "Frames A:B to process (B exclusive; default all)");
@@ -424,11 +429,12 @@ void addRunCommand(CLI::App& app) {
                   "+x; the built-in scene knows its own)");
   cmd->add_option("--background-frames", a->background_frames,
                   "Empty-scene frames to learn the background from (0 = all)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(atLeast(0))
       ->capture_default_str();
   cmd->add_option("--motion", a->motion, "Built-in scene: a BVH in metres instead of the excerpt")
       ->check(CLI::ExistingFile);
   cmd->add_option("--noise", a->noise, "Built-in scene: sensor noise sigma, grey levels")
+      ->check(between(0, 100))
       ->capture_default_str();
   cmd->add_flag("--shadows", a->shadows, "Built-in scene: cast the body's shadow on the floor");
   cmd->add_option("--background", a->background,

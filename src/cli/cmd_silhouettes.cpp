@@ -138,24 +138,31 @@ void addSilhouettesCommand(CLI::App& app) {
   cmd->add_option("--device", a->device, "Vulkan device: name substring or index")
       ->excludes(cmd->add_flag("--cpu", a->cpu, "Run the background stage on the CPU twin"));
   auto& bo = a->background_options;
+  // The ranges BackgroundOptions and CleanupOptions accept, checked here to name the flag.
   cmd->add_option("--sigma", bo.sigma_factor, "Mahalanobis distance that counts as changed")
+      ->check(aboveUpTo(0, 100))
       ->capture_default_str();
   cmd->add_option("--min-threshold", bo.min_threshold,
                   "Changes within this many 8-bit levels are never foreground")
+      ->check(between(1, 255))
       ->capture_default_str();
   cmd->add_option("--learning-rate", bo.learning_rate,
                   "Adaptive update: fraction of the difference learnt per frame")
+      ->check(between(0, 1))
       ->capture_default_str();
   cmd->add_option("--update-interval", bo.update_interval,
                   "Adaptive update on every N-th frame only, by N times the learning rate")
+      ->check(between(1, 1000))
       ->capture_default_str();
   cmd->add_flag("--no-shadows{false}", bo.detect_shadows,
                 "Do not treat darker, same-chromaticity pixels as background");
   cmd->add_option("--min-blob", a->cleanup.min_blob_area,
                   "Cleanup: remove foreground regions smaller than this (pixels)")
+      ->check(atLeast(0))
       ->capture_default_str();
   cmd->add_option("--max-hole", a->cleanup.max_hole_area,
                   "Cleanup: fill enclosed holes smaller than this (pixels)")
+      ->check(atLeast(0))
       ->capture_default_str();
   cmd->add_flag("--no-cleanup", a->no_cleanup, "Write the background stage's raw masks");
   cmd->callback([a] { runSilhouettes(*a); });

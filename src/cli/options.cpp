@@ -16,6 +16,42 @@
 #include "hulltrack/synth.hpp"
 
 namespace hulltrack::cli {
+namespace {
+
+// The check of a finite number v with `inside(v)`; `range` says the range in words.
+CLI::Validator numberCheck(const std::string& range, std::function<bool(double)> inside) {
+  return CLI::Validator(
+      [range, inside](std::string& text) -> std::string {
+        double v = 0;
+        std::size_t used = 0;
+        try {
+          v = std::stod(text, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used == 0 || used != text.size()) return "'" + text + "' is not a number";
+        if (!std::isfinite(v) || !inside(v)) return "must be " + range + ", got " + text;
+        return std::string();
+      },
+      range);
+}
+
+}  // namespace
+
+CLI::Validator atLeast(double lo) {
+  return numberCheck(fmt::format(">= {:g}", lo), [lo](double v) { return v >= lo; });
+}
+CLI::Validator above(double lo) {
+  return numberCheck(fmt::format("> {:g}", lo), [lo](double v) { return v > lo; });
+}
+CLI::Validator between(double lo, double hi) {
+  return numberCheck(fmt::format("in [{:g}, {:g}]", lo, hi),
+                     [lo, hi](double v) { return v >= lo && v <= hi; });
+}
+CLI::Validator aboveUpTo(double lo, double hi) {
+  return numberCheck(fmt::format("in ({:g}, {:g}]", lo, hi),
+                     [lo, hi](double v) { return v > lo && v <= hi; });
+}
 
 double parseVoxelSize(const std::string& text) {
   if (text == "two-inch" || text == "2in") return kTwoInch;
@@ -109,7 +145,7 @@ void addPipelineFlags(CLI::App& cmd, PipelineFlags& flags) {
                  "many metres a frame (0.15 m is 4.5 m/s at 30 fps, a walking foot's swing: "
                  "raise it for fast motion; 0: every frame classifies the whole image of the "
                  "volume)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(atLeast(0))
       ->capture_default_str();
   // The interval also sets how soon the sensor looks beyond the followed silhouettes.
   cmd.add_option("--update-interval", flags.update_interval,
@@ -117,7 +153,7 @@ void addPipelineFlags(CLI::App& cmd, PipelineFlags& flags) {
                  "learning rate, and classify the whole image of the volume there, so that a "
                  "person walking in is found within N frames (between them the sensor follows "
                  "the silhouettes; 1 updates every frame)")
-      ->check(CLI::Range(1, 1000))
+      ->check(between(1, 1000))
       ->capture_default_str();
 }
 

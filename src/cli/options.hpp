@@ -1,13 +1,11 @@
 #pragma once
 // Option parsing shared by several subcommands.
+#include <CLI/CLI.hpp>
 #include <Eigen/Core>
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 
-namespace CLI {
-class App;
-}
 namespace hulltrack {
 struct PipelineOptions;
 struct Rig;
@@ -31,6 +29,14 @@ void addPipelineFlags(CLI::App& cmd, PipelineFlags& flags);
 void applyPipelineFlags(const PipelineFlags& flags, PipelineOptions& options);
 // The flags that report.json and the bench JSON record (follow_margin_m, update_interval).
 void recordPipelineFlags(const PipelineFlags& flags, nlohmann::json& report);
+
+// Checks of a numeric option's text for CLI11 (->check), whose message CLI11 prefixes with
+// the flag: a finite number in the range, else "must be >= 0, got -1" (never the type's
+// limits). For an integer option CLI11's conversion then refuses a fraction.
+CLI::Validator atLeast(double lo);               // [lo, inf)
+CLI::Validator above(double lo);                 // (lo, inf)
+CLI::Validator between(double lo, double hi);    // [lo, hi]
+CLI::Validator aboveUpTo(double lo, double hi);  // (lo, hi]
 
 // "two-inch" | "2in" | "one-inch" | "1in" | "half-inch" | "0.5in" | metres ("0.03").
 double parseVoxelSize(const std::string& text);

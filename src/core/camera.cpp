@@ -1,11 +1,79 @@
 #include "hulltrack/camera.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "hulltrack/error.hpp"
 
 namespace hulltrack {
+
+namespace {
+
+std::string number(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
+// Bounds no real camera leaves (Camera::validate): a field of view between about 0.6 and
+// 170 degrees, square-ish pixels, the principal point near the image, and a radial
+// distortion that changes the frame's corner radius by at most a factor 4.
+void checkPlausible(const Camera& c) {
+  auto fail = [&](const std::string& field, const std::string& why) {
+    throw Error("camera '" + c.name + "': field '" + field + "' " + why);
+  };
+  const double size = std::max(c.width, c.height);
+  for (const double f : {c.fx, c.fy})
+    if (f < 0.05 * size || f > 100 * size)
+      fail("camera_matrix", "has a focal length of " + number(f) + " px, implausible for a " +
+                                std::to_string(c.width) + "x" + std::to_string(c.height) +
+                                " image (expected " + number(0.05 * size) + " to " +
+                                number(100 * size) + " px)");
+  if (c.fx > 5 * c.fy || c.fy > 5 * c.fx)
+    fail("camera_matrix", "has focal lengths fx " + number(c.fx) + " and fy " + number(c.fy) +
+                              " px, more than a factor 5 apart");
+  if (c.cx < -0.5 * c.width || c.cx > 1.5 * c.width || c.cy < -0.5 * c.height ||
+      c.cy > 1.5 * c.height)
+    fail("camera_matrix", "has its principal point (" + number(c.cx) + ", " + number(c.cy) +
+                              ") far outside the " + std::to_string(c.width) + "x" +
+                              std::to_string(c.height) + " image");
+  const auto [k1, k2, p1, p2, k3] = c.distortion;
+  if (std::abs(p1) > 0.1 || std::abs(p2) > 0.1)
+    fail("distortion_coefficients", "has tangential coefficients p1 " + number(p1) + ", p2 " +
+                                        number(p2) +
+                                        " beyond +-0.1 (a lens is off-centre by far less)");
+  // The frame's farthest corner, as a distorted normalised radius.
+  double corner = 0;
+  for (const double u : {-0.5, c.width - 0.5})
+    for (const double v : {-0.5, c.height - 0.5})
+      corner = std::max(corner, std::hypot((u - c.cx) / c.fx, (v - c.cy) / c.fy));
+  // Walk the undistorted radius r out until its distorted radius reaches the corner.
+  const double step = corner / 2000;
+  double r = 0, distorted = 0;
+  while (distorted < corner) {
+    r += step;
+    const double r2 = r * r;
+    const double slope = 1 + r2 * (3 * k1 + r2 * (5 * k2 + r2 * 7 * k3));
+    distorted = r * (1 + r2 * (k1 + r2 * (k2 + r2 * k3)));
+    // A fit may fold back near the corners, beyond the calibration's points (utrecht4's
+    // do): the walk stops there.
+    if (!(slope > 0)) break;
+    if (r > 4 * corner)
+      fail("distortion_coefficients", "(k1 " + number(k1) + ", k2 " + number(k2) + ", k3 " +
+                                          number(k3) +
+                                          ") would make the frame see more than 4 times its "
+                                          "undistorted size");
+  }
+  if (r < corner / 4)
+    fail("distortion_coefficients", "(k1 " + number(k1) + ", k2 " + number(k2) + ", k3 " +
+                                        number(k3) +
+                                        ") shrinks the frame's field of view more than 4 times");
+}
+
+}  // namespace
 
 Eigen::Vector3d Camera::centre() const { return -R.transpose() * t; }
 
@@ -70,6 +138,7 @@ void Camera::validate() const {
   if (!t.allFinite()) fail("translation", "has a non-finite entry");
   if ((R * R.transpose() - Eigen::Matrix3d::Identity()).norm() > 1e-6 || R.determinant() < 0)
     fail("rotation", "is not a rotation matrix (R R^T != I or det R < 0)");
+  checkPlausible(*this);
 }
 
 }  // namespace hulltrack

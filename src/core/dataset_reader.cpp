@@ -29,6 +29,15 @@ DatasetReader::DatasetReader(const Dataset& dataset) : dataset_(dataset) {
     } catch (const Error& e) {
       throw Error(sourceField(dataset, c, "video") + e.what());
     }
+    // Refused before any work when its frames are all of another size than its calibration
+    // (the first frame says; a frame of another size later stops a run there).
+    const cv::Size size = videos_.back()->size();
+    const Camera& cam = dataset.rig.cameras[c];
+    if (size.width > 0 && (size.width != cam.width || size.height != cam.height))
+      throw Error(sourceField(dataset, c, "video") + dataset.cameras[c].video.string() +
+                  ": its frames are " + std::to_string(size.width) + "x" +
+                  std::to_string(size.height) + " but the calibration of camera '" + cam.name +
+                  "' says " + std::to_string(cam.width) + "x" + std::to_string(cam.height));
   }
 }
 

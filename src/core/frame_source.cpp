@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <fstream>
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -19,6 +20,20 @@ bool isImageFile(const std::filesystem::path& p) {
   for (const char* e : {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".ppm", ".pgm"})
     if (ext == e) return true;
   return false;
+}
+
+// A PNG file ends with its IEND chunk. One that does not (a copy cut short) is refused
+// before libpng, whose own "libpng error" line would come before ours.
+bool pngComplete(const std::string& file) {
+  std::string ext = std::filesystem::path(file).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  if (ext != ".png") return true;
+  std::ifstream in(file, std::ios::binary | std::ios::ate);
+  if (!in || in.tellg() < 12) return false;
+  static const char kEnd[12] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', '\xAE', '\x42', '\x60', '\x82'};
+  char tail[12];
+  in.seekg(-12, std::ios::end);
+  return in.read(tail, 12) && std::equal(tail, tail + 12, kEnd);
 }
 
 cv::Mat toBgr(const cv::Mat& img) {
@@ -39,6 +54,8 @@ class ImageListSource : public FrameSource {
   int count() const override { return int(files_.size()); }
   bool read(int index, cv::Mat& bgr) override {
     if (index < 0 || index >= int(files_.size())) return false;
+    if (!pngComplete(files_[index]))
+      throw Error(files_[index] + ": not a readable image (a PNG cut short: no IEND chunk)");
     cv::Mat img = cv::imread(files_[index], cv::IMREAD_COLOR);
     if (img.empty()) throw Error(files_[index] + ": not a readable image");
     if (!size_.empty() && img.size() != size_)

@@ -98,6 +98,9 @@ std::size_t Rig::indexOf(const std::string& name) const {
 
 void Rig::validate() const {
   if (cameras.empty()) throw Error("rig has no cameras");
+  if (cameras.size() > kMaxCameras)
+    throw Error("rig has " + std::to_string(cameras.size()) + " cameras; hulltrack takes up to " +
+                std::to_string(kMaxCameras));
   std::set<std::string> names;
   for (const Camera& c : cameras) {
     c.validate();

@@ -1,5 +1,7 @@
 #include "sensor/carve_gpu.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cstring>
 #if defined(__SSE2__)
@@ -171,8 +173,30 @@ void dilateMaskBits(std::vector<uint32_t>& bits, std::size_t width) {
   for (std::size_t d = 1; d < kCullWindow; d *= 2) orAhead(bits, d * width);
 }
 
+// Throws hulltrack::Error before any device allocation when the table's buffers (the
+// pixels and candidates of every slot, the output list) exceed the device's largest
+// device-local memory heap.
+static const VoxelLut& checkDeviceMemory(GpuContext& context, const VoxelLut& lut) {
+  const std::size_t slots = (lut.blockStarts().size() + kWordsPerInvocation) * 32;
+  const std::size_t need =
+      slots * 4 * (lut.cameraCount() + 1) + lut.candidates().size() * 4 + slots / 8;
+  const VkPhysicalDeviceMemoryProperties& memory = context.impl().memory;
+  VkDeviceSize heap = 0;
+  for (uint32_t h = 0; h < memory.memoryHeapCount; ++h)
+    if (memory.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT)
+      heap = std::max(heap, memory.memoryHeaps[h].size);
+  if (heap > 0 && need > heap)
+    throw Error(fmt::format(
+        "voxel size {} m: the voxel table of {} candidate voxels and {} cameras needs {:.1f} GB "
+        "of device memory, and the device's largest heap holds {:.1f} GB: choose a larger "
+        "voxel size or a smaller volume",
+        lut.grid().voxel_size, lut.candidates().size(), lut.cameraCount(), double(need) / 1e9,
+        double(heap) / 1e9));
+  return lut;
+}
+
 GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
-    : GpuCarveStage(context, lut, carveSlots(lut)) {}
+    : GpuCarveStage(context, checkDeviceMemory(context, lut), carveSlots(lut)) {}
 
 GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const CarveSlots& layout)
     : context_(context),
@@ -218,9 +242,9 @@ GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const Car
   // Pieces in dispatches of kPiecesPerDispatch; a dispatch with fewer binds its first
   // piece to the unused blocks (never read: piece_count says how many there are).
   for (std::size_t first = 0; first < pieces_.size(); first += kPiecesPerDispatch) {
-    std::vector<gpu::BufferRange> ranges{{lut_.get()},        {&occupancy_},   {&placement_},
-                                         {&start_bits_},      {candidates_.get()},
-                                         {&out_voxels_},      {&occupancy_}};
+    std::vector<gpu::BufferRange> ranges{{lut_.get()},   {&occupancy_},       {&placement_},
+                                         {&start_bits_}, {candidates_.get()}, {&out_voxels_},
+                                         {&occupancy_}};
     for (std::size_t k = 0; k < kPiecesPerDispatch; ++k) {
       const Piece& p = pieces_[first + k < pieces_.size() ? first + k : first];
       ranges.push_back({&mask_bits_, p.offset, kPieceBytes});
@@ -322,9 +346,7 @@ void GpuCarveStage::record(gpu::Sequence& seq, bool timestamps) const {
   }
 }
 
-std::size_t GpuCarveStage::invocationCount() const {
-  return padded_words_ / kWordsPerInvocation;
-}
+std::size_t GpuCarveStage::invocationCount() const { return padded_words_ / kWordsPerInvocation; }
 
 std::size_t GpuCarveStage::occupiedCount() const {
   placement_.invalidateForHostReads();

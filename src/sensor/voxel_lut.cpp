@@ -1,10 +1,51 @@
 #include <algorithm>
+#include <cstdio>
+#include <fstream>
 #include <opencv2/core/utility.hpp>
+#include <string>
 
 #include "hulltrack/error.hpp"
 #include "hulltrack/hull.hpp"
 
 namespace hulltrack {
+namespace {
+
+// Bytes of memory the system can give now (Linux's MemAvailable), or 0 when unknown.
+std::size_t availableHostBytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  std::size_t kib = 0;
+  std::string unit;
+  while (in >> key >> kib >> unit)
+    if (key == "MemAvailable:") return kib * 1024;
+  return 0;
+}
+
+std::string gigabytes(double bytes) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f GB", bytes / 1e9);
+  return text;
+}
+
+}  // namespace
+
+std::size_t VoxelLut::hostBytes(std::size_t voxels, std::size_t cameras) {
+  // Pass 1's table of every voxel in every camera, the candidates and their pixels (at
+  // most every voxel), and the GPU's slot layout of the same (CarveSlots: a copy of both).
+  return voxels * (4 * cameras + 4 + 4 * cameras + 4 * cameras + 4);
+}
+
+void VoxelLut::checkMemory(const Rig& rig, const VoxelGrid& grid) {
+  const std::size_t need = hostBytes(grid.count(), rig.size());
+  const std::size_t have = availableHostBytes();
+  if (have > 0 && need > have)
+    throw Error("voxel size " + std::to_string(grid.voxel_size) + " m: the capture volume's " +
+                std::to_string(grid.nx) + "x" + std::to_string(grid.ny) + "x" +
+                std::to_string(grid.nz) + " voxels seen by " + std::to_string(rig.size()) +
+                " cameras need up to " + gigabytes(double(need)) +
+                " of memory for the voxel table, and " + gigabytes(double(have)) +
+                " are available: choose a larger voxel size or a smaller volume");
+}
 
 VoxelGrid VoxelGrid::fromBox(const Eigen::Vector3d& min, const Eigen::Vector3d& max,
                              double voxel_size) {
@@ -57,6 +98,7 @@ VoxelLut::VoxelLut(const Rig& rig, const VoxelGrid& grid, int min_cameras)
     throw Error("min_cameras = " + std::to_string(min_cameras) + " exceeds the rig's " +
                 std::to_string(rig.size()) + " cameras");
   min_cameras_ = min_cameras <= 0 ? int(rig.size()) : min_cameras;
+  checkMemory(rig, grid);  // before anything is allocated
   for (const Camera& c : rig.cameras) sizes_.emplace_back(c.width, c.height);
 
   // Pass 1, in parallel over z slices: every voxel's pixel in every camera.
