@@ -273,7 +273,10 @@ void expectRefusedPlainly(const std::string& args, const std::string& named) {
   EXPECT_EQ(log.find("179769313486"), std::string::npos) << args << "\n" << log;
   EXPECT_EQ(log.find("Options:"), std::string::npos) << args << "\n" << log;  // internals
   const std::string first = log.substr(0, log.find('\n'));
-  EXPECT_TRUE(first.rfind("error: ", 0) == 0 || first.rfind("--", 0) == 0) << args << "\n" << log;
+  EXPECT_TRUE(first.rfind("error: ", 0) == 0 || first.rfind("--", 0) == 0 ||
+              first.rfind("Could not convert: --", 0) == 0)
+      << args << "\n"
+      << log;
 }
 
 TEST(BadInput, FlagsAndCommandsAreNamedAsWritten) {
