@@ -1,5 +1,6 @@
 #pragma once
 // Option parsing shared by several subcommands.
+#include <CLI/CLI.hpp>
 #include <Eigen/Core>
 #include <nlohmann/json_fwd.hpp>
 #include <optional>
@@ -39,6 +40,14 @@ void recordPipelineFlags(const PipelineFlags& flags, nlohmann::json& report);
 // --solver of run and bench --accuracy: "force" (force dynamics over the whole body, the
 // default), "lm" (Levenberg-Marquardt) or "paper" (the paper's force dynamics as written).
 TrackerOptions::Solver parseSolver(const std::string& text);
+// Checks of a numeric option's text for CLI11 (->check), whose message CLI11 prefixes with
+// the flag: a finite number in the range, else "must be >= 0, got -1" (never the type's
+// limits). For an integer option CLI11's conversion then refuses a fraction.
+CLI::Validator atLeast(double lo);               // [lo, inf)
+CLI::Validator above(double lo);                 // (lo, inf)
+CLI::Validator between(double lo, double hi);    // [lo, hi]
+CLI::Validator aboveUpTo(double lo, double hi);  // (lo, hi]
+
 // "two-inch" | "2in" | "one-inch" | "1in" | "half-inch" | "0.5in" | metres ("0.03").
 double parseVoxelSize(const std::string& text);
 // "x0,y0,z0,x1,y1,z1" in metres.

@@ -1,5 +1,7 @@
 #include "sensor/carve_gpu.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cstring>
 #if defined(__SSE2__)
@@ -171,8 +173,30 @@ void dilateMaskBits(std::vector<uint32_t>& bits, std::size_t width) {
   for (std::size_t d = 1; d < kCullWindow; d *= 2) orAhead(bits, d * width);
 }
 
+// Throws hulltrack::Error before any device allocation when the table's buffers (the
+// pixels and candidates of every slot, the output list) exceed the device's largest
+// device-local memory heap.
+static const VoxelLut& checkDeviceMemory(GpuContext& context, const VoxelLut& lut) {
+  const std::size_t slots = (lut.blockStarts().size() + kWordsPerInvocation) * 32;
+  const std::size_t need =
+      slots * 4 * (lut.cameraCount() + 1) + lut.candidates().size() * 4 + slots / 8;
+  const VkPhysicalDeviceMemoryProperties& memory = context.impl().memory;
+  VkDeviceSize heap = 0;
+  for (uint32_t h = 0; h < memory.memoryHeapCount; ++h)
+    if (memory.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT)
+      heap = std::max(heap, memory.memoryHeaps[h].size);
+  if (heap > 0 && need > heap)
+    throw Error(fmt::format(
+        "voxel size {} m: the voxel table of {} candidate voxels and {} cameras needs {:.1f} GB "
+        "of device memory, and the device's largest heap holds {:.1f} GB: choose a larger "
+        "voxel size or a smaller volume",
+        lut.grid().voxel_size, lut.candidates().size(), lut.cameraCount(), double(need) / 1e9,
+        double(heap) / 1e9));
+  return lut;
+}
+
 GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut)
-    : GpuCarveStage(context, lut, carveSlots(lut)) {}
+    : GpuCarveStage(context, checkDeviceMemory(context, lut), carveSlots(lut)) {}
 
 GpuCarveStage::GpuCarveStage(GpuContext& context, const VoxelLut& lut, const CarveSlots& layout)
     : context_(context),
