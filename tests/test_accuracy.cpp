@@ -107,7 +107,7 @@ TEST(Accuracy, TinySuiteAgreesWithAnIndependentEvaluation) {
   const auto report = nlohmann::json::parse(std::ifstream(json));
   ASSERT_EQ(report["scenes"].size(), 2u);
   EXPECT_FALSE(report["data_found"].get<bool>());
-  EXPECT_EQ(report["solver"], "lm");
+  EXPECT_EQ(report["solver"], "force");  // run's default
   // Each motion once.
   std::set<std::string> motions;
   for (const auto& scene_json : report["scenes"]) motions.insert(scene_json["motion"]);

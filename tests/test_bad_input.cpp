@@ -143,7 +143,9 @@ TEST(BadInput, RunAndSynthNeverMixOldOutputsWithNew) {
   const fs::path out = dir / "run";
   ASSERT_EQ(test::runCli("run --quick --quiet --out " + q(out), &log), 0) << log;
   ASSERT_TRUE(fs::exists(out / "motion.bvh"));
-  const std::string run = "run --quick --quiet --cpu " + q(manifest) + " --out " + q(out);
+  // Frames 10-12 are the walk, after the T-pose and the blend: no initialisation pose.
+  const std::string run =
+      "run --quick --quiet --cpu --frames 10:13 " + q(manifest) + " --out " + q(out);
   expectRefused(run, "--out " + out.string());
   EXPECT_TRUE(fs::exists(out / "motion.bvh"));  // refused before anything was touched
   EXPECT_EQ(test::runCli(run + " --force", &log), 2) << log;

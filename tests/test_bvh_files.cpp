@@ -488,7 +488,9 @@ TEST(BvhCli, SynthGuessesTheUnitsAndStandsTheFileOnTheFloor) {
         << log;
     EXPECT_NE(log.find(units), std::string::npos) << log;
     const TruthExtent e = truthExtent(out / "truth" / "joints.json");
-    EXPECT_NEAR(e.low, 0.0, 0.06) << "feet off the floor";
+    // synth puts the body's lowest surface point on the floor, so the lowest joint sits
+    // above it by about a foot's thickness.
+    EXPECT_NEAR(e.low, 0.0, 0.1) << "feet off the floor";
     EXPECT_GT(e.tallest, 1.3);
     EXPECT_LT(e.high, 2.0);
   }

@@ -92,9 +92,9 @@ TEST(Silhouettes, RefusesBadInput) {
   EXPECT_NE(out.find("at least 2"), std::string::npos) << out;
   // Invalid options are refused up front.
   EXPECT_EQ(run(both + " --learning-rate 2 --cpu", &out), 1);
-  EXPECT_NE(out.find("learning_rate"), std::string::npos) << out;
+  EXPECT_NE(out.find("--learning-rate"), std::string::npos) << out;  // the flag, not the field
   EXPECT_EQ(run(both + " --update-interval 0 --cpu", &out), 1);
-  EXPECT_NE(out.find("update_interval"), std::string::npos) << out;
+  EXPECT_NE(out.find("--update-interval"), std::string::npos) << out;
   EXPECT_FALSE(std::filesystem::exists(dir / "out" / "000000.png"));
 }
 

@@ -75,13 +75,25 @@ TEST(Staging, StatureScalesTheSkeletonToThatStandingHeight) {
   EXPECT_THROW(scaleMotion(bvh, 0), Error);
 }
 
+// Lifts a motion by `dy` (BVH up, metres) in the file: through the root's Yposition channel,
+// which places the root (its OFFSET is only the rest position, as Blender reads it).
+void liftInFile(Bvh& bvh, double dy) {
+  const BvhJoint& root = bvh.joints[0];
+  for (std::size_t c = 0; c < root.channels.size(); ++c)
+    if (root.channels[c] == BvhChannel::Yposition) {
+      bvh.motion.col(root.first_channel + int(c)).array() += dy;
+      return;
+    }
+  FAIL() << "the root has no Yposition channel";
+}
+
 TEST(Staging, FloorPutsTheLowestPointOnTheFloorAndKeepHeightDoesNot) {
   SynthOptions o = shortScene();
   o.floor_motion = true;
   EXPECT_NEAR(lowestPoint(makeScene(o)), 0.0, 1e-9);
   // Lifted by 0.3 m in the file: kept without floor_motion, undone with it.
   Bvh lifted = standardMotion();
-  lifted.joints[0].offset.y() += 0.3;
+  liftInFile(lifted, 0.3);
   const JointRoles roles = recogniseJointRoles(lifted);
   o.floor_motion = false;
   const double kept = lowestPoint(SyntheticScene(lifted, roles, makeBenchRig(4), o));
@@ -141,7 +153,7 @@ TEST(Staging, SynthFlagsStageTheMotionAndWarn) {
   Bvh motion = standardMotion();
   // A short clip, lifted 0.5 m off the floor in the file.
   motion.motion.conservativeResize(30, Eigen::NoChange);
-  motion.joints[0].offset.y() += 0.5;
+  liftInFile(motion, 0.5);
   writeBvh(motion, bvh);
   std::string log;
   const std::string common = fmt::format(

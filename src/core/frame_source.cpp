@@ -216,6 +216,9 @@ std::unique_ptr<FrameSource> FrameSource::open(const std::string& path) try {
   }
   std::error_code ec;
   if (!fs::exists(path, ec)) {
+    // A path the system refuses to look at (a name too long, a parent without permission).
+    if (ec && ec != std::errc::no_such_file_or_directory)
+      throw Error(path + ": cannot be read (" + ec.message() + ")");
     const std::size_t slash = path.rfind('/');
     if (path.find('%', slash == std::string::npos ? 0 : slash + 1) != std::string::npos)
       throw Error(path +
