@@ -148,7 +148,7 @@ TEST(Accuracy, TinySuiteAgreesWithAnIndependentEvaluation) {
       Eigen::Vector3d(report["volume_min"][0], report["volume_min"][1], report["volume_min"][2]);
   options.volume_max =
       Eigen::Vector3d(report["volume_max"][0], report["volume_max"][1], report["volume_max"][2]);
-  options.acquisition.facing = facing;
+  options.acquisition.facing.reset();  // as the suite: no hint
   const auto source = makeSceneSource(scene);
   Pipeline pipeline(scene.rig(), options, GpuContext::create({"", false}));
   pipeline.learnBackground(*source);

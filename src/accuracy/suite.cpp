@@ -88,7 +88,8 @@ SceneOutcome runScene(const SuiteMotion& motion, const SceneSpec& spec,
   p.voxel_size = spec.voxel_size;
   p.volume_min = kVolumeMin;
   p.volume_max = kVolumeMax;
-  p.acquisition.facing = out.facing;
+  // No facing hint: a user gives none, so the acquisition must tell front from back itself.
+  p.acquisition.facing.reset();
   const std::unique_ptr<PipelineSource> source = makeSceneSource(scene);
   Pipeline pipeline(rig, p, options.gpu);
   pipeline.learnBackground(*source);

@@ -79,7 +79,7 @@ struct SceneOutcome {
   SceneSpec spec;
   double yaw_deg = 0;  // the turn that gave the heading (SynthOptions::yaw)
   int first_bvh_frame = 0, end_bvh_frame = -1;        // the motion's clip
-  Eigen::Vector3d facing = Eigen::Vector3d::UnitX();  // given to the acquisition
+  Eigen::Vector3d facing = Eigen::Vector3d::UnitX();  // the truth's, reported (no hint given)
   std::vector<std::string> staging;                   // stagingWarnings against the capture volume
   int frames = 0;                                     // rendered
   bool acquired = false;
