@@ -70,9 +70,9 @@ struct SceneSpec {
   int cameras = 4;
 };
 
-// How every scene is rendered besides its spec: 30 fps, the T-pose held 0.5 s and blended
-// into the motion over 0.3 s, the lowest point of the body on the floor, noise seed
-// 1 + the scene's index.
+// How every scene is rendered besides its spec (frame rate, seconds of T-pose hold and of the
+// blend into the motion), the same for all so that scenes differ only in their factors; the
+// body stands on the floor and the noise seed follows the scene's index.
 inline constexpr double kSceneFps = 30, kSceneHoldSeconds = 0.5, kSceneBlendSeconds = 0.3;
 
 struct SceneOutcome {

@@ -12,6 +12,9 @@
 namespace hulltrack {
 namespace {
 
+// How far (m) a body may cross a face of the volume and still count as touching it.
+constexpr double kTouchTolerance = 1e-3;
+
 // Consecutive frames where a problem shows, and the worst of it.
 struct FrameRuns {
   std::vector<std::pair<int, int>> runs;  // [first, last], inclusive
@@ -140,8 +143,8 @@ std::vector<std::string> stagingWarnings(const SyntheticScene& scene,
         const auto [lo, hi] = primitiveExtent(p, Eigen::Vector3d::Unit(axis));
         outside = std::max({outside, volume_min[axis] - lo, hi - volume_max[axis]});
       }
-      // A body touching a face (a foot on the floor) is inside: 1 mm of tolerance.
-      if (outside > 1e-3) volume.add(f, outside, partName(p.part));
+      // A body touching a face (a foot on the floor) is inside, whatever the rounding.
+      if (outside > kTouchTolerance) volume.add(f, outside, partName(p.part));
     }
     // A primitive's outline in a camera, approximately: its extreme points along the
     // camera's image axes (exact for a sphere seen head on, close for the rest).
