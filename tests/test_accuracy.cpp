@@ -210,6 +210,8 @@ TEST(Accuracy, BadArgumentsAreRefused) {
   test::expectRefused("bench --accuracy --scenes 0", "--scenes");
   test::expectRefused("bench --accuracy --scenes 1 --motions moonwalk", "moonwalk");
   test::expectRefused("bench --accuracy --data /nonexistent/dir", "--data");
+  test::expectRefused("bench --accuracy --only 1,x", "'x' is not a scene number");
+  test::expectRefused("bench --accuracy --quick --only 12", "scene 12 is not in the design");
 }
 
 }  // namespace

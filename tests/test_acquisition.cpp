@@ -307,6 +307,35 @@ TEST(AcquisitionStances, AcquiresEveryHeadingStatureArmAndLegSpreadWithoutAHint)
   }
 }
 
+// The stances the sweep found refused or ambiguous before: a small Xia body at two-inch on the
+// 4-camera ring, whose short feet barely show which way they point, and raised arms whose
+// roots fill the columns beside a small head. Each is acquired without a hint, the front
+// right, the initial pose's Table 1 joints within 7 cm on average (the elbows, placed by
+// Winter's proportions, sit several centimetres off this skeleton's).
+TEST(AcquisitionStances, SmallBodiesAtTwoInchWithShortFeetAndRaisedArms) {
+  HULLTRACK_SKIP_WITHOUT_DATA();
+  test::StanceRenderer renderer(test::dataRoot() / "mocap" / "xia" / "neutral_01_000.bvh",
+                                makeBenchRig(4), kTwoInch, 0.05644);
+  struct Case {
+    int heading;
+    double stature, right_arm, left_arm, leg;
+  };
+  for (const Case& c : {Case{45, 1.5, 0, 0, 8}, Case{60, 1.8, 0, 0, 8}, Case{180, 1.8, 0, 0, 8},
+                        Case{210, 1.55, 18, 25, 13.6}, Case{30, 1.52, 6, 15, 5.5}}) {
+    test::Stance s;
+    s.heading = c.heading * M_PI / 180;
+    s.stature = c.stature;
+    s.rightArm = c.right_arm * M_PI / 180;
+    s.leftArm = c.left_arm * M_PI / 180;
+    s.leg = c.leg * M_PI / 180;
+    const StanceOutcome o = acquireStance(renderer.capture(s), kTwoInch);
+    const std::string where = "heading " + std::to_string(c.heading);
+    ASSERT_TRUE(o.acquired) << where << ": " << o.reason;
+    EXPECT_TRUE(o.frontIsFront) << where;
+    EXPECT_LT(o.meanError, 0.07) << where;
+  }
+}
+
 // The feet outvote a facing hint that points the other way, and the result says so; a
 // stance out of range is refused with what to change.
 TEST(AcquisitionStances, FeetOutvoteAContraryHintAndRefusalsSayWhatToChange) {

@@ -362,6 +362,26 @@ TEST(Pipeline, EmptyScenesEndWithNoInitialisationPose) {
   for (const JointFrame& f : r.jointTrack().frames) EXPECT_FALSE(f.joints[0].has_value());
 }
 
+// The refusals are reported as runs of frames with one reason, the three longest in frame
+// order, and the commonest is the one most frames gave, not the last frame's.
+TEST(Pipeline, AcquisitionReportGroupsRefusalsIntoRuns) {
+  PipelineResult r;
+  r.first_frame = 0;
+  const char* reasons[] = {"front", "front", "front", "front", "arms", "arms", "legs", "head",
+                           "head", "legs"};
+  for (int i = 0; i < 10; ++i) {
+    PipelineFrame f;
+    f.index = i;
+    f.acquisition_refusal = reasons[i];
+    r.frames.push_back(f);
+  }
+  r.acquisition_refusal = "legs";
+  EXPECT_EQ(r.commonestRefusal(), "front");
+  EXPECT_EQ(r.acquisitionReport(),
+            "no initialisation pose in frames 0..9 (frames 0-3: front; frames 4-5: arms; frames "
+            "7-8: head; and 2 shorter runs)");
+}
+
 TEST(Pipeline, InvalidOptionsAreRefusedUpFront) {
   PipelineOptions options;
   options.voxel_size = 0;

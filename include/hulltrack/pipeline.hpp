@@ -140,6 +140,8 @@ struct PipelineFrame {
   // tracked after it.
   bool tracked = false;
   bool acquisition = false;  // the frame the body model was acquired from
+  // Before the body is acquired: why acquireBody() refused this frame ("" on other frames).
+  std::string acquisition_refusal;
   Pose pose;
   std::array<Eigen::Vector3d, kJointCount> joints{};  // joints.hpp order, world metres
   int voxels = 0;
@@ -218,9 +220,11 @@ struct PipelineResult {
   // no frames). Its total_ms is the latency of a frame, sensor and tracking one after
   // another.
   StageTimes meanTimes() const;
-  // "acquired the body at frame N" or "no initialisation pose in frames A..B (last
-  // refusal: ...)".
+  // One line on the acquisition: the frame and stature, or why no frame was taken (the
+  // refusals as runs of frames, the three longest).
   std::string acquisitionReport() const;
+  // The reason acquireBody() gave on most frames, or acquisition_refusal when none was kept.
+  std::string commonestRefusal() const;
   // Joint centres of the tracked frames in the format of hulltrack eval (joint files);
   // frames before the acquisition have every joint null; each frame names its missing
   // cameras.

@@ -106,7 +106,7 @@ SceneOutcome runScene(const SuiteMotion& motion, const SceneSpec& spec,
     eval.motion_only = true;
     out.evaluation = evaluateJoints(result, sceneTruth(scene), eval);
   } else {
-    out.refusal = r.acquisition_refusal.empty() ? r.acquisitionReport() : r.acquisition_refusal;
+    out.refusal = r.acquisition_refusal.empty() ? r.acquisitionReport() : r.commonestRefusal();
   }
   out.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return out;
@@ -241,8 +241,15 @@ AccuracyReport runAccuracySuite(const AccuracyOptions& options) {
                                    int(std::size(kVoxelSizes)),
                                    int(std::size(kRigCameras))};
   const std::vector<std::vector<int>> design = coverDesign(levels, count);
+  for (const int i : options.only)
+    if (i < 0 || i >= count)
+      throw Error(fmt::format("scene {} is not in the design's {} scenes (0 to {})", i, count,
+                              count - 1));
   std::shared_ptr<GpuContext> gpu = options.gpu;
   for (int i = 0; i < count; ++i) {
+    if (!options.only.empty() &&
+        std::find(options.only.begin(), options.only.end(), i) == options.only.end())
+      continue;
     const std::vector<int>& row = design[i];
     SceneSpec spec;
     spec.index = i;

@@ -84,7 +84,7 @@ struct SceneOutcome {
   int frames = 0;                                     // rendered
   bool acquired = false;
   int acquisition_frame = -1;
-  std::string refusal;  // the acquisition's last refusal when not acquired
+  std::string refusal;  // the acquisition's commonest refusal when not acquired
   std::string error;    // what stopped the run early ("" when nothing did)
   double model_stature_m = 0;
   Evaluation evaluation;      // motion frames; frames = 0 when not acquired
@@ -97,6 +97,9 @@ struct AccuracyOptions {
   int scenes = 0;  // 0: 12 with quick, else 112
   // Only these motions (names), or all when empty; an unknown name is an error.
   std::vector<std::string> motions;
+  // Only these scenes of the design (the table's # column), or all when empty; a number
+  // past the design's end is an error.
+  std::vector<int> only;
   std::filesystem::path data;       // ../shared/data: mocap/ and utrecht4/; may be absent
   double clip_seconds = 2.0;        // of recorded motion after the T-pose hold and blend
   PipelineOptions pipeline;         // solver and flags; voxel size, volume and facing per scene

@@ -48,6 +48,15 @@ constexpr double kFootTop = 0.1;
 // measured (a tenth more).
 constexpr double kTrunkCore = 0.2514;
 constexpr double kLongestTrunk = 0.28;
+// The range of heights, fractions of stature, in which the shoulders' top (the acromion
+// stands at 0.82 H, Winter, and the trapezius a few centimetres above it) and the hips (the
+// trunk core's lower edge) are taken as measured. A top measured higher is the head or a
+// raised arm's root, which at coarse voxels fill the columns beside the neck; hips measured
+// lower are the hull's bridge between joined thighs.
+constexpr double kLowestShoulderTop = 0.80, kHighestShoulderTop = 0.93;
+constexpr double kLowestHip = 0.45, kHighestHip = 0.65;
+// defaultBodyModel()'s hips above the floor (shin radius, shin and thigh, Winter).
+constexpr double kDefaultHipHeight = 0.0286 + 0.246 + 0.245;
 
 using Points = std::vector<Eigen::Vector3d>;
 
@@ -256,38 +265,40 @@ bool findArmSpan(const Points& body, const Eigen::Vector2d& centre, double floor
   return true;
 }
 
-// How far forwards the feet reach (m, along the body frame's x): the mean x of each foot's
-// voxels (below 0.1 H, the top of the foot, nearer that leg's shin than the midline, where
-// the hull's ghosts of two feet lie, or within a voxel of it) less the mean x of its shin
-// (0.1-0.2 H of that leg's voxels in the layers that show the legs apart, `legs`: 0 right,
-// 1 left), averaged over both feet. Feet point forwards, so a person faces +x where this is
-// clearly positive. NaN when a foot or shin shows too few voxels. `local` is in a body
-// frame whose y runs across the legs.
+// How far forwards the feet reach (m, along the body frame's x): per foot, the middle of
+// the foot's extent in x below 0.06 H (under the ankle, where the foot runs forwards from
+// the heel to the toes and the shin is not), less the mean x of its shin (0.1-0.2 H of that
+// leg's voxels in the layers that show the legs apart, `legs`: 0 right, 1 left), averaged
+// over both feet. A foot's voxels are those nearer its shin than the midline, where the
+// hull's ghosts of two feet lie, or within a voxel of it. The middle of the extent, not the
+// mean x of the foot's voxels: the mean is diluted by the ankle and the shin's end, which
+// stand over the heel, and comes out about two thirds as far forwards. Feet point
+// forwards, so a person faces +x where this is positive. NaN when a foot or shin shows
+// too few voxels. `local` is in a body frame whose y runs across the legs.
 double feetReach(const Points& local, const Points legs[2], double mid_y, double h, double vs) {
-  double shin_x[2] = {0, 0}, shin_y[2] = {0, 0};
-  int shin_n[2] = {0, 0};
-  for (int s = 0; s < 2; ++s)
-    for (const auto& p : legs[s])
-      if (p.z() > 0.1 * h && p.z() < 0.2 * h) {
-        shin_x[s] += p.x();
-        shin_y[s] += p.y() - mid_y;
-        ++shin_n[s];
-      }
+  constexpr double kSoleTop = 0.06;  // fraction of stature: below the ankle joint's top
   double reach = 0;
   for (int s = 0; s < 2; ++s) {
-    if (shin_n[s] < 2) return std::nan("");
-    shin_x[s] /= shin_n[s];
-    shin_y[s] /= shin_n[s];
-    double foot_x = 0;
-    int n = 0;
-    for (const auto& p : local)
-      if (p.z() < kFootTop * h &&
-          std::abs(p.y() - mid_y - shin_y[s]) < std::max(0.5 * std::abs(shin_y[s]), vs)) {
-        foot_x += p.x();
-        ++n;
+    double shin_x = 0, shin_y = 0;
+    int shin_n = 0;
+    for (const auto& p : legs[s])
+      if (p.z() > 0.1 * h && p.z() < 0.2 * h) {
+        shin_x += p.x();
+        shin_y += p.y() - mid_y;
+        ++shin_n;
       }
-    if (n < 1) return std::nan("");
-    reach += 0.5 * (foot_x / n - shin_x[s]);
+    if (shin_n < 2) return std::nan("");
+    shin_x /= shin_n;
+    shin_y /= shin_n;
+    double lo = 1e9, hi = -1e9;
+    for (const auto& p : local)
+      if (p.z() < kSoleTop * h &&
+          std::abs(p.y() - mid_y - shin_y) < std::max(0.5 * std::abs(shin_y), vs)) {
+        lo = std::min(lo, p.x());
+        hi = std::max(hi, p.x());
+      }
+    if (lo > hi) return std::nan("");
+    reach += 0.5 * (0.5 * (lo + hi) - shin_x);
   }
   return reach;
 }
@@ -463,7 +474,7 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
                                 (Eigen::Vector3d(legs_xy.x(), legs_xy.y(), floor_z) - body_origin);
     if (const std::string why_not = legsApart(mid.x()); !why_not.empty()) return refuse(why_not);
     const double reach = feetReach(local, leg_apart, mid.y(), h, vs);
-    constexpr double kClearReach = 0.02;  // m: feet this far ahead of the shins show front
+    constexpr double kClearReach = 0.01;  // m: feet this far ahead of the shins show front
     const std::optional<Eigen::Vector2d> hint =
         options.facing ? std::optional<Eigen::Vector2d>(options.facing->head<2>().normalized())
                        : std::nullopt;
@@ -679,19 +690,34 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   std::vector<double> shoulder_tops;
   for (const double t : tops)
     if (t <= tops_low + 1.5 * vs) shoulder_tops.push_back(t);
-  const double torso_top = medianOf(shoulder_tops) + torso_r;
-  // Where the hull joins the thighs below the crotch (legs close together, or a ring of
-  // cameras none of which looks between them: four in the room's corners and a person
-  // facing a wall) the column between the legs reaches down past the hips, and the trunk
-  // from there to the shoulders comes out longer than any person's (kLongestTrunk). The
-  // shoulders are measured either way; the hips are then placed the default proportion's
-  // trunk below them.
+  double torso_top = medianOf(shoulder_tops) + torso_r;
+  // Either edge can be lost. Where the hull joins the thighs below the crotch (legs close
+  // together, or a ring of cameras none of which looks between them: four in the room's
+  // corners and a person facing a wall) the column between the legs reaches down past the
+  // hips, and the trunk from there to the shoulders comes out longer than any person's
+  // (kLongestTrunk). At coarse voxels beside a small head the shoulders' columns hold the
+  // head and neck, and their top comes out above any person's (kHighestShoulderTop). The
+  // edge that is plausible places the other the default proportion's trunk away; where
+  // neither is, both follow the default model's proportions of the stature.
   double pelvis_z = medianOf(bottoms);
-  if (torso_top - torso_r - pelvis_z > kLongestTrunk * h) {
+  const bool top_plausible = torso_top > kLowestShoulderTop * h && torso_top < kHighestShoulderTop * h;
+  const bool hips_plausible = pelvis_z > kLowestHip * h && pelvis_z < kHighestHip * h;
+  auto note = [&](const char* what) {
+    front_note += std::string(front_note.empty() ? "" : "; ") + what;
+  };
+  if (!top_plausible && !hips_plausible) {
+    pelvis_z = kDefaultHipHeight * h;
+    torso_top = pelvis_z + kTrunkCore * h + torso_r;
+    note("the hull shows neither the hips nor the shoulders' top clearly (finer voxels, or the "
+         "feet farther apart, measure them): both are placed by the usual proportions");
+  } else if (!top_plausible) {
+    torso_top = pelvis_z + kTrunkCore * h + torso_r;
+    note("the hull does not show the shoulders' top beside the head (finer voxels measure it): "
+         "it is placed by the trunk's usual length");
+  } else if (!hips_plausible || torso_top - torso_r - pelvis_z > kLongestTrunk * h) {
     pelvis_z = torso_top - torso_r - kTrunkCore * h;
-    front_note += std::string(front_note.empty() ? "" : "; ") +
-                  "the hull joins the thighs below the crotch (step the feet farther apart for a "
-                  "measured hip height): the hips are placed by the trunk's usual length";
+    note("the hull joins the thighs below the crotch (step the feet farther apart for a measured "
+         "hip height): the hips are placed by the trunk's usual length");
   }
 
   std::array<SegmentDescription, kSegmentCount> seg = defaultBodyModel(h).segments();

@@ -37,6 +37,9 @@ CLI::Option* addAccuracyFlags(CLI::App& cmd, AccuracyArgs& acc) {
   only(cmd.add_option("--motions", acc.motions,
                       "--accuracy: only these motions (comma-separated names, as the suite's "
                       "table prints them)"));
+  only(cmd.add_option("--only", acc.only,
+                      "--accuracy: only these scenes of the design (comma-separated numbers, "
+                      "the table's # column), to rerun one"));
   only(cmd.add_option("--data", acc.data,
                       "--accuracy: the shared data directory with mocap/ and utrecht4/ "
                       "(default $HULLTRACK_DATA, else ../shared/data)"));
@@ -65,6 +68,23 @@ void runAccuracyBench(const AccuracyArgs& a) {
     std::string item;
     while (std::getline(items, item, ','))
       if (!item.empty()) options.motions.push_back(item);
+  }
+  if (!a.only.empty()) {
+    std::stringstream items(a.only);
+    std::string item;
+    while (std::getline(items, item, ',')) {
+      if (item.empty()) continue;
+      std::size_t used = 0;
+      int n = -1;
+      try {
+        n = std::stoi(item, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != item.size() || n < 0)
+        throw Error("--only '" + a.only + "': '" + item + "' is not a scene number");
+      options.only.push_back(n);
+    }
   }
   options.pipeline.tracker.solver = parseSolver(a.solver);
   applyPipelineFlags(a.pipeline, options.pipeline);

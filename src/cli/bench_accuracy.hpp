@@ -11,7 +11,7 @@ namespace hulltrack::cli {
 struct AccuracyArgs {
   bool run = false;  // --accuracy
   bool quick = false, quiet = false;
-  std::string json, markdown, plot, device, solver = "force", data, motions, write_motions;
+  std::string json, markdown, plot, device, solver = "force", data, motions, only, write_motions;
   int scenes = 0;  // 0: the suite's default for quick or full
   PipelineFlags pipeline;
 };

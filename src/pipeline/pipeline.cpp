@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <ctime>
+#include <map>
 #include <optional>
 
 #include "hulltrack/dataset_reader.hpp"
@@ -232,9 +233,55 @@ std::string PipelineResult::acquisitionReport() const {
                        model->stature(),
                        acquisition_note.empty() ? std::string() : "; note: " + acquisition_note);
   const int last = frames.empty() ? first_frame : frames.back().index;
-  return fmt::format(
-      "no initialisation pose in frames {}..{}{}", first_frame, last,
-      acquisition_refusal.empty() ? std::string() : " (last refusal: " + acquisition_refusal + ")");
+  // The refusals as runs of frames with the same reason, the longest three in frame order:
+  // a T-pose held for a second and refused for one reason says more than the last frame's.
+  struct Run {
+    int first, last, frames;
+    const std::string* reason;
+  };
+  std::vector<Run> runs;
+  for (const PipelineFrame& f : frames) {
+    if (f.acquisition_refusal.empty()) continue;
+    if (!runs.empty() && *runs.back().reason == f.acquisition_refusal &&
+        runs.back().last + 1 >= f.index) {
+      runs.back().last = f.index;
+      ++runs.back().frames;
+    } else {
+      runs.push_back({f.index, f.index, 1, &f.acquisition_refusal});
+    }
+  }
+  if (runs.empty())
+    return fmt::format("no initialisation pose in frames {}..{}{}", first_frame, last,
+                       acquisition_refusal.empty() ? std::string()
+                                                   : " (last refusal: " + acquisition_refusal + ")");
+  std::stable_sort(runs.begin(), runs.end(),
+                   [](const Run& a, const Run& b) { return a.frames > b.frames; });
+  const std::size_t shown = std::min<std::size_t>(runs.size(), 3);
+  std::sort(runs.begin(), runs.begin() + std::ptrdiff_t(shown),
+            [](const Run& a, const Run& b) { return a.first < b.first; });
+  std::string why;
+  for (std::size_t i = 0; i < shown; ++i)
+    why += fmt::format("{}frame{} {}: {}", i ? "; " : "", runs[i].first == runs[i].last ? "" : "s",
+                       runs[i].first == runs[i].last
+                           ? std::to_string(runs[i].first)
+                           : fmt::format("{}-{}", runs[i].first, runs[i].last),
+                       *runs[i].reason);
+  if (runs.size() > shown) why += fmt::format("; and {} shorter runs", runs.size() - shown);
+  return fmt::format("no initialisation pose in frames {}..{} ({})", first_frame, last, why);
+}
+
+std::string PipelineResult::commonestRefusal() const {
+  std::map<std::string, int> count;
+  for (const PipelineFrame& f : frames)
+    if (!f.acquisition_refusal.empty()) ++count[f.acquisition_refusal];
+  const std::string* best = &acquisition_refusal;
+  int most = 0;
+  for (const auto& [reason, n] : count)
+    if (n > most) {
+      most = n;
+      best = &reason;
+    }
+  return *best;
 }
 
 JointTrack PipelineResult::jointTrack() const {
@@ -513,7 +560,7 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
         forwardKinematics(*result.model, frame.pose, body);
         frame.joints = body.jointCentre;
       } else {
-        result.acquisition_refusal = acquired.reason;
+        result.acquisition_refusal = frame.acquisition_refusal = acquired.reason;
       }
       frame.times.tracking_ms = msSince(acquisition_start);
       frame.times.total_ms += frame.times.tracking_ms;
