@@ -90,10 +90,11 @@ struct PipelineOptions {
   double acquisition_voxel_size = kOneInch;
   // The tracking sensor's image scale is kAutoImageScale: it classifies at the coarsest
   // resolution its voxels allow (chooseImageScale; on the bench rig s = 2 at two-inch and
-  // one-inch, 1 at half-inch). Built-in scene, mean joint error at auto against s = 1:
-  // two-inch perfect 2.10 / 2.14 cm, noise 4 + shadows 2.11 / 2.13, over utrecht4's room
-  // 2.22 / 2.19; one-inch 1.71 / 1.74, 1.70 / 1.74, 1.75 / 1.77; none lost. The sensor is
-  // 2.8-3.2 times as fast at s = 2 (bench_sensor, README).
+  // one-inch, 1 at half-inch). Within chooseImageScale's bounds a reduced pixel is still
+  // no wider than a voxel, so the hull keeps the voxels' own precision while the sensor
+  // classifies a quarter of the pixels; set sensor.image_scale = 1 for full resolution.
+  // The comparison with s = 1: docs/benchmarks.md, "Why the tracker's defaults are what
+  // they are".
   SensorOptions sensor = [] {
     SensorOptions s;
     s.image_scale = kAutoImageScale;
@@ -106,10 +107,10 @@ struct PipelineOptions {
   // needs only the voxels, the sensor nothing of the tracker). The poses are the same
   // either way; a frame's result arrives one frame later, and the frame callback sees a
   // copy of the sensor's output. Off: every frame is tracked before the next is sensed.
-  // On lavapipe, whose compute threads take both cores while a dispatch runs, it still
-  // gains: hulltrack bench --quick, on and off alternated, four pairs at two-inch 385-539
-  // against 249-420 fps, one-inch 240-285 against 188-253, half-inch (three pairs) 66-68
-  // against 57-60.
+  // On by default because the two stages share no data within a frame, so overlapping them
+  // costs nothing in accuracy; it pays even on a software Vulkan driver (lavapipe) whose
+  // compute threads take every core while a dispatch runs (the figures: docs/
+  // benchmarks.md, "Why the tracker's defaults are what they are").
   bool overlap_tracking = true;
 
   bool isValid(std::string* why) const;

@@ -42,8 +42,10 @@ struct TrackerOptions {
     PaperForceDynamics,
   };
   Solver solver = Solver::ForceDynamics;
-  // Iterations per frame (the paper's "several small adjustments"); stops earlier
-  // once no point of the body moved more than convergenceDistance (m) in an iteration.
+  // Iterations per frame (the paper's "several small adjustments"), in [1, 1000]; stops
+  // earlier once no point of the body moved more than convergenceDistance (m, >= 0) in an
+  // iteration, and flags kTrackNotConverged when the iterations ran out first. The cap
+  // bounds a frame's cost; the distance ends a frame whose steps no longer matter.
   int maxIterations = 10;
   double convergenceDistance = 2e-4;  // m
   // Voxels farther than maxAssociationDistance plus half a voxel from every segment
@@ -106,9 +108,14 @@ struct TrackerOptions {
   double stepGain = 1.4;
   double stepGainGrowth = 1.5;
   double maxStepGain = 3;
-  // Levenberg-Marquardt damping (GaussNewton only): relative to the Hessian diagonal.
+  // Levenberg-Marquardt damping (GaussNewton only): the Hessian diagonal is scaled by
+  // 1 + damping, >= 0, so that directions the residuals barely constrain take short steps
+  // instead of the undamped solve's overshoot.
   double damping = 1e-3;
-  // Velocity limits: the largest change from the previous frame's pose per frame.
+  // Velocity limits: the largest change from the pose the frame started in (the previous
+  // frame's), each > 0; a step beyond one is scaled back to it and flagged
+  // kTrackVelocityLimit. A body moves only so far in a frame, so a larger change is the
+  // springs pulling a segment onto data that is not its own.
   double maxTorsoTranslationPerFrame = 0.25;  // m
   double maxTorsoRotationPerFrame = 0.6;      // rad
   double maxJointRotationPerFrame = 1.2;      // rad, ball joints and hinges
@@ -207,12 +214,18 @@ struct AcquisitionOptions {
   // (then it is needed: without it such a body is refused). Where the feet clearly point
   // the other way the feet win and AcquisitionResult::note says so.
   std::optional<Eigen::Vector3d> facing;
-  // Plausible standing heights, m (floor to the top of the head); anything else is not
-  // an initialisation pose.
+  // Plausible standing heights, m (floor to the top of the head), 0 < minStature <
+  // maxStature; a frame whose hull stands outside them is refused, since it is not a
+  // person in the initialisation pose (a part of one, a crouch, or something else).
   double minStature = 1.2, maxStature = 2.2;
-  // Largest angle between an arm and the horizontal, and a leg and the vertical, rad.
+  // Largest angle between an arm and the horizontal, and a leg and the vertical, rad, in
+  // (0, pi/2); beyond either the frame is refused with what to change. The limbs are
+  // measured as straight parts sticking out of the trunk, which they are only near the
+  // T-pose.
   double maxArmElevation = 0.62, maxLegTilt = 0.45;
-  // The paper's rigid 25-DOF torso: a chest that cannot move on it (see body.hpp).
+  // The paper's rigid 25-DOF torso: a chest that cannot move on it (see body.hpp), for
+  // comparing with the paper; off (the default) the chest turns on the lower trunk, as a
+  // walker's shoulders do against the pelvis.
   bool rigidTorso = false;
   bool isValid(std::string* why) const;
 };

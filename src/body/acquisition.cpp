@@ -179,9 +179,10 @@ double bandArea(const Points& points, const Eigen::Vector3d& from, const Eigen::
 // every diameter), with Sheppard's correction. The smaller one because a hull only adds
 // volume: where the cameras see a limb nearly end-on (the arms of the initialisation
 // pose, pointing at the side cameras of a four-camera ring) its hull is a wide lozenge
-// in one direction across the limb, and the area says +30%. The narrow direction is
-// closer but not exact: on the standard scene the arms come out 15-20% thin (a
-// lozenge's spread is below its inscribed disc's), the legs 10% thick.
+// in one direction across the limb, and the area overstates the radius. The narrow
+// direction is closer but not exact: an arm's comes out thin (a lozenge's spread is below
+// its inscribed disc's), a leg's somewhat thick (docs/benchmarks.md, "Why the tracker's
+// defaults are what they are").
 double bandRadius(const Points& points, const Eigen::Vector3d& from, const Eigen::Vector3d& dir,
                   double t0, double t1, double vs) {
   const Eigen::Vector3d u = dir.unitOrthogonal(), v = dir.cross(u);
@@ -727,9 +728,8 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   // forearm's volume; the elbow splits the straight arm by proportion. Each shoulder is
   // placed at its own arm's axis sideways; height and depth are the mean of both arms',
   // whose positions the hull shifts in opposite directions (see the body frame above).
-  // Each arm keeps its own length (people's arms differ by a centimetre or two, and the
-  // standard scene's subject's by 2 cm, which the hull resolves); the radii, which the
-  // hull's lozenges bias, are the mean of both.
+  // Each arm keeps its own length (people's arms differ by a centimetre or two, which the
+  // hull resolves); the radii, which the hull's lozenges bias, are the mean of both.
   double upper_len[2] = {0, 0}, fore_len[2] = {0, 0}, r_upper = 0, r_fore = 0;
   Eigen::Vector3d shoulder_point[2], arm_dir[2];
   for (int s = 0; s < 2; ++s) {
@@ -810,10 +810,10 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   if (!(core_height > 0.1 * h)) return refuse("torso is implausibly short");
   const Eigen::Vector3d pelvis_local = 0.5 * (hip_point[0] + hip_point[1]);
   // The trunk's lean: the line through the torso band's section centres (verticalAxis),
-  // seen from the side. A person standing at ease leans by several degrees (the standard
-  // scene's by 7, backwards), and an upright slab around a leaning trunk is fitted by
-  // tilting the whole model, which carries the shoulders and neck 2-3 cm off the places
-  // measured for them. So the torso frame is the body frame turned about y by the lean:
+  // seen from the side. A person standing at ease leans by several degrees, and an upright
+  // slab around a leaning trunk is fitted by tilting the whole model, which carries the
+  // shoulders and neck off the places measured for them (docs/benchmarks.md, "End to
+  // end"). So the torso frame is the body frame turned about y by the lean:
   // its z runs along the trunk.
   const Axis trunk = verticalAxis(band);
   const double lean = std::atan(std::clamp(trunk.direction.x() / trunk.direction.z(), -0.35, 0.35));

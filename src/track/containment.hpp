@@ -10,9 +10,9 @@
 // nearest one.
 //
 // Arms only: legs pass each other at every step, where the nearest voxel of a shin
-// that has moved out of the hull is often the other leg's (on the standard scene, all
-// segments: 2.27 cm mean joint error at two-inch, against 2.12 with the arms only and
-// 2.23 without the term; a foot was pulled into the other leg for 5 frames).
+// that has moved out of the hull is often the other leg's, so the term would pull a
+// foot into the other leg (the run that showed it: docs/benchmarks.md, "Why the
+// tracker's defaults are what they are").
 #include <Eigen/Core>
 
 #include "hulltrack/body.hpp"
