@@ -55,6 +55,8 @@ constexpr double kLongestTrunk = 0.28;
 // lower are the hull's bridge between joined thighs.
 constexpr double kLowestShoulderTop = 0.80, kHighestShoulderTop = 0.93;
 constexpr double kLowestHip = 0.45, kHighestHip = 0.65;
+// The radii a measured limb or head is kept within, as multiples of the default model's.
+constexpr double kRadiusRange[2] = {0.6, 1.6};
 // defaultBodyModel()'s hips above the floor (shin radius, shin and thigh, Winter).
 constexpr double kDefaultHipHeight = 0.0286 + 0.246 + 0.245;
 
@@ -771,8 +773,14 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
 
     thigh_len += 0.5 * kThighFraction * length;
     shin_len += 0.5 * (1 - kThighFraction) * length;
-    r_thigh += 0.5 * bandRadius(leg[s], hip, a.direction, 0.25 * length, 0.42 * length, vs);
-    r_shin += 0.5 * bandRadius(leg[s], hip, a.direction, 0.65 * t_far, 0.85 * t_far, vs);
+    // From the layers that show the legs apart where the band has them: elsewhere the
+    // hull's bridge between joined legs and its ghosts beside them widen the section.
+    auto legRadius = [&](double t0, double t1) {
+      const double apart = bandRadius(leg_apart[s], hip, a.direction, t0, t1, vs);
+      return apart > 0 ? apart : bandRadius(leg[s], hip, a.direction, t0, t1, vs);
+    };
+    r_thigh += 0.5 * legRadius(0.25 * length, 0.42 * length);
+    r_shin += 0.5 * legRadius(0.65 * t_far, 0.85 * t_far);
     hip_point[s] = hip;
   }
   // Head: the voxels above the shoulders; its radius from its widest layers' area.
@@ -794,7 +802,20 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
     if (layer >= 0 && layer < 64) ++layer_count[layer];
   }
   const int widest = *std::max_element(layer_count.begin(), layer_count.end());
-  const double r_head = std::sqrt(widest * vs * vs / M_PI);
+  double r_head = std::sqrt(widest * vs * vs / M_PI);
+  // A hull is never thinner than the body, but where few cameras see a part, or a shadow or
+  // a ghost joins it, it is far fatter: each radius is kept within kRadiusRange of the
+  // default model's for this stature, beyond which no person's limbs go and a model that
+  // fat would be pulled by voxels that are not the limb's.
+  auto plausibleRadius = [&](double measured, Segment segment) {
+    const double d = seg[int(segment)].shape.radius;
+    return std::clamp(measured, kRadiusRange[0] * d, kRadiusRange[1] * d);
+  };
+  r_upper = plausibleRadius(r_upper, Segment::RightUpperArm);
+  r_fore = plausibleRadius(r_fore, Segment::RightForearm);
+  r_thigh = plausibleRadius(r_thigh, Segment::RightThigh);
+  r_shin = plausibleRadius(r_shin, Segment::RightShin);
+  r_head = plausibleRadius(r_head, Segment::Head);
 
   const double plausible_lo = 0.05 * h, plausible_hi = 0.4 * h;
   for (double len : {upper_len[0], upper_len[1], fore_len[0], fore_len[1], thigh_len, shin_len})
