@@ -9,6 +9,7 @@
 #include <functional>
 #include <sstream>
 
+#include "accuracy/faults.hpp"
 #include "hulltrack/error.hpp"
 #include "hulltrack/pipeline.hpp"
 #include "test_support.hpp"
@@ -155,6 +156,55 @@ TEST_F(PipelineQuickScene, AcquiresOnTheTPoseAndTracksEveryFrameWithinTheErrorBo
   EXPECT_LE(e.mean_m, kMeanBound);
   for (int j = 0; j < kTableOneJointCount; ++j)
     EXPECT_LE(e.joints[j].mean_m, kJointBound) << kJointNames[j];
+}
+
+// Injected faults (the accuracy suite's --faults): a blank frame holds the pose (no voxels);
+// a frame of noise, whose hull fills the volume, is refused as implausible and holds the pose
+// too, where without the test it pulls the model off the body; a stale camera carves a
+// thinner hull that is still tracked. Tracking goes on within the bounds after each.
+TEST_F(PipelineQuickScene, InjectedFaultsAreHeldOrTrackedAndTrackingGoesOn) {
+  const int blank = 8, noise = 16, stale = 24;
+  auto runFaulty = [&](double ratio) {
+    PipelineOptions options;
+    options.voxel_size = kTwoInch;
+    options.acquisition.facing = sceneFacing(*scene_);
+    options.tracker.implausibleVoxelRatio = ratio;
+    auto clean = makeSceneSource(*scene_);
+    auto source = accuracy::makeFaultySource(
+        *clean,
+        {{blank, accuracy::Fault::Blank},
+         {noise, accuracy::Fault::Noise},
+         {stale, accuracy::Fault::StaleCamera}},
+        4);
+    Pipeline pipeline(scene_->rig(), options, nullptr);
+    pipeline.learnBackground(*source);
+    return pipeline.run(*source);
+  };
+  const PipelineResult r = runFaulty(TrackerOptions{}.implausibleVoxelRatio);
+  ASSERT_TRUE(r.acquired()) << r.acquisitionReport();
+  ASSERT_EQ(int(r.frames.size()), scene_->frameCount());
+  EXPECT_EQ(r.frames[blank].voxels, 0);
+  EXPECT_TRUE(r.frames[blank].track.flags & kTrackNoVoxels);
+  EXPECT_GT(r.frames[noise].voxels, 10 * r.frames[noise - 1].voxels);
+  EXPECT_TRUE(r.frames[noise].track.flags & kTrackImplausibleHull);
+  EXPECT_FALSE(r.frames[stale].track.flags & kTrackImplausibleHull);
+  for (const int held : {blank, noise})
+    for (int j = 0; j < kJointCount; ++j)
+      EXPECT_EQ(r.frames[held].joints[j], r.frames[held - 1].joints[j]) << "frame " << held;
+  const Evaluation e = evaluateJoints(r.jointTrack(), sceneTruth(*scene_));
+  EXPECT_EQ(e.lost_frames, 0);
+  EXPECT_LE(e.mean_m, kMeanBound * 1.25);
+  // Without the test the noise frame's hull pulls the model away from the body.
+  const PipelineResult off = runFaulty(0);
+  const Evaluation e_off = evaluateJoints(off.jointTrack(), sceneTruth(*scene_));
+  auto frameMean = [](const Evaluation& ev, int index) {
+    for (std::size_t k = 0; k < ev.frame_index.size(); ++k)
+      if (ev.frame_index[k] == index) return ev.frame_mean_m[k];
+    return -1.0;
+  };
+  EXPECT_FALSE(off.frames[noise].track.flags & kTrackImplausibleHull);
+  EXPECT_GT(frameMean(e_off, noise), frameMean(e, noise) + 0.01);
+  EXPECT_GT(e_off.mean_m, e.mean_m);
 }
 
 // With the coverage weights at 0 (--no-coverage) no cell is checked, and the result says so.

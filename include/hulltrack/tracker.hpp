@@ -130,6 +130,15 @@ struct TrackerOptions {
   // Voxel buffers are sized for this many voxels up front; a larger frame grows them
   // once (the only allocation outside construction).
   int expectedVoxelCount = 60000;
+  // A hull that is not the body: a frame with more than implausibleVoxelRatio times, or
+  // fewer than its inverse, the median voxel count of the last frames tracked (a blank
+  // frame, a frame of noise, a camera's frame from another time, a light switched on) is
+  // not tracked: the pose is held and kTrackImplausibleHull set, because one such frame
+  // pulls the model off the body and the frames after it start from there. After
+  // maxImplausibleFrames of them in a row the count is taken as the body's again (the
+  // person did change, or a second one came in). 0 turns the test off; at least 1.5.
+  double implausibleVoxelRatio = 3.0;
+  int maxImplausibleFrames = 10;
 
   bool isValid(std::string* why) const;
   // The solver and weights ask for the silhouette coverage (it then runs once the tracker
@@ -153,6 +162,8 @@ enum TrackFlag : unsigned {
   kTrackNonFiniteVoxels = 1u << 8,       // voxels with a NaN or infinite coordinate, left out
   kTrackVoxelsTooSpread = 1u << 9,       // voxels over a box of more than 2^27 cells (or 4096
                                          // a side): the frame was not used
+  kTrackImplausibleHull = 1u << 10,      // the voxel count jumped (implausibleVoxelRatio):
+                                         // the frame was not used, the pose held
 };
 
 struct TrackSummary {

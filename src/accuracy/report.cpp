@@ -69,6 +69,11 @@ std::string formatAccuracyTable(const AccuracyReport& r) {
       r.quick ? " (quick)" : "", r.scenes.size(), r.solver, r.device, r.volume_min.x(),
       r.volume_max.x(), r.volume_min.y(), r.volume_max.y(), r.volume_min.z(), r.volume_max.z());
   if (!r.data_note.empty()) out += "note: " + r.data_note + "\n";
+  if (r.faults)
+    out += fmt::format(
+        "faults injected at motion frames {}, {} and {}: a blank frame, a frame of noise, "
+        "camera 0's frame from {} frames before\n",
+        kFaultFrames[0], kFaultFrames[1], kFaultFrames[2], kFaultLag);
   out +=
       fmt::format("{:>3} {:<14} {:>5} {:>9} {:>5} {:<9} {:>3} {:>4} {:>5} {:>6} {:>6} {:>7} {}\n",
                   "#", "motion", "head", "position", "tall", "imagery", "vox", "cams", "acq",
@@ -115,6 +120,7 @@ nlohmann::json accuracyJson(const AccuracyReport& r) {
   nlohmann::json j;
   j["hulltrack_accuracy"] = 1;
   j["quick"] = r.quick;
+  j["faults"] = r.faults;
   j["solver"] = r.solver;
   j["device"] = r.device;
   j["data_found"] = r.data_found;
@@ -147,6 +153,7 @@ nlohmann::json accuracyJson(const AccuracyReport& r) {
                             {"facing", {s.facing.x(), s.facing.y(), s.facing.z()}},
                             {"frames", s.frames},
                             {"staging_warnings", s.staging},
+                            {"faults", s.faults},
                             {"acquired", s.acquired},
                             {"acquisition_frame", s.acquisition_frame},
                             {"refusal", s.refusal},

@@ -9,6 +9,7 @@
 #include <map>
 #include <numeric>
 
+#include "accuracy/faults.hpp"
 #include "hulltrack/error.hpp"
 
 namespace hulltrack::accuracy {
@@ -90,7 +91,22 @@ SceneOutcome runScene(const SuiteMotion& motion, const SceneSpec& spec,
   p.volume_max = kVolumeMax;
   // No facing hint: a user gives none, so the acquisition must tell front from back itself.
   p.acquisition.facing.reset();
-  const std::unique_ptr<PipelineSource> source = makeSceneSource(scene);
+  std::unique_ptr<PipelineSource> source = makeSceneSource(scene);
+  std::unique_ptr<PipelineSource> clean;
+  if (options.faults) {
+    const int motion_start = int(std::lround(kSceneHoldSeconds * kSceneFps)) +
+                             int(std::lround(kSceneBlendSeconds * kSceneFps));
+    std::map<int, Fault> faults;
+    const Fault kinds[3] = {Fault::Blank, Fault::Noise, Fault::StaleCamera};
+    for (int k = 0; k < 3; ++k) {
+      const int frame = motion_start + kFaultFrames[k];
+      if (frame >= out.frames) continue;
+      faults[frame] = kinds[k];
+      out.faults.emplace_back(frame, faultName(kinds[k]));
+    }
+    clean = std::move(source);
+    source = makeFaultySource(*clean, std::move(faults), kFaultLag);
+  }
   Pipeline pipeline(rig, p, options.gpu);
   pipeline.learnBackground(*source);
   const PipelineResult r = pipeline.run(*source);
@@ -182,6 +198,7 @@ AccuracyReport runAccuracySuite(const AccuracyOptions& options) {
   };
   AccuracyReport report;
   report.quick = options.quick;
+  report.faults = options.faults;
   report.volume_min = kVolumeMin;
   report.volume_max = kVolumeMax;
   report.solver =

@@ -74,6 +74,10 @@ struct SceneSpec {
 // blend into the motion), the same for all so that scenes differ only in their factors; the
 // body stands on the floor and the noise seed follows the scene's index.
 inline constexpr double kSceneFps = 30, kSceneHoldSeconds = 0.5, kSceneBlendSeconds = 0.3;
+// With AccuracyOptions::faults: the motion frames (after the hold and blend) that get a
+// blank frame, a frame of noise and a stale camera 0, and how stale it is.
+inline constexpr int kFaultFrames[3] = {10, 20, 30};
+inline constexpr int kFaultLag = 10;
 
 struct SceneOutcome {
   SceneSpec spec;
@@ -81,6 +85,7 @@ struct SceneOutcome {
   int first_bvh_frame = 0, end_bvh_frame = -1;        // the motion's clip
   Eigen::Vector3d facing = Eigen::Vector3d::UnitX();  // the truth's, reported (no hint given)
   std::vector<std::string> staging;                   // stagingWarnings against the capture volume
+  std::vector<std::pair<int, std::string>> faults;    // frame and fault injected (--faults)
   int frames = 0;                                     // rendered
   bool acquired = false;
   int acquisition_frame = -1;
@@ -102,6 +107,9 @@ struct AccuracyOptions {
   std::vector<int> only;
   std::filesystem::path data;       // ../shared/data: mocap/ and utrecht4/; may be absent
   double clip_seconds = 2.0;        // of recorded motion after the T-pose hold and blend
+  // Inject faults into every scene (kFaultFrames): a blank frame, a frame of noise, camera
+  // 0's frame from kFaultLag frames before; the figures then say how tracking survives.
+  bool faults = false;
   PipelineOptions pipeline;         // solver and flags; voxel size, volume and facing per scene
   std::shared_ptr<GpuContext> gpu;  // null: the CPU twins
   // Called before each scene ("scene 3/12: crouch ...") and with notes (data absent).
@@ -120,6 +128,7 @@ Aggregate aggregate(const std::vector<const SceneOutcome*>& scenes);
 
 struct AccuracyReport {
   bool quick = false;
+  bool faults = false;      // AccuracyOptions::faults
   bool data_found = false;  // recorded motions and real backgrounds were used
   std::string data_note;    // what was missing, when not
   std::string solver;       // "lm" or "force"

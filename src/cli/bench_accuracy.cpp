@@ -40,6 +40,9 @@ CLI::Option* addAccuracyFlags(CLI::App& cmd, AccuracyArgs& acc) {
   only(cmd.add_option("--only", acc.only,
                       "--accuracy: only these scenes of the design (comma-separated numbers, "
                       "the table's # column), to rerun one"));
+  only(cmd.add_flag("--faults", acc.faults,
+                    "--accuracy: inject faults into every scene (a blank frame, a frame of noise, "
+                    "one camera's frame from another time) to measure how tracking survives them"));
   only(cmd.add_option("--data", acc.data,
                       "--accuracy: the shared data directory with mocap/ and utrecht4/ "
                       "(default $HULLTRACK_DATA, else ../shared/data)"));
@@ -53,6 +56,7 @@ void runAccuracyBench(const AccuracyArgs& a) {
   accuracy::AccuracyOptions options;
   options.quick = a.quick;
   options.scenes = a.scenes;
+  options.faults = a.faults;
   // The data: --data, else $HULLTRACK_DATA, else ../shared/data beside the project.
   if (!a.data.empty()) {
     options.data = a.data;

@@ -10,7 +10,7 @@ namespace hulltrack::cli {
 
 struct AccuracyArgs {
   bool run = false;  // --accuracy
-  bool quick = false, quiet = false;
+  bool quick = false, quiet = false, faults = false;
   std::string json, markdown, plot, device, solver = "force", data, motions, only, write_motions;
   int scenes = 0;  // 0: the suite's default for quick or full
   PipelineFlags pipeline;

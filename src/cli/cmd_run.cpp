@@ -70,7 +70,8 @@ constexpr std::pair<unsigned, const char*> kFlagNames[] = {
     {kTrackNonFiniteStep, "non_finite_step"},
     {kTrackBadVoxelSize, "bad_voxel_size"},
     {kTrackNonFiniteVoxels, "non_finite_voxels"},
-    {kTrackVoxelsTooSpread, "voxels_too_spread"}};
+    {kTrackVoxelsTooSpread, "voxels_too_spread"},
+    {kTrackImplausibleHull, "implausible_hull"}};
 
 std::string flagNames(unsigned flags) {
   std::string out;
@@ -83,7 +84,8 @@ std::string flagNames(unsigned flags) {
 // of normal tracking and are counted, not listed).
 constexpr unsigned kSuspectFlags = kTrackNoVoxels | kTrackSegmentWithoutVoxels |
                                    kTrackNonFiniteStep | kTrackBadVoxelSize |
-                                   kTrackNonFiniteVoxels | kTrackVoxelsTooSpread;
+                                   kTrackNonFiniteVoxels | kTrackVoxelsTooSpread |
+                                   kTrackImplausibleHull;
 
 nlohmann::json reportJson(const PipelineResult& r, const std::string& source, const RunArgs& a) {
   nlohmann::json j;

@@ -51,7 +51,7 @@ void restoreLimb(const BodyModel& model, int limb, const Pose& before, Pose* aft
 }  // namespace
 
 bool limitVelocity(const BodyModel& model, const Pose& frame_start, const TrackerOptions& options,
-                   Pose* pose) {
+                   Pose* pose, double frames) {
   PoseTangent dq = difference(model, frame_start, *pose);
   bool limited = false;
   auto clampNorm = [&](int offset, int count, double limit) {
@@ -61,11 +61,11 @@ bool limitVelocity(const BodyModel& model, const Pose& frame_start, const Tracke
       limited = true;
     }
   };
-  clampNorm(0, 3, options.maxTorsoTranslationPerFrame);
-  clampNorm(3, 3, options.maxTorsoRotationPerFrame);
+  clampNorm(0, 3, frames * options.maxTorsoTranslationPerFrame);
+  clampNorm(3, 3, frames * options.maxTorsoRotationPerFrame);
   for (int s = 1; s < kSegmentCount; ++s) {
     const SegmentDescription& d = model.segment(s);
-    clampNorm(d.dofOffset, d.dofCount, options.maxJointRotationPerFrame);
+    clampNorm(d.dofOffset, d.dofCount, frames * options.maxJointRotationPerFrame);
   }
   if (limited) {
     *pose = integrate(model, frame_start, dq);

@@ -7,9 +7,10 @@
 namespace hulltrack::detail {
 
 // Pulls `pose` back towards `frame_start` so that no DOF group changed more than the
-// per-frame velocity limits allow. Returns true when it had to.
+// per-frame velocity limits allow over `frames` frames (more than 1 when the frames before
+// were not tracked, so the body moved for that long). Returns true when it had to.
 bool limitVelocity(const BodyModel& model, const Pose& frame_start, const TrackerOptions& options,
-                   Pose* pose);
+                   Pose* pose, double frames = 1);
 
 // Largest surface overlap (m) of the guarded segment pairs, for `data` (after FK).
 double selfPenetration(const BodyModel& model, const BodyData& data);

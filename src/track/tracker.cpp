@@ -54,6 +54,9 @@ bool TrackerOptions::isValid(std::string* why) const {
   if (!(coverageMinCell >= 0 && coverageMinCell < 1))
     return fail("coverageMinCell must be in [0, 1) m");
   if (expectedVoxelCount < 1) return fail("expectedVoxelCount must be positive");
+  if (!(implausibleVoxelRatio == 0 || (implausibleVoxelRatio >= 1.5 && implausibleVoxelRatio < 1e6)))
+    return fail("implausibleVoxelRatio must be 0 (off) or at least 1.5");
+  if (maxImplausibleFrames < 1) return fail("maxImplausibleFrames must be at least 1");
   return true;
 }
 
@@ -86,6 +89,37 @@ struct Tracker::Impl {
   detail::CoverageTerm coverage;
   std::array<double, kSegmentCount> cover_weight{};  // per segment; the trunk and head none
   std::vector<Eigen::Vector3f> finite;               // a frame's finite voxels, where some are not
+  // The voxel counts of the last frames tracked (the implausible-hull test), oldest first,
+  // and how many frames in a row the test has refused.
+  std::vector<int> recent_counts;
+  int implausible_run = 0;
+  // Frames since the last one tracked (no voxels, an implausible hull), at most 4: the body
+  // moved for that long, so the next frame's velocity limits allow that much more.
+  int untracked_frames = 0;
+  // The torso's translation over the last frame tracked after another tracked one (m per
+  // frame): after untracked frames the torso starts that much further per frame missed,
+  // so that a body in fast motion (a jump) is not left behind by the gap.
+  Eigen::Vector3d torso_velocity = Eigen::Vector3d::Zero();
+  // True when `count` voxels are not the body by the counts before (and then the frame is
+  // refused); records the count of a frame that is tracked.
+  bool implausibleHull(int count) {
+    constexpr std::size_t kHistory = 15;
+    const double ratio = options.implausibleVoxelRatio;
+    if (ratio > 0 && recent_counts.size() >= 3 && implausible_run < options.maxImplausibleFrames) {
+      std::vector<int> sorted = recent_counts;
+      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+      const double median = sorted[sorted.size() / 2];
+      if (count > ratio * median || count * ratio < median) {
+        ++implausible_run;
+        return true;
+      }
+    }
+    if (implausible_run > 0) recent_counts.clear();  // the body changed: a new reference
+    implausible_run = 0;
+    recent_counts.push_back(count);
+    if (recent_counts.size() > kHistory) recent_counts.erase(recent_counts.begin());
+    return false;
+  }
 };
 
 Tracker::Tracker(const BodyModel& model, const Pose& initial, const TrackerOptions& options) {
@@ -111,6 +145,9 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
   const TrackerOptions& opt = s.options;
   TrackSummary summary;
   summary.voxelsInput = int(voxels.size());
+  // Counted as untracked until the frame is (the early returns below leave it so).
+  const int untracked_before = s.untracked_frames;
+  s.untracked_frames = std::min(s.untracked_frames + 1, 4);
   if (voxels.empty()) {
     summary.flags |= kTrackNoVoxels;
     return summary;
@@ -129,6 +166,10 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
       return summary;
     }
   }
+  if (s.implausibleHull(int(input.size()))) {
+    summary.flags |= kTrackImplausibleHull;
+    return summary;
+  }
   summary.surfaceVoxels = s.frame.prepare(input, voxel_size);
   if (summary.surfaceVoxels < 0) {
     summary.surfaceVoxels = 0;
@@ -141,6 +182,8 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
   const bool priors = opt.solver != Solver::PaperForceDynamics;
   const bool cover = opt.usesSilhouetteCoverage() && !s.coverage.empty();
   if (cover) s.coverage.prepare(s.frame, opt.coverageMinCell);
+  const Eigen::Vector3d last_position = s.pose.torsoPosition;
+  if (untracked_before > 0) s.pose.torsoPosition += untracked_before * s.torso_velocity;
   const Pose frame_start = s.pose;
   // Where a hidden arm segment is held (hiddenSegmentFraction): the frame's start,
   // relative to its parent, with a forearm's elbow a step towards the rest angle.
@@ -247,7 +290,7 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
     }
     Pose next = integrate(s.model, base, dq);
     if (clampToLimits(s.model, &next)) summary.flags |= kTrackJointLimit;
-    if (detail::limitVelocity(s.model, frame_start, opt, &next))
+    if (detail::limitVelocity(s.model, frame_start, opt, &next, 1.0 + untracked_before))
       summary.flags |= kTrackVelocityLimit;
     if (opt.selfCollision &&
         detail::preventSelfCollision(s.model, base, opt, &next, s.before_data, s.scratch))
@@ -271,6 +314,9 @@ TrackSummary Tracker::track(const std::vector<Eigen::Vector3f>& voxels, double v
     if (s.sums[seg].count == 0) summary.flags |= kTrackSegmentWithoutVoxels;
   }
   summary.residual = pulling > 0 ? std::sqrt(squared / pulling) : 0.0;
+  s.torso_velocity = untracked_before == 0 ? Eigen::Vector3d(s.pose.torsoPosition - last_position)
+                                           : Eigen::Vector3d::Zero();
+  s.untracked_frames = 0;
   return summary;
 }
 
