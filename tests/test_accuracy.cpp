@@ -127,7 +127,7 @@ TEST(Accuracy, TinySuiteAgreesWithAnIndependentEvaluation) {
   synth.stature = s["stature_m"].get<double>();
   synth.yaw = s["yaw_deg"].get<double>() * M_PI / 180;
   synth.offset =
-      Eigen::Vector2d(s["position_m"][0].get<double>(), s["position_m"][1].get<double>());
+      Eigen::Vector2d(s["position_used_m"][0].get<double>(), s["position_used_m"][1].get<double>());
   synth.render.seed = s["seed"].get<std::uint64_t>();
   if (s["imagery"] == "realistic") {
     synth.render.noise_sigma = 4;

@@ -207,6 +207,23 @@ TEST_F(PipelineQuickScene, InjectedFaultsAreHeldOrTrackedAndTrackingGoesOn) {
   EXPECT_GT(e_off.mean_m, e.mean_m);
 }
 
+// A body cut by the capture volume is refused, and the refusal says where the hull meets the
+// volume's edge: here a volume whose top is at chest height.
+TEST_F(PipelineQuickScene, RefusalSaysWhereTheHullMeetsTheVolumesEdge) {
+  PipelineOptions options;
+  options.voxel_size = kTwoInch;
+  options.volume_max.z() = 1.2;
+  options.end_frame = 2;
+  Pipeline pipeline(scene_->rig(), options, nullptr);
+  auto source = makeSceneSource(*scene_);
+  pipeline.learnBackground(*source);
+  const PipelineResult r = pipeline.run(*source);
+  ASSERT_FALSE(r.acquired());
+  EXPECT_NE(r.acquisitionReport().find("reaches the capture volume's top at z = 1.20 m"),
+            std::string::npos)
+      << r.acquisitionReport();
+}
+
 // With the coverage weights at 0 (--no-coverage) no cell is checked, and the result says so.
 TEST_F(PipelineQuickScene, CoverageOffChecksNoCell) {
   PipelineOptions options;

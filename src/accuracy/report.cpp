@@ -24,8 +24,13 @@ double worstFrame(const Evaluation& e) {
 // short.
 std::string note(const SceneOutcome& s) {
   if (!s.error.empty()) return "error: " + s.error;
-  if (!s.acquired) return "refused: " + s.refusal;
-  if (s.staging.empty()) return "";
+  const std::string moved =
+      s.position_used == s.spec.position
+          ? std::string()
+          : fmt::format("staged at {:g},{:g} to stay in the volume", s.position_used.x() + 0.0,
+                        s.position_used.y() + 0.0);
+  if (!s.acquired) return (moved.empty() ? "" : moved + "; ") + "refused: " + s.refusal;
+  if (s.staging.empty()) return moved;
   bool volume = false;
   int views = 0;
   for (const std::string& w : s.staging) {
@@ -35,7 +40,8 @@ std::string note(const SceneOutcome& s) {
       ++views;
     }
   }
-  std::string out = volume ? "leaves the volume" : "";
+  std::string out = moved.empty() ? "" : moved;
+  if (volume) out += (out.empty() ? "" : "; ") + std::string("leaves the volume");
   if (views > 0)
     out += fmt::format("{}leaves {} camera view{}", out.empty() ? "" : "; ", views,
                        views > 1 ? "s" : "");
@@ -153,6 +159,7 @@ nlohmann::json accuracyJson(const AccuracyReport& r) {
                             {"facing", {s.facing.x(), s.facing.y(), s.facing.z()}},
                             {"frames", s.frames},
                             {"staging_warnings", s.staging},
+                            {"position_used_m", {s.position_used.x(), s.position_used.y()}},
                             {"faults", s.faults},
                             {"acquired", s.acquired},
                             {"acquisition_frame", s.acquisition_frame},

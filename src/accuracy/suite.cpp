@@ -68,7 +68,6 @@ SceneOutcome runScene(const SuiteMotion& motion, const SceneSpec& spec,
   yaw = std::remainder(yaw, 2 * M_PI);
   synth.yaw = yaw;
   out.yaw_deg = yaw * 180 / M_PI;
-  synth.offset = spec.position;
   const Rig rig = makeBenchRig(spec.cameras);
   if (spec.realistic) {
     synth.render.noise_sigma = 4;
@@ -80,9 +79,24 @@ SceneOutcome runScene(const SuiteMotion& motion, const SceneSpec& spec,
             (background_root / fmt::format("cam{}", c % 4 + 1) / "background.avi").string());
   }
   synth.render.seed = 1 + static_cast<std::uint64_t>(spec.index);
-  const SyntheticScene scene(motion.bvh, motion.roles, rig, synth);
+  // The position is the spec's unless the body would then leave the capture volume and
+  // half of it, or the focus, keeps it inside (a walk's T-pose stands half its path from
+  // the middle): so that a scene is a capture a user could make where one can be made.
+  auto leaves = [](const std::vector<std::string>& warnings) {
+    return std::any_of(warnings.begin(), warnings.end(), [](const std::string& w) {
+      return w.find("leaves the capture volume") != std::string::npos;
+    });
+  };
+  std::unique_ptr<SyntheticScene> staged;
+  for (const double share : {1.0, 0.5, 0.0, 1.0}) {
+    synth.offset = share * spec.position;
+    staged = std::make_unique<SyntheticScene>(motion.bvh, motion.roles, rig, synth);
+    out.staging = stagingWarnings(*staged, kVolumeMin, kVolumeMax);
+    if (!leaves(out.staging)) break;  // else the last try, the spec's position, stands
+  }
+  out.position_used = synth.offset;
+  const SyntheticScene& scene = *staged;
   out.frames = scene.frameCount();
-  out.staging = stagingWarnings(scene, kVolumeMin, kVolumeMax);
   out.facing = sceneFacing(scene);
 
   PipelineOptions p = options.pipeline;

@@ -63,7 +63,8 @@ struct SceneSpec {
   int index = 0;
   std::string motion;                                  // SuiteMotion::name
   double heading_deg = 0;                              // facing in the initialisation pose
-  Eigen::Vector2d position = Eigen::Vector2d::Zero();  // m from the rig's focus
+  // m from the rig's focus; nearer it where the body would leave the capture volume
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();
   double stature_m = 0;
   bool realistic = false;
   double voxel_size = kTwoInch;
@@ -85,6 +86,9 @@ struct SceneOutcome {
   int first_bvh_frame = 0, end_bvh_frame = -1;        // the motion's clip
   Eigen::Vector3d facing = Eigen::Vector3d::UnitX();  // the truth's, reported (no hint given)
   std::vector<std::string> staging;                   // stagingWarnings against the capture volume
+  // Where the motion was staged: the spec's position, or nearer the focus where the body
+  // would otherwise leave the capture volume (runScene).
+  Eigen::Vector2d position_used = Eigen::Vector2d::Zero();
   std::vector<std::pair<int, std::string>> faults;    // frame and fault injected (--faults)
   int frames = 0;                                     // rendered
   bool acquired = false;

@@ -104,6 +104,25 @@ class MemorySource final : public PipelineSource {
   double fps_;
 };
 
+// Where a refused hull touches a side or the top of the capture volume [lo, hi] (a voxel
+// centre within one voxel of it): "" when it does not, else what to tell the person, since
+// a body cut by the volume's edge is refused for the part that is missing.
+std::string volumeEdgeNote(const std::vector<Eigen::Vector3f>& voxels, double voxel_size,
+                           const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  static const char* kAxis[3] = {"x", "y", "z"};
+  for (const Eigen::Vector3f& v : voxels)
+    for (int a = 0; a < 3; ++a) {
+      const double c = v[a];
+      const bool at_lo = a < 2 && c - lo[a] < voxel_size, at_hi = hi[a] - c < voxel_size;
+      if (at_lo || at_hi)
+        return fmt::format(
+            "; the hull reaches the capture volume's {} at {} = {:.2f} m: the body may reach "
+            "beyond it (stand nearer the middle)",
+            a == 2 ? "top" : "side", kAxis[a], at_lo ? lo[a] : hi[a]);
+    }
+  return "";
+}
+
 bool finite(const std::array<Eigen::Vector3d, kJointCount>& joints) {
   for (const Eigen::Vector3d& j : joints)
     if (!j.allFinite()) return false;
@@ -560,7 +579,10 @@ PipelineResult Pipeline::run(PipelineSource& source, const PipelineCallbacks& ca
         forwardKinematics(*result.model, frame.pose, body);
         frame.joints = body.jointCentre;
       } else {
-        result.acquisition_refusal = frame.acquisition_refusal = acquired.reason;
+        result.acquisition_refusal = frame.acquisition_refusal =
+            acquired.reason + volumeEdgeNote(acquisition_voxels->positions,
+                                             impl_->acquisition_voxel_size, o.volume_min,
+                                             o.volume_max);
       }
       frame.times.tracking_ms = msSince(acquisition_start);
       frame.times.total_ms += frame.times.tracking_ms;
