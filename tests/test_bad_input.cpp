@@ -143,13 +143,21 @@ TEST(BadInput, RunAndSynthNeverMixOldOutputsWithNew) {
   const fs::path out = dir / "run";
   ASSERT_EQ(test::runCli("run --quick --quiet --out " + q(out), &log), 0) << log;
   ASSERT_TRUE(fs::exists(out / "motion.bvh"));
+  // An eval of that run writes eval/ beside its joints, its own output directory: --force
+  // counts it as hulltrack's, and replaces it with the rest (it scored the old run).
+  ASSERT_EQ(test::runCli("eval " + q(out / "joints.json") + " --truth " + q(out / "truth.json") +
+                             " --no-plots",
+                         &log),
+            0)
+      << log;
+  ASSERT_TRUE(fs::exists(out / "eval" / "eval.json"));
   // Frames 10-12 are the walk, after the T-pose and the blend: no initialisation pose.
   const std::string run =
       "run --quick --quiet --cpu --frames 10:13 " + q(manifest) + " --out " + q(out);
   expectRefused(run, "--out " + out.string());
   EXPECT_TRUE(fs::exists(out / "motion.bvh"));  // refused before anything was touched
   EXPECT_EQ(test::runCli(run + " --force", &log), 2) << log;
-  for (const char* stale : {"motion.bvh", "eval.json", "truth.json"})
+  for (const char* stale : {"motion.bvh", "eval.json", "truth.json", "eval"})
     EXPECT_FALSE(fs::exists(out / stale)) << stale;
   EXPECT_TRUE(fs::exists(out / "joints.json"));
   // --force never deletes what hulltrack did not write.

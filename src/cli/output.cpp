@@ -53,7 +53,9 @@ std::vector<std::string> listTree(const fs::path& dir) {
 }
 
 // The first entry of `dir` that its .hulltrack-outputs does not list, "" when there is none;
-// the list itself missing or unreadable: its name.
+// the list itself missing or unreadable: its name. A directory it does not list that is
+// another command's output directory, all of it hulltrack's by its own list (eval beside a
+// run's joints), is hulltrack's too.
 std::string firstForeignEntry(const fs::path& dir) {
   std::ifstream in(dir / kListName);
   nlohmann::json list = nlohmann::json::parse(in, nullptr, false);
@@ -62,8 +64,17 @@ std::string firstForeignEntry(const fs::path& dir) {
   std::set<std::string> ours;
   for (const auto& f : list["files"])
     if (f.is_string()) ours.insert(f.get<std::string>());
-  for (const std::string& rel : listTree(dir))
-    if (rel != kListName && !ours.count(rel)) return "'" + rel + "'";
+  std::string owned;  // the last unlisted directory found to be hulltrack's, "" for none
+  for (const std::string& rel : listTree(dir)) {
+    if (rel == kListName || ours.count(rel)) continue;
+    if (!owned.empty() && rel.compare(0, owned.size(), owned) == 0) continue;
+    if (rel.back() == '/' && fs::exists(dir / rel / kListName) &&
+        firstForeignEntry(dir / rel).empty()) {
+      owned = rel;
+      continue;
+    }
+    return "'" + rel + "'";
+  }
   return "";
 }
 
