@@ -52,6 +52,18 @@ CLI::Option* addAccuracyFlags(CLI::App& cmd, AccuracyArgs& acc) {
   return accuracy;
 }
 
+namespace {
+// The non-empty items of a comma-separated list.
+std::vector<std::string> commaItems(const std::string& list) {
+  std::vector<std::string> out;
+  std::stringstream items(list);
+  std::string item;
+  while (std::getline(items, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+}  // namespace
+
 void runAccuracyBench(const AccuracyArgs& a) {
   accuracy::AccuracyOptions options;
   options.quick = a.quick;
@@ -67,28 +79,18 @@ void runAccuracyBench(const AccuracyArgs& a) {
   } else {
     options.data = "../shared/data";
   }
-  if (!a.motions.empty()) {
-    std::stringstream items(a.motions);
-    std::string item;
-    while (std::getline(items, item, ','))
-      if (!item.empty()) options.motions.push_back(item);
-  }
-  if (!a.only.empty()) {
-    std::stringstream items(a.only);
-    std::string item;
-    while (std::getline(items, item, ',')) {
-      if (item.empty()) continue;
-      std::size_t used = 0;
-      int n = -1;
-      try {
-        n = std::stoi(item, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != item.size() || n < 0)
-        throw Error("--only '" + a.only + "': '" + item + "' is not a scene number");
-      options.only.push_back(n);
+  options.motions = commaItems(a.motions);
+  for (const std::string& item : commaItems(a.only)) {
+    std::size_t used = 0;
+    int n = -1;
+    try {
+      n = std::stoi(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
     }
+    if (used != item.size() || n < 0)
+      throw Error("--only '" + a.only + "': '" + item + "' is not a scene number");
+    options.only.push_back(n);
   }
   options.pipeline.tracker.solver = parseSolver(a.solver);
   applyPipelineFlags(a.pipeline, options.pipeline);
