@@ -444,7 +444,7 @@ AcquisitionResult acquireBody(const std::vector<Eigen::Vector3f>& voxels, double
   if (!findArmSpan(body, legs_xy, floor_z, h, &lateral, arm_out))
     return refuse(
         "arms are not extended to the sides (one side shows no arm): raise both arms out to "
-        "the sides, at shoulder height");
+        "the sides, at shoulder height, standing where every camera sees both hands");
   if (arm_out[0].head<2>().normalized().dot(-arm_out[1].head<2>().normalized()) < std::cos(0.8))
     return refuse(
         "arms are not extended to the sides (they do not point away from each other): stretch "
