@@ -367,6 +367,10 @@ TEST(BvhFiles, BadFilesAreRefusedWithTheLine) {
   expectError(parseError(good.substr(0, last_row + 40)),
               fmt::format("user.bvh:{}: motion row has", rows_end));
   expectError(parseError(good.substr(0, last_row + 40)), "(is the file cut short?)");
+  // A frame count far beyond the rows the file holds: refused at the first missing row,
+  // without allocating for the claim (10^8 rows of this skeleton would be tens of GB).
+  const std::string claimed = replaced("Frames: 40", "Frames: 99999999");
+  expectError(parseError(claimed), "missing motion row 41 of 99999999 (file ends early)");
   // A channel count that does not match its names, a channel nobody knows.
   const std::string hips_channels =
       "CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation";

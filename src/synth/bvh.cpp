@@ -3,6 +3,7 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -504,7 +505,13 @@ Bvh parseBvh(std::istream& in, const std::string& source, double scale, BvhUp up
   if (!(bvh.frame_time > 0)) lex.fail(time_line.line, "Frame Time must be positive");
 
   const int frame_count = static_cast<int>(frames);
-  bvh.motion.resize(frame_count, bvh.channel_count);
+  // Sized by the rows the file holds, never by its claim alone: a 'Frames: 100000000' over
+  // a few rows fails at the first missing row below without allocating for the rest.
+  const auto rows_left = std::count_if(lines.begin() + std::ptrdiff_t(next), lines.end(),
+                                       [](const Token& t) {
+                                         return t.text.find_first_not_of(" \t") != std::string::npos;
+                                       });
+  bvh.motion.resize(std::min<Eigen::Index>(frame_count, rows_left), bvh.channel_count);
   for (int f = 0; f < frame_count; ++f) {
     const Token& row =
         nextLine(fmt::format("motion row {} of {} (file ends early)", f + 1, frame_count).c_str());
