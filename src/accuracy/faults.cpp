@@ -1,7 +1,7 @@
 // A frame source that injects faults into another's frames (faults.hpp).
 #include "accuracy/faults.hpp"
 
-#include <deque>
+#include <vector>
 #include <opencv2/core.hpp>
 
 namespace hulltrack::accuracy {
@@ -20,7 +20,7 @@ namespace {
 class FaultySource final : public PipelineSource {
  public:
   FaultySource(PipelineSource& inner, std::map<int, Fault> faults, int lag)
-      : inner_(inner), faults_(std::move(faults)), lag_(lag), rng_(0x5eed) {}
+      : inner_(inner), faults_(std::move(faults)), history_(std::size_t(lag) + 1), rng_(0x5eed) {}
   const Rig& rig() const override { return inner_.rig(); }
   int frameCount() const override { return inner_.frameCount(); }
   double fps() const override { return inner_.fps(); }
@@ -32,10 +32,11 @@ class FaultySource final : public PipelineSource {
   }
   bool read(int index, std::vector<cv::Mat>& frames, std::vector<std::string>& missing) override {
     if (!inner_.read(index, frames, missing)) return false;
-    // Camera 0's recent frames, for the stale-camera fault.
+    // Camera 0's last lag + 1 frames, for the stale-camera fault: a ring whose images are
+    // reused (copyTo allocates only the first time), `read_` of them written.
     if (!frames.empty() && !frames[0].empty()) {
-      history_.push_back(frames[0].clone());
-      if (int(history_.size()) > lag_ + 1) history_.pop_front();
+      frames[0].copyTo(history_[read_ % history_.size()]);
+      ++read_;
     }
     const auto it = faults_.find(index);
     if (it == faults_.end()) return true;
@@ -50,8 +51,9 @@ class FaultySource final : public PipelineSource {
           if (!f.empty()) rng_.fill(f, cv::RNG::UNIFORM, 0, 256);
         break;
       case Fault::StaleCamera:
-        if (!frames.empty() && !frames[0].empty() && !history_.empty())
-          history_.front().copyTo(frames[0]);
+        // The oldest frame kept: lag frames before this one, or the first when fewer.
+        if (!frames.empty() && !frames[0].empty() && read_ > 0)
+          history_[read_ > history_.size() ? read_ % history_.size() : 0].copyTo(frames[0]);
         break;
     }
     return true;
@@ -60,10 +62,10 @@ class FaultySource final : public PipelineSource {
  private:
   PipelineSource& inner_;
   std::map<int, Fault> faults_;
-  int lag_;
+  std::vector<cv::Mat> history_;  // camera 0's last lag + 1 frames, a ring
+  std::size_t read_ = 0;          // frames written into history_
   cv::RNG rng_;
   std::vector<cv::Mat> blank_;
-  std::deque<cv::Mat> history_;
 };
 
 }  // namespace

@@ -88,12 +88,21 @@ SceneOutcome runScene(const SuiteMotion& motion, const SceneSpec& spec,
     });
   };
   std::unique_ptr<SyntheticScene> staged;
-  for (const double share : {1.0, 0.5, 0.0, 1.0}) {
-    synth.offset = share * spec.position;
-    staged = std::make_unique<SyntheticScene>(motion.bvh, motion.roles, rig, synth);
-    out.staging = stagingWarnings(*staged, kVolumeMin, kVolumeMax);
-    if (!leaves(out.staging)) break;  // else the last try, the spec's position, stands
+  std::vector<std::string> staged_warnings;
+  for (const double share : {1.0, 0.5, 0.0}) {
+    SynthOptions tried = synth;
+    tried.offset = share * spec.position;
+    auto scene = std::make_unique<SyntheticScene>(motion.bvh, motion.roles, rig, tried);
+    std::vector<std::string> warnings = stagingWarnings(*scene, kVolumeMin, kVolumeMax);
+    const bool inside = !leaves(warnings);
+    if (!staged || inside) {  // the spec's position stands unless a nearer one is inside
+      staged = std::move(scene);
+      staged_warnings = std::move(warnings);
+      synth.offset = tried.offset;
+    }
+    if (inside) break;
   }
+  out.staging = std::move(staged_warnings);
   out.position_used = synth.offset;
   const SyntheticScene& scene = *staged;
   out.frames = scene.frameCount();

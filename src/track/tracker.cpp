@@ -89,9 +89,12 @@ struct Tracker::Impl {
   detail::CoverageTerm coverage;
   std::array<double, kSegmentCount> cover_weight{};  // per segment; the trunk and head none
   std::vector<Eigen::Vector3f> finite;               // a frame's finite voxels, where some are not
-  // The voxel counts of the last frames tracked (the implausible-hull test), oldest first,
-  // and how many frames in a row the test has refused.
-  std::vector<int> recent_counts;
+  // The voxel counts of the last frames tracked (the implausible-hull test): a ring of the
+  // last kCountHistory, `counts_seen` of them filled (the oldest overwritten first), and how
+  // many frames in a row the test has refused. Fixed storage: the test runs every frame.
+  static constexpr int kCountHistory = 15;
+  std::array<int, kCountHistory> recent_counts{};
+  int counts_seen = 0;
   int implausible_run = 0;
   // Frames since the last one tracked (no voxels, an implausible hull), at most 4: the body
   // moved for that long, so the next frame's velocity limits allow that much more.
@@ -103,21 +106,22 @@ struct Tracker::Impl {
   // True when `count` voxels are not the body by the counts before (and then the frame is
   // refused); records the count of a frame that is tracked.
   bool implausibleHull(int count) {
-    constexpr std::size_t kHistory = 15;
     const double ratio = options.implausibleVoxelRatio;
-    if (ratio > 0 && recent_counts.size() >= 3 && implausible_run < options.maxImplausibleFrames) {
-      std::vector<int> sorted = recent_counts;
-      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-      const double median = sorted[sorted.size() / 2];
+    const int filled = std::min(counts_seen, kCountHistory);
+    if (ratio > 0 && filled >= 3 && implausible_run < options.maxImplausibleFrames) {
+      std::array<int, kCountHistory> sorted = recent_counts;
+      std::nth_element(sorted.begin(), sorted.begin() + filled / 2, sorted.begin() + filled);
+      const double median = sorted[filled / 2];
       if (count > ratio * median || count * ratio < median) {
         ++implausible_run;
         return true;
       }
     }
-    if (implausible_run > 0) recent_counts.clear();  // the body changed: a new reference
+    if (implausible_run > 0) counts_seen = 0;  // the body changed: a new reference
     implausible_run = 0;
-    recent_counts.push_back(count);
-    if (recent_counts.size() > kHistory) recent_counts.erase(recent_counts.begin());
+    recent_counts[counts_seen % kCountHistory] = count;
+    ++counts_seen;
+    if (counts_seen == 2 * kCountHistory) counts_seen = kCountHistory;  // stays in range
     return false;
   }
 };
