@@ -10,11 +10,11 @@
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
-#include <opencv2/core/eigen.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include "core/rig_writer.hpp"
 #include "hulltrack/camera.hpp"
 #include "hulltrack/error.hpp"
 #include "hulltrack/evaluation.hpp"
@@ -84,9 +84,7 @@ TEST(BadInput, PercentInAPathIsNeverAFormat) {
   j["cameras"][1]["video"] = "cam2/%s.png";
   writeJson(j, dir / "ds" / "percent.json");
   expectRefused("hull --cpu " + q(dir / "ds" / "percent.json") + " --out " + q(dir / "h1"),
-                "cameras[1].video");
-  expectRefused("hull --cpu " + q(dir / "ds" / "percent.json") + " --out " + q(dir / "h1"),
-                "cam2/%s.png");
+                {"cameras[1].video", "cam2/%s.png"});
   // A valid dataset in directories with '%' in their names works.
   for (const char* name : {"take%s", "take_100%done", "%n%n%n%n"}) {
     fs::create_directories(dir / name);
@@ -276,10 +274,10 @@ TEST(BadInput, EvalRefusesJointFilesThatAreNotWhatTheyClaim) {
 
 // Expects `args` refused, naming `named`, with our message as the first line (no library's
 // lines before it) and no number of the type's limits (DBL_MAX printed as 309 digits).
-void expectRefusedPlainly(const std::string& args, const std::string& named) {
+void expectRefusedPlainly(const std::string& args, std::initializer_list<std::string> named) {
   std::string log;
   EXPECT_EQ(test::runCli(args, &log), 1) << args << "\n" << log;
-  EXPECT_NE(log.find(named), std::string::npos) << args << "\n" << log;
+  for (const std::string& n : named) EXPECT_NE(log.find(n), std::string::npos) << args << "\n" << log;
   EXPECT_EQ(log.find("179769313486"), std::string::npos) << args << "\n" << log;
   EXPECT_EQ(log.find("Options:"), std::string::npos) << args << "\n" << log;  // internals
   const std::string first = log.substr(0, log.find('\n'));
@@ -288,15 +286,18 @@ void expectRefusedPlainly(const std::string& args, const std::string& named) {
       << args << "\n"
       << log;
 }
+void expectRefusedPlainly(const std::string& args, const std::string& named) {
+  expectRefusedPlainly(args, {named});
+}
 
 TEST(BadInput, FlagsAndCommandsAreNamedAsWritten) {
   // An unknown or abbreviated flag is named (it was "dataset: File does not exist").
-  expectRefusedPlainly("run --vox two-inch", "--vox is not an option of hulltrack run");
-  expectRefusedPlainly("run --vox two-inch", "did you mean --voxel");
+  expectRefusedPlainly("run --vox two-inch",
+                       {"--vox is not an option of hulltrack run", "did you mean --voxel"});
   expectRefusedPlainly("hull --frmae 3 x.json --out y", "--frmae");
   // An unknown command is named, with the list (it was "A subcommand is required").
-  expectRefusedPlainly("frobnicate", "'frobnicate' is not a command of hulltrack");
-  expectRefusedPlainly("frobnicate", "silhouettes, hull, synth, eval, calibrate, run, bench");
+  expectRefusedPlainly("frobnicate", {"'frobnicate' is not a command of hulltrack",
+                                      "silhouettes, hull, synth, eval, calibrate, run, bench"});
   expectRefusedPlainly("calibrate intrinsic",
                        "'intrinsic' is not a command of hulltrack calibrate");
   // Ranges in words, with the flag (they were DBL_MAX in 309 digits, or a struct's field).
@@ -324,9 +325,7 @@ TEST(BadInput, ManifestAndFramesAreBlamedWhereTheyAreWrong) {
   j["cameras"][2]["name"] = "cam1";
   writeJson(j, dir / "ds" / "twice.json");
   expectRefusedPlainly("hull --cpu " + q(dir / "ds" / "twice.json") + " --out " + q(dir / "h"),
-                       "cameras[2].name");
-  expectRefusedPlainly("hull --cpu " + q(dir / "ds" / "twice.json") + " --out " + q(dir / "h"),
-                       "'cam1' is listed twice");
+                       {"cameras[2].name", "'cam1' is listed twice"});
   // Every frame of one camera at the wrong size: bad input (exit 1, naming the camera), not
   // "stopped early at frame 0" (exit 3) with a claim of voxels.ply (frame -1).
   const fs::path small = dir / "ds" / "cam3_small";
@@ -375,24 +374,8 @@ TEST(BadInput, ImplausibleRigsAreRefused) {
   auto withCamera = [&](const std::string& name, const std::function<void(Camera&)>& change) {
     Rig rig = makeBenchRig(4);
     change(rig.cameras[1]);
-    // saveRig validates: written through the file format by hand.
-    cv::FileStorage fs((dir / name).string(), cv::FileStorage::WRITE);
-    fs << "units"
-       << "metres"
-       << "cameras"
-       << "[";
-    for (const Camera& c : rig.cameras) {
-      cv::Mat K = (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
-      cv::Mat dist(1, 5, CV_64F, const_cast<double*>(c.distortion.data()));
-      cv::Mat R, t;
-      cv::eigen2cv(c.R, R);
-      cv::eigen2cv(c.t, t);
-      fs << "{"
-         << "name" << c.name << "image_width" << c.width << "image_height" << c.height
-         << "camera_matrix" << K << "distortion_coefficients" << dist << "rotation" << R
-         << "translation" << t << "}";
-    }
-    fs << "]";
+    // saveRig validates: written without it.
+    detail::writeRigFile(rig, dir / name);
     return dir / name;
   };
   const std::string motion = q(test::dataRoot() / "mocap" / "cmu_131_01_metres.bvh");

@@ -64,9 +64,13 @@ int runCli(const std::string& args, std::string* output) {
 }
 
 void expectRefused(const std::string& args, const std::string& named) {
+  expectRefused(args, {named});
+}
+
+void expectRefused(const std::string& args, std::initializer_list<std::string> named) {
   std::string log;
   EXPECT_EQ(runCli(args, &log), 1) << args << "\n" << log;
-  EXPECT_NE(log.find(named), std::string::npos) << args << "\n" << log;
+  for (const std::string& n : named) EXPECT_NE(log.find(n), std::string::npos) << args << "\n" << log;
 }
 
 int runCommand(const std::string& command_line, std::string* output) {

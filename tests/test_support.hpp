@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <opencv2/core.hpp>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,8 @@ int runCli(const std::string& args, std::string* output);
 // Expects hulltrack `args` to be refused as bad input: exit code 1 and `named` (the
 // flag, value or file at fault) in its output.
 void expectRefused(const std::string& args, const std::string& named);
+// The same, the output naming each of `named` (one run of the command).
+void expectRefused(const std::string& args, std::initializer_list<std::string> named);
 
 // The Blender to run: $HULLTRACK_BLENDER, else `blender` on PATH; "" when there is none.
 // Tests that run it start with HULLTRACK_BLENDER_OR_SKIP(binary): skipped without one,

@@ -10,6 +10,7 @@
 
 #include "core/file_error.hpp"
 #include "core/file_storage.hpp"
+#include "core/rig_writer.hpp"
 #include "hulltrack/error.hpp"
 
 namespace hulltrack {
@@ -160,8 +161,7 @@ Rig loadRig(const std::filesystem::path& path) {
   return rig;
 }
 
-void saveRig(const Rig& rig, const std::filesystem::path& path) {
-  rig.validate();
+void detail::writeRigFile(const Rig& rig, const std::filesystem::path& path) {
   cv::FileStorage fs;
   try {
     fs.open(path.string(), cv::FileStorage::WRITE);
@@ -186,6 +186,11 @@ void saveRig(const Rig& rig, const std::filesystem::path& path) {
        << "translation" << t << "}";
   }
   fs << "]";
+}
+
+void saveRig(const Rig& rig, const std::filesystem::path& path) {
+  rig.validate();
+  detail::writeRigFile(rig, path);
 }
 
 Camera loadUtrechtCamera(const std::filesystem::path& config_xml, const std::string& name,
