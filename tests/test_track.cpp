@@ -76,70 +76,68 @@ TEST(TrackOptions, InvalidOptionsAreRefusedOnce) {
   EXPECT_NE(why.find("maxStepGain"), std::string::npos);
 }
 
-TEST(TrackForceDynamics, ReturnsFromPerturbationToUnderOneCentimetre) {
+// Six walking poses of the default body, each tracked to convergence from a perturbed
+// start on voxels sampled from its surface with `options`: the start's and the result's
+// mean joint errors (m), one pair per trial.
+struct PerturbationTrial {
+  double before = 0, after = 0;
+};
+std::vector<PerturbationTrial> perturbationTrials(const TrackerOptions& options) {
   const BodyModel model = defaultBodyModel(1.75);
   std::mt19937 rng(1);
+  std::vector<PerturbationTrial> trials;
+  for (int trial = 0; trial < 6; ++trial) {
+    const Pose truth = test::walkingPose(model, 0.45 + 0.9 * trial);
+    const auto voxels = test::sampledVoxels(model, truth, rng);
+    const Pose start = perturbed(model, truth, rng);
+    trials.push_back({test::meanJointError(model, start, truth),
+                      trackToConvergence(model, truth, start, voxels, options, 4)});
+  }
+  return trials;
+}
+double meanAfter(const std::vector<PerturbationTrial>& trials) {
+  double total = 0;
+  for (const PerturbationTrial& t : trials) total += t.after / trials.size();
+  return total;
+}
+double worstAfter(const std::vector<PerturbationTrial>& trials) {
+  double worst = 0;
+  for (const PerturbationTrial& t : trials) worst = std::max(worst, t.after);
+  return worst;
+}
+
+TEST(TrackForceDynamics, ReturnsFromPerturbationToUnderOneCentimetre) {
   TrackerOptions options;
   options.solver = TrackerOptions::Solver::ForceDynamics;
   // The degradation drops voxels inside the body too, holes no carved hull has, which the
   // hull containment reads as an arm outside its hull.
   options.hullContainmentWeight = 0;
-  double worst = 0, total = 0;
-  const int trials = 6;
-  for (int trial = 0; trial < trials; ++trial) {
-    const Pose truth = test::walkingPose(model, 0.45 + 0.9 * trial);
-    const auto voxels = test::sampledVoxels(model, truth, rng);
-    const Pose start = perturbed(model, truth, rng);
-    const double before = test::meanJointError(model, start, truth);
-    const double after = trackToConvergence(model, truth, start, voxels, options, 4);
-    EXPECT_GT(before, 3 * after);
-    worst = std::max(worst, after);
-    total += after;
-  }
-  EXPECT_LT(total / trials, 0.01);
-  EXPECT_LT(worst, 0.015);
-  RecordProperty("mean_error_mm", int(1000 * total / trials));
-  std::printf("force dynamics: mean %.2f mm, worst %.2f mm\n", 1e3 * total / trials, 1e3 * worst);
+  const auto trials = perturbationTrials(options);
+  for (const PerturbationTrial& t : trials) EXPECT_GT(t.before, 3 * t.after);
+  EXPECT_LT(meanAfter(trials), 0.01);
+  EXPECT_LT(worstAfter(trials), 0.015);
+  RecordProperty("mean_error_mm", int(1000 * meanAfter(trials)));
+  std::printf("force dynamics: mean %.2f mm, worst %.2f mm\n", 1e3 * meanAfter(trials),
+              1e3 * worstAfter(trials));
 }
 
 TEST(TrackGaussNewton, ReturnsFromPerturbationToUnderOneCentimetre) {
-  const BodyModel model = defaultBodyModel(1.75);
-  std::mt19937 rng(1);
   TrackerOptions options;
   options.solver = TrackerOptions::Solver::GaussNewton;
-  double worst = 0, total = 0;
-  const int trials = 6;
-  for (int trial = 0; trial < trials; ++trial) {
-    const Pose truth = test::walkingPose(model, 0.45 + 0.9 * trial);
-    const auto voxels = test::sampledVoxels(model, truth, rng);
-    const Pose start = perturbed(model, truth, rng);
-    const double after = trackToConvergence(model, truth, start, voxels, options, 4);
-    worst = std::max(worst, after);
-    total += after;
-  }
-  EXPECT_LT(total / trials, 0.01);
-  std::printf("gauss-newton: mean %.2f mm, worst %.2f mm\n", 1e3 * total / trials, 1e3 * worst);
+  const auto trials = perturbationTrials(options);
+  EXPECT_LT(meanAfter(trials), 0.01);
+  std::printf("gauss-newton: mean %.2f mm, worst %.2f mm\n", 1e3 * meanAfter(trials),
+              1e3 * worstAfter(trials));
 }
 
 // The paper's scheme as written (each part on its own, no priors) on the same data.
 TEST(TrackPaperForceDynamics, ReturnsFromPerturbation) {
-  const BodyModel model = defaultBodyModel(1.75);
-  std::mt19937 rng(1);
   TrackerOptions options;
   options.solver = TrackerOptions::Solver::PaperForceDynamics;
-  double total = 0;
-  const int trials = 6;
-  for (int trial = 0; trial < trials; ++trial) {
-    const Pose truth = test::walkingPose(model, 0.45 + 0.9 * trial);
-    const auto voxels = test::sampledVoxels(model, truth, rng);
-    const Pose start = perturbed(model, truth, rng);
-    const double before = test::meanJointError(model, start, truth);
-    const double after = trackToConvergence(model, truth, start, voxels, options, 4);
-    EXPECT_GT(before, 2 * after);
-    total += after;
-  }
-  EXPECT_LT(total / trials, 0.015);
-  std::printf("paper force dynamics: mean %.2f mm\n", 1e3 * total / trials);
+  const auto trials = perturbationTrials(options);
+  for (const PerturbationTrial& t : trials) EXPECT_GT(t.before, 2 * t.after);
+  EXPECT_LT(meanAfter(trials), 0.015);
+  std::printf("paper force dynamics: mean %.2f mm\n", 1e3 * meanAfter(trials));
 }
 
 // The coupled dynamics over the whole body: a pull on the right forearm alone (every
