@@ -203,6 +203,37 @@ TEST(Accuracy, TinySuiteAgreesWithAnIndependentEvaluation) {
   }
 }
 
+// --only runs just the scenes named, numbered as in the full design; --faults injects the
+// three faults into each at the motion frames kFaultFrames and says so in the JSON.
+TEST(Accuracy, OnlyAndFaultsRunTheScenesAskedWithTheFaults) {
+  const fs::path dir = test::tempDir();
+  fs::create_directories(dir / "empty");
+  const std::string json = (dir / "only.json").string();
+  std::string log;
+  ASSERT_EQ(test::runCli(fmt::format("bench --accuracy --quiet --scenes 2 --only 1 --faults "
+                                     "--motions crouch,kick --data {} --json {} --plot {}",
+                                     (dir / "empty").string(), json,
+                                     (dir / "only.png").string()),
+                         &log),
+            0)
+      << log;
+  EXPECT_NE(log.find("faults injected at motion frames"), std::string::npos) << log;
+  const auto report = nlohmann::json::parse(std::ifstream(json));
+  EXPECT_TRUE(report["faults"].get<bool>());
+  ASSERT_EQ(report["scenes"].size(), 1u);
+  const auto& scene = report["scenes"][0];
+  EXPECT_EQ(scene["index"], 1);
+  const int motion_start = int(std::lround(accuracy::kSceneHoldSeconds * accuracy::kSceneFps)) +
+                           int(std::lround(accuracy::kSceneBlendSeconds * accuracy::kSceneFps));
+  ASSERT_EQ(scene["faults"].size(), 3u) << scene["faults"].dump();
+  const char* kinds[3] = {"blank", "noise", "stale camera"};
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(scene["faults"][k][0], motion_start + accuracy::kFaultFrames[k]);
+    EXPECT_EQ(scene["faults"][k][1], kinds[k]);
+  }
+  EXPECT_TRUE(scene["acquired"].get<bool>()) << scene["refusal"];
+}
+
 TEST(Accuracy, BadArgumentsAreRefused) {
   test::expectRefused("bench --accuracy --quick --solver newton", "--solver");
   test::expectRefused("bench --markdown x.md", "--markdown");

@@ -310,6 +310,44 @@ TEST(CliRun, OneCameraDroppingOutIsLeftOutOfThoseFramesAndTrackingHolds) {
   EXPECT_EQ(readBvh(dir / "out" / "motion.bvh").frameCount(), int(truth.frames.size()));
 }
 
+// A frame of noise in every camera (its files overwritten): its hull fills the volume, the
+// pose is held and report.json flags it implausible_hull; with --implausible-ratio 0 the
+// frame is tracked like any other and nothing is flagged so.
+TEST(CliRun, AFrameOfNoiseIsHeldAndFlaggedImplausibleHull) {
+  const fs::path dir = test::tempDir();
+  const std::string facing = droppedDataset(dir, {}, 0, 0);
+  const int noisy = 20;
+  cv::RNG rng(7);
+  for (const char* camera : {"cam1", "cam2", "cam3", "cam4"}) {
+    const fs::path file = dir / "data" / camera / fmt::format("{:06d}.png", noisy);
+    cv::Mat image = cv::imread(file.string());
+    ASSERT_FALSE(image.empty()) << file;
+    rng.fill(image, cv::RNG::UNIFORM, 0, 256);
+    ASSERT_TRUE(cv::imwrite(file.string(), image));
+  }
+  auto run = [&](const std::string& flags, const char* out) {
+    std::string log;
+    EXPECT_EQ(test::runCli("run " + (dir / "data" / "manifest.json").string() +
+                               " --quiet --frames 0:30 --out " + (dir / out).string() + facing +
+                               flags,
+                           &log),
+              0)
+        << log;
+    return nlohmann::json::parse(std::ifstream(dir / out / "report.json"));
+  };
+  const auto held = run("", "held");
+  EXPECT_EQ(held["implausible_ratio"], TrackerOptions{}.implausibleVoxelRatio);
+  EXPECT_EQ(held["flag_counts"]["implausible_hull"], 1);
+  bool flagged = false;
+  for (const auto& f : held["flagged_frames"])
+    flagged |= f["frame"] == noisy && f["flags"].get<std::string>().find("implausible_hull") !=
+                                          std::string::npos;
+  EXPECT_TRUE(flagged) << held["flagged_frames"].dump();
+  const auto tracked = run(" --implausible-ratio 0", "tracked");
+  EXPECT_FALSE(tracked["flag_counts"].contains("implausible_hull"));
+  test::expectRefused("run --quick --implausible-ratio 1.2", "--implausible-ratio");
+}
+
 // Two cameras of four gone from frame 10 with --min-cameras 3: the run stops there (exit
 // 3), and the 10 frames before are written (joints, BVH, report, the last hull).
 TEST(CliRun, TooFewCamerasExitWith3AndKeepTheFramesBefore) {

@@ -138,7 +138,8 @@ std::string voxelSizeName(double m) {
 
 PipelineFlags::PipelineFlags()
     : follow_margin(SensorOptions{}.follow_margin),
-      update_interval(BackgroundOptions{}.update_interval) {}
+      update_interval(BackgroundOptions{}.update_interval),
+      implausible_ratio(TrackerOptions{}.implausibleVoxelRatio) {}
 
 void addPipelineFlags(CLI::App& cmd, PipelineFlags& flags) {
   cmd.add_flag("--no-overlap", flags.no_overlap,
@@ -163,12 +164,19 @@ void addPipelineFlags(CLI::App& cmd, PipelineFlags& flags) {
                  "the silhouettes; 1 updates every frame)")
       ->check(between(1, 1000))
       ->capture_default_str();
+  cmd.add_option("--implausible-ratio", flags.implausible_ratio,
+                 "Hold the pose on a frame whose voxel count is more than this many times, or "
+                 "less than its inverse, the recent frames' (a frame of noise, a light switched "
+                 "on; the flag implausible_hull in report.json); 0 tracks every frame")
+      ->check(numberCheck("0 (off) or >= 1.5", [](double v) { return v == 0 || v >= 1.5; }))
+      ->capture_default_str();
 }
 
 void applyPipelineFlags(const PipelineFlags& flags, PipelineOptions& options) {
   options.sensor.follow_margin = flags.follow_margin;
   options.sensor.background.update_interval = flags.update_interval;
   options.overlap_tracking = !flags.no_overlap;
+  options.tracker.implausibleVoxelRatio = flags.implausible_ratio;
   // --no-coverage: the tracker's silhouette coverage weights at 0.
   if (flags.no_coverage)
     options.tracker.silhouetteCoverageWeight = options.tracker.silhouetteCoverageLegWeight = 0;
@@ -177,6 +185,7 @@ void applyPipelineFlags(const PipelineFlags& flags, PipelineOptions& options) {
 void recordPipelineFlags(const PipelineFlags& flags, nlohmann::json& report) {
   report["follow_margin_m"] = flags.follow_margin;
   report["update_interval"] = flags.update_interval;
+  report["implausible_ratio"] = flags.implausible_ratio;
 }
 
 nlohmann::json stageJson(const StageTimes& s) {

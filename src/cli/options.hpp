@@ -28,13 +28,16 @@ struct PipelineFlags {
   bool no_coverage = false;  // --no-coverage: the silhouette coverage weights at 0
   double follow_margin;      // --follow-margin: SensorOptions::follow_margin
   int update_interval;       // --update-interval: BackgroundOptions::update_interval
+  double implausible_ratio;  // --implausible-ratio: TrackerOptions::implausibleVoxelRatio
   PipelineFlags();           // the library's defaults
 };
-// Adds --no-overlap, --no-coverage, --follow-margin and --update-interval to `cmd`.
+// Adds --no-overlap, --no-coverage, --follow-margin, --update-interval and
+// --implausible-ratio to `cmd`.
 void addPipelineFlags(CLI::App& cmd, PipelineFlags& flags);
 // The flags into `options`.
 void applyPipelineFlags(const PipelineFlags& flags, PipelineOptions& options);
-// The flags that report.json and the bench JSON record (follow_margin_m, update_interval).
+// The flags that report.json and the bench JSON record (follow_margin_m, update_interval,
+// implausible_ratio).
 void recordPipelineFlags(const PipelineFlags& flags, nlohmann::json& report);
 
 // --solver of run and bench --accuracy: "force" (force dynamics over the whole body, the
